@@ -16,7 +16,8 @@ Sector ``k`` of an annulus covers image angles ``[k, k + 1) * 360 / n`` degrees,
 the +x (column) axis towards +y (down the rows), for pixels whose centre lies at a distance
 ``r0 <= r < r1`` from the centre. A panorama's band ``k`` holds columns ``[k W / n, (k+1) W / n)``.
 
-Laser scans give the ``range`` type (metres): see `range_signatures`.
+Laser scans give the ``range`` type (metres, `range_signatures`) and the heading-invariant
+``range-sorted`` type (metres, `sorted_range_signatures`).
 """
 
 from __future__ import annotations
@@ -30,7 +31,11 @@ import numpy as np
 from lostmetric.errors import InputError
 
 CAMERA_TYPES = ("red", "green", "blue", "hue", "saturation", "intensity")
-SIGNATURE_TYPES = CAMERA_TYPES + ("range",)
+LASER_TYPES = ("range", "range-sorted")
+DEFAULT_MAX_RANGE = 30.0
+"""Maximum range of the laser signatures, metres, for every log unless set: at least 98.6% of
+the returns of each of the five shared Carmen logs are nearer (``docs/signatures.md``)."""
+SIGNATURE_TYPES = CAMERA_TYPES + LASER_TYPES
 HUE_MEANS = ("circular", "arithmetic")
 _SQRT3 = np.float32(np.sqrt(3.0))
 
@@ -387,27 +392,12 @@ def _band_weights(beams: int, sectors: int) -> np.ndarray:
     return np.clip(hi - lo, 0.0, None)
 
 
-def range_signatures(ranges: np.ndarray, max_range: float, sectors: int = 128) -> np.ndarray:
-    """Resample laser scans to ``sectors`` equal bands (the ``range`` signature type).
+def _laser_readings(
+    ranges: np.ndarray, max_range: float, sectors: int, no_return: float | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Checked (n, beams) ranges, their returns clipped to ``max_range``, and masks.
 
-    Each band's value is the mean of the valid beams it covers, each beam weighted by its
-    overlap with the band (so any beam count works, more or fewer beams than sectors).
-    Readings that are NaN or ``<= 0`` are invalid and ignored; readings ``>= max_range`` and
-    ``+inf`` (no return) count as ``max_range``. A band with no valid beam gets ``max_range``.
-
-    Parameters
-    ----------
-    ranges : ndarray, shape (n, beams) or (beams,)
-        Ranges in metres, beams in scan order.
-    max_range : float
-        Maximum range of the sensor in metres.
-    sectors : int
-        Number of bands.
-
-    Returns
-    -------
-    ndarray, float32, shape (n, sectors)
-        Metres, in (0, max_range].
+    Returns the clipped readings (0 where not a return), the return mask and the no-return mask.
     """
     r = np.asarray(ranges, dtype=np.float64)
     if r.ndim == 1:
@@ -418,11 +408,132 @@ def range_signatures(ranges: np.ndarray, max_range: float, sectors: int = 128) -
         raise InputError(f"max_range must be a positive number of metres, got {max_range!r}")
     if int(sectors) != sectors or sectors < 1:
         raise InputError(f"sectors must be a positive integer, got {sectors!r}")
-    valid = np.isfinite(r) & (r > 0) | np.isposinf(r)
-    clean = np.where(valid, np.minimum(np.nan_to_num(r, posinf=max_range), max_range), 0.0)
-    wts = _band_weights(r.shape[1], int(sectors))
+    limit = max_range if no_return is None else float(no_return)
+    with np.errstate(invalid="ignore"):
+        missing = np.isposinf(r) | (np.isfinite(r) & (r >= limit))
+        hit = np.isfinite(r) & (r > 0) & ~missing
+    clean = np.where(hit, np.minimum(np.where(hit, r, 0.0), max_range), 0.0)
+    return clean, hit, missing
+
+
+def range_signatures(
+    ranges: np.ndarray, max_range: float, sectors: int = 128, no_return: float | None = None
+) -> np.ndarray:
+    """Resample laser scans to ``sectors`` equal bands (the ``range`` signature type).
+
+    Each band's value is the mean of the returns it covers, each beam weighted by its overlap
+    with the band (so any beam count works, more or fewer beams than sectors). Readings that are
+    NaN or ``<= 0`` are invalid and no-returns (``+inf``, and readings ``>= no_return``) carry no
+    range: both are left out of the means. Returns beyond ``max_range`` count as ``max_range``.
+    A band with no return at all gets ``max_range`` (nothing seen within the maximum range).
+
+    Parameters
+    ----------
+    ranges : ndarray, shape (n, beams) or (beams,)
+        Ranges in metres, beams in scan order.
+    max_range : float
+        Maximum range of the signature in metres.
+    sectors : int
+        Number of bands.
+    no_return : float, optional
+        Reading (metres) at or above which the laser saw nothing; default ``max_range``.
+
+    Returns
+    -------
+    ndarray, float32, shape (n, sectors)
+        Metres, in (0, max_range].
+    """
+    clean, hit, _ = _laser_readings(ranges, max_range, sectors, no_return)
+    wts = _band_weights(clean.shape[1], int(sectors))
     num = clean @ wts.T
-    den = valid.astype(np.float64) @ wts.T
+    den = hit.astype(np.float64) @ wts.T
     with np.errstate(divide="ignore", invalid="ignore"):
         out = np.where(den > 0, num / den, max_range)
     return out.astype(np.float32)
+
+
+def sorted_range_signatures(
+    ranges: np.ndarray, max_range: float, sectors: int = 128, no_return: float | None = None
+) -> np.ndarray:
+    """The ``range-sorted`` type: each scan's ranges sorted, as ``sectors`` quantiles (metres).
+
+    Element ``k`` is the ``(k + 0.5) / sectors`` quantile (linear interpolation) of the scan's
+    readings, returns clipped to ``max_range`` and no-returns counted as ``max_range``; invalid
+    readings (NaN, ``<= 0``) are left out, and a scan with none valid gets ``max_range``. It does
+    not depend on the order of the beams, so a place looks the same whatever the robot's
+    heading; the Euclidean distance of two such signatures is the 2-Wasserstein distance of their
+    range distributions.
+
+    Parameters
+    ----------
+    ranges, max_range, sectors, no_return
+        As in `range_signatures`.
+
+    Returns
+    -------
+    ndarray, float32, shape (n, sectors)
+        Non-decreasing along each row, in (0, max_range].
+    """
+    clean, hit, missing = _laser_readings(ranges, max_range, sectors, no_return)
+    vals = np.where(hit, clean, np.where(missing, max_range, np.nan))
+    vals = np.sort(vals, axis=1)  # NaN last
+    m = (hit | missing).sum(axis=1)
+    pos = (np.arange(sectors) + 0.5)[None, :] / sectors * m[:, None] - 0.5
+    pos = np.clip(pos, 0.0, np.maximum(m - 1, 0)[:, None])
+    lo = np.floor(pos).astype(np.intp)
+    hi = np.minimum(lo + 1, np.maximum(m - 1, 0)[:, None])
+    frac = pos - lo
+    a = np.take_along_axis(vals, lo, axis=1)
+    b = np.take_along_axis(vals, hi, axis=1)
+    out = a + (b - a) * frac
+    out[m == 0] = max_range
+    return out.astype(np.float32)
+
+
+def laser_signatures(
+    ranges: np.ndarray, max_range: float, sectors: int = 128, no_return: float | None = None
+) -> dict[str, np.ndarray]:
+    """Both laser signature types, ``range`` and ``range-sorted`` (see their functions)."""
+    return {
+        "range": range_signatures(ranges, max_range, sectors, no_return),
+        "range-sorted": sorted_range_signatures(ranges, max_range, sectors, no_return),
+    }
+
+
+def sign_run(
+    run, cfg: SignatureConfig | None = None, max_range: float | None = None, progress=None
+):
+    """A copy of a run with the signatures of its kind computed from its frames or scans.
+
+    Parameters
+    ----------
+    run : lostmetric.sources.run.Run
+        A camera run with frames, or a laser run with scans.
+    cfg : SignatureConfig, optional
+        Camera sampling; for laser runs only ``cfg.sectors`` is used.
+    max_range : float, optional
+        Laser: maximum range in metres; default the run's own, else `DEFAULT_MAX_RANGE`.
+    progress : callable, optional
+        Called with the number of frames done after each block.
+    """
+    cfg = SignatureConfig() if cfg is None else cfg
+    if run.kind == "laser":
+        if run.scans is None:
+            raise InputError(f"laser run {run.name!r} has no scans")
+        params = run.meta.get("signature_params", {}).get("range", {})
+        mr = max_range or params.get("max_range") or DEFAULT_MAX_RANGE
+        nr = params.get("no_return")
+        sigs = laser_signatures(run.scans, mr, cfg.sectors, no_return=nr)
+        p = {"max_range": float(mr), "sectors": int(cfg.sectors), "no_return": nr}
+        return run.with_signatures(sigs, **{k: p for k in sigs})
+    if run.frames is None or len(run.frames) == 0:
+        raise InputError(f"camera run {run.name!r} has no frames to compute signatures from")
+    parts: list[dict[str, np.ndarray]] = []
+    step = 64
+    source = str(run.meta.get("source", {}).get("path", run.name))
+    for i in range(0, len(run), step):
+        parts.append(camera_signatures(run.frames[i : i + step], cfg, source=source))
+        if progress is not None:
+            progress(len(parts[-1]["red"]))
+    sigs = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return run.with_signatures(sigs, camera=cfg.to_dict())

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -12,9 +13,13 @@ import numpy as np
 
 from lostmetric.atomic import atomic_path
 from lostmetric.errors import InputError
-from lostmetric.signatures import SignatureConfig, camera_signatures, range_signatures
-from lostmetric.sources.detect import open_run, source_kind
-from lostmetric.sources.run import Run
+from lostmetric.signatures import SignatureConfig, sign_run
+from lostmetric.sources.detect import open_run, source_kind, source_path
+from lostmetric.sources.run import Dataset, Run
+
+SOURCE_HELP = "carmen:NAME, a Carmen log, a bag, a frame folder, a run or a dataset folder"
+LONG_RUN_S = 7 * 24 * 3600.0
+"""``inspect`` warns about a run longer than a week (seconds): its clock is likely wrong."""
 
 
 def _pair(kind: type):
@@ -51,7 +56,7 @@ def _add_source_options(p: argparse.ArgumentParser) -> None:
         "--max-range",
         type=float,
         default=None,
-        help="laser: maximum range in metres (default: the largest reading)",
+        help="laser: maximum range of the signatures in metres (default 30)",
     )
     g.add_argument(
         "--strict-time",
@@ -150,36 +155,33 @@ def _progress():
 
 
 def cmd_signatures(args: argparse.Namespace) -> int:
-    """Compute a run's signatures and write a run directory."""
+    """Compute a run's (or every run of a dataset's) signatures and write a run directory."""
     cfg = _config(args)
+    path = source_path(args.run)
+    if source_kind(path) == "dataset":
+        ds = Dataset.load(path, frames=True)
+
+        def sign(r: Run) -> Run:
+            out = sign_run(r, cfg, args.max_range)
+            return out if args.frames else replace(out, frames=None)
+
+        Dataset(ds.name, [sign(r) for r in ds.train], [sign(r) for r in ds.test], ds.meta).save(
+            args.output
+        )
+        print(f"wrote {args.output}: dataset of {len(ds.runs)} runs")
+        return 0
     with _progress() as bar:
         reading = bar.add_task("reading", total=None)
         opts = _read_options(args)
         opts["progress"] = lambda: bar.advance(reading)
-        run = open_run(args.run, **opts)
+        run = open_run(path, **opts)
         bar.update(reading, total=len(run), completed=len(run))
-        source = str(args.run)
-        if run.kind == "laser":
-            if run.scans is None:
-                raise InputError("laser run has no scans", args.run)
-            params = run.meta.get("signature_params", {}).get("range", {})
-            max_range = args.max_range or params.get("max_range") or float(np.nanmax(run.scans))
-            sigs = {"range": range_signatures(run.scans, max_range, args.sectors)}
-            out = run.with_signatures(sigs, range={"max_range": max_range, "sectors": args.sectors})
-        else:
-            if run.frames is None or len(run.frames) == 0:
-                raise InputError("camera run has no frames to compute signatures from", args.run)
-            task = bar.add_task("signatures", total=len(run))
-            parts: list[dict[str, np.ndarray]] = []
-            step = 64
-            for i in range(0, len(run), step):
-                parts.append(camera_signatures(run.frames[i : i + step], cfg, source=source))
-                bar.advance(task, len(parts[-1]["red"]))
-            sigs = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-            out = run.with_signatures(sigs, camera=cfg.to_dict())
+        task = bar.add_task("signatures", total=len(run))
+        out = sign_run(run, cfg, args.max_range, progress=lambda k: bar.advance(task, k))
         if not args.frames:
             out.frames = None
         out.save(args.output)
+    _warn(out)
     print(
         f"wrote {args.output}: {len(out)} frames, signature types "
         f"{', '.join(sorted(out.signatures))}"
@@ -187,11 +189,29 @@ def cmd_signatures(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_warnings(run: Run) -> list[str]:
+    """The reader's warnings about a run, and one for a run longer than `LONG_RUN_S`."""
+    out = list(run.meta.get("source", {}).get("warnings", []))
+    if run.duration_s > LONG_RUN_S:
+        out.append(
+            f"the run lasts {run.duration_s / 86400:.0f} days: its timestamps are probably wrong"
+        )
+    return out
+
+
+def _warn(run: Run) -> None:
+    for w in run_warnings(run):
+        print(f"lostmetric: warning: {run.name}: {w}", file=sys.stderr)
+
+
 def summarise(path: Path, args: argparse.Namespace) -> tuple[dict[str, Any], Run | None]:
     """The ``inspect --json`` summary of a source, and the run when one could be read."""
+    path = source_path(path)
     kind = source_kind(path)
     topics: list[dict[str, Any]] = []
     run = None
+    if kind == "dataset":
+        return _summarise_dataset(path), None
     if kind == "bag":
         from lostmetric.sources.bag import bag_topics
 
@@ -203,6 +223,7 @@ def summarise(path: Path, args: argparse.Namespace) -> tuple[dict[str, Any], Run
                 raise
     else:
         run = open_run(path, **_read_options(args))
+    src = run.meta.get("source", {}) if run is not None else {}
     info = {
         "kind": run.kind if run is not None else "bag",
         "frames": len(run) if run is not None else None,
@@ -210,8 +231,39 @@ def summarise(path: Path, args: argparse.Namespace) -> tuple[dict[str, Any], Run
         "path_length_m": run.path_length_m if run is not None else None,
         "signature_types": sorted(run.signatures) if run is not None else [],
         "topics": topics,
+        "time_source": src.get("time_source"),
+        "time_repairs": int(src.get("time_repairs", 0)),
+        "dropped_frames": int(src.get("dropped_frames", 0)),
+        "warnings": run_warnings(run) if run is not None else [],
     }
     return info, run
+
+
+def _summarise_dataset(path: Path) -> dict[str, Any]:
+    ds = Dataset.load(path)
+    runs = [
+        {
+            "name": r.name,
+            "part": "train" if i < len(ds.train) else "test",
+            "frames": len(r),
+            "duration_s": r.duration_s,
+            "path_length_m": r.path_length_m,
+        }
+        for i, r in enumerate(ds.runs)
+    ]
+    warnings = [w for r in ds.runs for w in run_warnings(r)]
+    return {
+        "kind": "dataset",
+        "name": ds.name,
+        "run_kind": ds.train[0].kind,
+        "frames": sum(len(r) for r in ds.runs),
+        "duration_s": None,
+        "path_length_m": sum(r.path_length_m for r in ds.runs),
+        "signature_types": sorted(set.intersection(*(set(r.signatures) for r in ds.runs))),
+        "topics": [],
+        "runs": runs,
+        "warnings": list(dict.fromkeys(warnings)),
+    }
 
 
 def _figure(run: Run, cfg: SignatureConfig, target: Path) -> None:
@@ -222,9 +274,12 @@ def _figure(run: Run, cfg: SignatureConfig, target: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, (ax_path, ax_img) = plt.subplots(1, 2, figsize=(11, 5))
-    ax_path.plot(run.odom[:, 0], run.odom[:, 1], lw=1, label="odometry")
+    pose = run.meta.get("source", {}).get("pose")
+    label = f"odometry ({pose} pose)" if pose else "odometry"
+    ax_path.plot(run.odom[:, 0], run.odom[:, 1], lw=1, label=label)
     if run.truth is not None and not np.array_equal(run.truth, run.odom):
-        ax_path.plot(run.truth[:, 0], run.truth[:, 1], lw=1, label="ground truth")
+        truth = "corrected pose" if pose else "ground truth"
+        ax_path.plot(run.truth[:, 0], run.truth[:, 1], lw=1, label=truth)
     ax_path.plot(*run.odom[0, :2], "go", label="start")
     ax_path.set(xlabel="x (m)", ylabel="y (m)", title=f"{run.name}: path", aspect="equal")
     ax_path.legend(loc="best", fontsize=8)
@@ -251,9 +306,19 @@ def _figure(run: Run, cfg: SignatureConfig, target: Path) -> None:
     elif run.scans is not None:
         scan = run.scans[mid]
         ang = np.linspace(-np.pi / 2, np.pi / 2, scan.size)
-        ok = np.isfinite(scan) & (scan > 0)
-        ax_img.plot(scan[ok] * np.cos(ang[ok]), scan[ok] * np.sin(ang[ok]), ".", ms=2)
+        nr = run.meta.get("source", {}).get("no_return_m") or np.inf
+        miss = np.isposinf(scan) | (np.isfinite(scan) & (scan >= nr))
+        ok = np.isfinite(scan) & (scan > 0) & ~miss
+        ax_img.plot(
+            scan[ok] * np.cos(ang[ok]), scan[ok] * np.sin(ang[ok]), ".", ms=2, label="return"
+        )
+        if miss.any():
+            reach = float(scan[ok].max()) if ok.any() else 1.0
+            for a in ang[miss]:
+                ax_img.plot([0, reach * np.cos(a)], [0, reach * np.sin(a)], c="0.8", lw=0.5)
+            ax_img.plot([], [], c="0.8", lw=0.5, label=f"no return ({int(miss.sum())} beams)")
         ax_img.plot(0, 0, "r^")
+        ax_img.legend(loc="best", fontsize=8)
         ax_img.set(
             title=f"scan {mid} (robot frame, 180 degrees assumed)",
             xlabel="forward (m)",
@@ -270,7 +335,7 @@ def _figure(run: Run, cfg: SignatureConfig, target: Path) -> None:
 
 def cmd_inspect(args: argparse.Namespace) -> int:
     """Print what a source holds."""
-    path = Path(args.run)
+    path = args.run
     info, run = summarise(path, args)
     if args.output is not None:
         if run is None:
@@ -281,10 +346,24 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         return 0
     out = sys.stdout
     print(f"{path}: {info['kind']}", file=out)
+    if info["kind"] == "dataset":
+        print(f"  name: {info['name']} ({info['run_kind']})", file=out)
+        for r in info["runs"]:
+            print(
+                f"  {r['part']:5s} {r['name']}: {r['frames']} frames, {r['duration_s']:.1f} s, "
+                f"{r['path_length_m']:.1f} m",
+                file=out,
+            )
+        print(f"  signature types: {', '.join(info['signature_types']) or 'none'}", file=out)
     if run is not None:
         print(f"  frames: {info['frames']}", file=out)
         print(f"  duration: {info['duration_s']:.3f} s", file=out)
         print(f"  path length: {info['path_length_m']:.3f} m", file=out)
+        if info["time_source"]:
+            print(
+                f"  clock: {info['time_source']} ({info['time_repairs']} timestamps repaired)",
+                file=out,
+            )
         if len(run):
             lo, hi = run.odom[:, :2].min(axis=0), run.odom[:, :2].max(axis=0)
             print(
@@ -297,6 +376,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         if run.scans is not None:
             print(f"  beams per scan: {run.scans.shape[1]}", file=out)
         print(f"  signature types: {', '.join(info['signature_types']) or 'none'}", file=out)
+    for w in info["warnings"]:
+        print(f"  warning: {w}", file=out)
     if info["topics"]:
         print("  topics:", file=out)
         for t in info["topics"]:
@@ -316,7 +397,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Compute perception signatures (paper section 5) and write a run directory "
         "whose signatures.npz holds one float32 (frames, sectors) array per type.",
     )
-    p.add_argument("run", type=Path, help="run directory, frame folder, bag or Carmen log")
+    p.add_argument("run", help=SOURCE_HELP)
     p.add_argument("-o", "--output", type=Path, required=True, help="run directory to write")
     p.add_argument("--frames", action="store_true", help="also store the frames (PNG)")
     _add_annulus_options(p)
@@ -328,11 +409,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="show frames, duration, path length, poses, topics and signature types",
         description="Show what a run directory, frame folder, bag or Carmen log holds.",
     )
-    q.add_argument("run", type=Path, help="run directory, frame folder, bag or Carmen log")
+    q.add_argument("run", help=SOURCE_HELP)
     q.add_argument(
         "--json",
         action="store_true",
-        help='print {"kind", "frames", "duration_s", "path_length_m", "signature_types", "topics"}',
+        help='print {"kind", "frames", "duration_s", "path_length_m", "signature_types", '
+        '"topics", "time_source", "time_repairs", "dropped_frames", "warnings"}',
     )
     q.add_argument(
         "-o",

@@ -230,7 +230,7 @@ def read_bag(
         meta={
             "source": {
                 "reader": "bag",
-                "path": str(path),
+                "path": path.name,
                 "image_topic": img_topic,
                 "odom_topic": od_topic,
                 "dropped_frames": int(n_img - keep.size),

@@ -7,12 +7,23 @@ Lines read (others, ``PARAM``, ``NEFF`` and ``#`` comments, are skipped):
   the raw odometry pose (metres, radians) and timestamps (seconds);
 - ``ODOM x y theta tv rv accel ipc_timestamp ipc_hostname logger_timestamp``: raw odometry.
 
-A run has one frame per FLASER line, timed by its ``ipc_timestamp``. Its ``odom`` is the pose
-chosen with ``pose`` (``"corrected"`` or ``"odometry"``) and its ``truth`` is the corrected pose.
-Real logs have timestamps that repeat or step back (the Orebro log's are all 0): by default
-(``strict=False``) a timestamp that does not increase becomes the previous one plus 1 ms, and a log
-whose timestamps are all equal is timed by line order at 1 s a frame; the count of repaired
-timestamps is kept in ``run.meta["source"]["time_repairs"]``. ``strict=True`` raises instead.
+A run has one frame per FLASER line. Its ``odom`` is the pose chosen with ``pose``
+(``"corrected"`` or ``"odometry"``) and its ``truth`` is the corrected pose.
+
+**Clocks.** A scan is timed by its ``ipc_timestamp`` when that clock is usable (see
+`clock_problems`: no negative stamps, at least half the values distinct, at most 5% that do not
+increase, no jump beyond 1000 median scan intervals). Otherwise the scan takes the time of the ODOM
+stream, interpolated by line position between the ODOM lines around it, when that stream's clock is
+usable; otherwise the scan order, at 1 s a scan. Either fallback is reported in
+``run.meta["source"]["warnings"]``. On a usable clock a timestamp that does not increase becomes the
+previous one plus 1 ms; ``run.meta["source"]["time_repairs"]`` counts the changed timestamps and
+``time_source`` says which clock was used. ``strict=True`` raises on the first timestamp that does
+not increase instead.
+
+**Ranges.** Readings at or above the log's no-return value (its largest reading, when that value
+makes up at least 0.1% of the readings: 50 m in aces, 81.83 m in intel, 32.767 m in orebro) and
++inf are no-returns. The signatures use one maximum range for every log, `DEFAULT_MAX_RANGE`
+(30 m), unless ``max_range`` is given: returns beyond it count as it.
 """
 
 from __future__ import annotations
@@ -27,10 +38,14 @@ from pathlib import Path
 import numpy as np
 
 from lostmetric.errors import InputError
-from lostmetric.signatures import range_signatures
+from lostmetric.signatures import DEFAULT_MAX_RANGE, laser_signatures
 from lostmetric.sources.run import Run, check_increasing
 
 POSES = ("corrected", "odometry")
+NO_RETURN_SHARE = 1e-3
+"""The largest reading of a log is its no-return value when it makes up this share of readings."""
+MAX_JUMP = 1000.0
+"""A clock that jumps forward by more than this many median scan intervals is unusable."""
 _GZIP_MAGIC = b"\x1f\x8b"
 
 
@@ -52,6 +67,8 @@ class CarmenLog:
         Line number (1-based) of each FLASER line.
     odom : ndarray (m, 7)
         ODOM lines: x, y, theta, tv, rv, accel, ipc_timestamp.
+    odom_line_numbers : ndarray (m,) int
+        Line number (1-based) of each ODOM line.
     params : dict of str to str
         PARAM lines.
     """
@@ -62,6 +79,7 @@ class CarmenLog:
     odometry: np.ndarray
     lines: np.ndarray
     odom: np.ndarray
+    odom_line_numbers: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     params: dict[str, str] = field(default_factory=dict)
 
 
@@ -88,7 +106,7 @@ def read_carmen_log(path: str | os.PathLike) -> CarmenLog:
     path = Path(path)
     if not path.is_file():
         raise InputError("file not found", path)
-    t, ranges, corr, odo, lines, odom_rows = [], [], [], [], [], []
+    t, ranges, corr, odo, lines, odom_rows, odom_lines = [], [], [], [], [], [], []
     params: dict[str, str] = {}
     beams = None
     ln = 0
@@ -139,6 +157,7 @@ def read_carmen_log(path: str | os.PathLike) -> CarmenLog:
                             f"line {ln}",
                         )
                     odom_rows.append(_floats(parts[1:8], path, ln, "ODOM"))
+                    odom_lines.append(ln)
                 elif tag == "PARAM" and len(parts) >= 3:
                     params[parts[1]] = parts[2]
     except (gzip.BadGzipFile, EOFError, zlib.error) as exc:
@@ -154,6 +173,7 @@ def read_carmen_log(path: str | os.PathLike) -> CarmenLog:
         odometry=np.asarray(odo),
         lines=np.asarray(lines),
         odom=np.asarray(odom_rows).reshape(-1, 7),
+        odom_line_numbers=np.asarray(odom_lines, dtype=int),
         params=params,
     )
 
@@ -175,6 +195,88 @@ def repair_times(t: np.ndarray, step: float = 1e-3) -> tuple[np.ndarray, int]:
     return out, changed
 
 
+def clock_problems(t: np.ndarray) -> list[str]:
+    """Why a clock (timestamps in seconds, in line order) cannot time the scans; empty if usable.
+
+    A clock is unusable when it has a negative stamp, fewer distinct values than half its
+    length, more than 5% of steps that do not increase, or a forward jump of more than
+    `MAX_JUMP` median intervals (the scan rate).
+    """
+    t = np.asarray(t, dtype=np.float64)
+    n = t.size
+    if n < 2:
+        return ["fewer than two timestamps"]
+    out = []
+    if (t < 0).any():
+        out.append(f"{int((t < 0).sum())} negative timestamps")
+    distinct = np.unique(t).size
+    if distinct < n / 2:
+        out.append(f"{distinct} distinct values for {n} timestamps")
+    d = np.diff(t)
+    back = int((d <= 0).sum())
+    if back > 0.05 * d.size:
+        out.append(f"{back} of {d.size} steps do not increase")
+    pos = d[d > 0]
+    if pos.size:
+        med = float(np.median(pos))
+        if pos.max() > MAX_JUMP * med:
+            out.append(f"a jump of {pos.max():.6g} s ({pos.max() / med:.0f} scan intervals)")
+    return out
+
+
+def scan_times(log: CarmenLog) -> tuple[np.ndarray, int, str, list[str]]:
+    """Times of the scans (seconds) and how they were found (see the module docstring).
+
+    Returns
+    -------
+    t : ndarray (n,)
+        Strictly increasing scan times, seconds.
+    repairs : int
+        Timestamps changed (the whole log when a fallback clock is used).
+    source : {"ipc", "odom", "order"}
+        The clock used.
+    warnings : list of str
+    """
+    problems = clock_problems(log.t)
+    if not problems:
+        t, repairs = repair_times(log.t)
+        warn = []
+        if repairs:
+            warn.append(
+                f"{repairs} scan timestamps did not increase: each set 1 ms after the previous"
+            )
+        return t, repairs, "ipc", warn
+    n = len(log.t)
+    why = "; ".join(problems)
+    odom_t = log.odom[:, 6] if log.odom.size else np.zeros(0)
+    odom_problems = clock_problems(odom_t)
+    if not odom_problems:
+        odom_t, _ = repair_times(odom_t)
+        t = np.interp(log.lines, log.odom_line_numbers, odom_t)
+        t, _ = repair_times(t)
+        return t, n, "odom", [f"unusable scan timestamps ({why}): timed by the ODOM stream"]
+    odom_why = "; ".join(odom_problems) if odom_t.size else "no ODOM lines"
+    return (
+        np.arange(n, dtype=np.float64),
+        n,
+        "order",
+        [
+            f"unusable scan timestamps ({why}) and ODOM timestamps ({odom_why}): "
+            "timed by scan order, 1 s a scan"
+        ],
+    )
+
+
+def no_return_value(ranges: np.ndarray) -> float:
+    """The log's no-return reading (metres): its largest reading if frequent enough, else inf."""
+    r = np.asarray(ranges)
+    valid = r[np.isfinite(r) & (r > 0)]
+    if not valid.size:
+        return float("inf")
+    top = float(valid.max())
+    return top if (valid >= top).mean() >= NO_RETURN_SHARE else float("inf")
+
+
 def read_carmen(
     path: str | os.PathLike,
     *,
@@ -184,7 +286,7 @@ def read_carmen(
     strict: bool = False,
     name: str | None = None,
 ) -> Run:
-    """Read a Carmen log as a laser run with ``range`` signatures.
+    """Read a Carmen log as a laser run with ``range`` and ``range-sorted`` signatures.
 
     Parameters
     ----------
@@ -193,10 +295,9 @@ def read_carmen(
     pose : {"corrected", "odometry"}
         Which FLASER pose becomes the run's ``odom``.
     max_range : float, optional
-        Laser maximum range in metres; by default the largest reading in the log (the saturation
-        value the laser writes for no return: 50 m in aces, 81.83 m in intel, 32.767 m in orebro).
+        Maximum range of the signatures in metres (default `DEFAULT_MAX_RANGE`).
     sectors : int
-        Sectors of the ``range`` signature.
+        Sectors of the ``range`` and ``range-sorted`` signatures.
     strict : bool
         Raise on timestamps that do not increase, instead of repairing them.
     name : str, optional
@@ -208,31 +309,42 @@ def read_carmen(
     log = read_carmen_log(path)
     if strict:
         check_increasing(log.t, path, lambda i: f"line {log.lines[i]}")
-        t, repairs = log.t, 0
+        t, repairs, clock, warnings = log.t, 0, "ipc", []
     else:
-        t, repairs = repair_times(log.t)
-    valid = log.ranges[np.isfinite(log.ranges) & (log.ranges > 0)]
-    mr = float(max_range) if max_range is not None else float(valid.max() if valid.size else 1.0)
-    sig = range_signatures(log.ranges, mr, sectors)
+        t, repairs, clock, warnings = scan_times(log)
+    if pose == "odometry" and np.array_equal(log.odometry, log.corrected):
+        warnings.append(
+            "--pose odometry: this log's FLASER odometry equals its corrected pose, "
+            "so the results are those of the corrected pose"
+        )
+    mr = float(max_range) if max_range is not None else DEFAULT_MAX_RANGE
+    no_return = no_return_value(log.ranges)
+    sigs = laser_signatures(log.ranges, mr, sectors, no_return=no_return)
     stem = path.name.removesuffix(".gz").removesuffix(".log")
+    nr = None if not np.isfinite(no_return) else no_return
     return Run(
         name=name or stem,
         t=t,
         odom=log.corrected if pose == "corrected" else log.odometry,
         truth=log.corrected,
-        signatures={"range": sig},
+        signatures=sigs,
         scans=log.ranges,
         kind="laser",
         meta={
             "source": {
                 "reader": "carmen",
-                "path": str(path),
+                "path": path.name,
                 "pose": pose,
                 "beams": int(log.ranges.shape[1]),
                 "odom_lines": int(log.odom.shape[0]),
+                "time_source": clock,
                 "time_repairs": int(repairs),
+                "no_return_m": nr,
+                "warnings": warnings,
             },
-            "signature_params": {"range": {"max_range": mr, "sectors": int(sectors)}},
+            "signature_params": {
+                k: {"max_range": mr, "sectors": int(sectors), "no_return": nr} for k in sigs
+            },
         },
     )
 

@@ -1,4 +1,8 @@
-"""Open a run from any supported source: a run directory, a frame folder, a bag or a Carmen log."""
+"""Open a run from any supported source: a run directory, a frame folder, a bag or a Carmen log.
+
+Every command spells a source the same way: a path, or ``carmen:NAME`` for a building of the
+download registry (fetched once, see `lostmetric.sources.registry`).
+"""
 
 from __future__ import annotations
 
@@ -9,24 +13,36 @@ from typing import Any
 from lostmetric.errors import InputError
 from lostmetric.sources.run import Run
 
-SOURCE_KINDS = ("run", "folder", "bag", "carmen")
+SOURCE_KINDS = ("run", "folder", "bag", "carmen", "dataset")
+
+
+def source_path(spec: str | os.PathLike) -> Path:
+    """The local path of a source: ``carmen:NAME`` is downloaded once, anything else is a path."""
+    text = str(spec)
+    if text.startswith("carmen:"):
+        from lostmetric.sources.registry import fetch_carmen
+
+        return fetch_carmen(text.split(":", 1)[1])
+    return Path(text).expanduser()
 
 
 def source_kind(path: str | os.PathLike) -> str:
-    """Which reader a path needs: ``"run"``, ``"folder"``, ``"bag"`` or ``"carmen"``."""
+    """Which reader a path needs: ``run``, ``folder``, ``bag``, ``carmen`` or ``dataset``."""
     from lostmetric.sources.bag import is_bag
 
-    path = Path(path)
+    path = source_path(path)
     if not path.exists():
         raise InputError("file not found", path)
     if path.is_dir():
         if (path / "run.json").is_file():
             return "run"
+        if (path / "dataset.json").is_file():
+            return "dataset"
         if is_bag(path):
             return "bag"
         if (path / "frames").is_dir():
             return "folder"
-        raise InputError("not a run directory, ROS 2 bag or folder with frames/", path)
+        raise InputError("not a run directory, dataset, ROS 2 bag or folder with frames/", path)
     if is_bag(path):
         return "bag"
     if path.name.endswith((".log", ".log.gz", ".clf", ".clf.gz")):
@@ -44,14 +60,17 @@ def open_run(path: str | os.PathLike, **options: Any) -> Run:
     Parameters
     ----------
     path : path-like
-        The source.
+        The source (a path, or ``carmen:NAME``).
     **options
         Passed to the reader; options that the reader does not take are ignored, so that a
         command line can offer all of them. Bag: ``image_topic``, ``odom_topic``,
         ``tolerance``. Folder: ``poses``, ``tolerance``. Carmen: ``pose``, ``max_range``,
         ``sectors``, ``strict``. Run directory: ``frames``. All: ``progress``, ``name``.
     """
+    path = source_path(path)
     kind = source_kind(path)
+    if kind == "dataset":
+        raise InputError("a dataset holds several runs: name one of its run folders", path)
     if kind == "run":
         return Run.load(path, frames=options.get("frames", True))
     if kind == "bag":

@@ -280,7 +280,7 @@ def read_folder(
     else:
         pose_file = Path(poses)
     files = _frame_files(frames_dir)
-    source = {"reader": "folder", "path": str(folder), "poses": str(pose_file)}
+    source = {"reader": "folder", "path": folder.name, "poses": pose_file.name}
     if pose_file.suffix.lower() == ".csv":
         t, odom, names = read_poses_csv(pose_file)
         if names is not None:
