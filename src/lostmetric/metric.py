@@ -317,11 +317,13 @@ def evaluate_graphs(
     return score_paths(paths, criteria, n_areas, index, question, mode)
 
 
-def choose_starts(n_locations: int, fraction: float, rng: np.random.Generator) -> np.ndarray:
-    """A seeded random ``fraction`` of location indices (at least one), sorted."""
+def choose_starts(
+    n_locations: int, fraction: float, rng: np.random.Generator, at_least: int = 1
+) -> np.ndarray:
+    """A seeded random ``fraction`` of location indices (at least ``at_least``, one), sorted."""
     if not 0 < fraction <= 1:
         raise InputError(f"start fraction must be in (0, 1], got {fraction}")
-    k = max(1, int(round(fraction * n_locations)))
+    k = min(n_locations, max(1, int(at_least), int(round(fraction * n_locations))))
     return np.sort(rng.choice(n_locations, size=k, replace=False))
 
 
@@ -333,6 +335,7 @@ def evaluate_maps(
     start_fraction: float = 0.1,
     seed: int | None = 0,
     max_steps: int | None = None,
+    min_starts: int = 0,
 ) -> LostMetricResult:
     """The Lost Metric benchmark of inference maps (paper section 6.1), pooled over the maps.
 
@@ -352,6 +355,9 @@ def evaluate_maps(
         Seed of the start locations.
     max_steps : int, optional
         Step limit; defaults to the step count where ``f_steps`` falls below 1e-3.
+    min_starts : int
+        Fewest starts over all maps (all locations when they hold fewer), shared out in
+        proportion to the maps' location counts.
 
     Returns
     -------
@@ -364,8 +370,10 @@ def evaluate_maps(
     rng = np.random.default_rng(seed)
     limit = criteria.max_steps() if max_steps is None else max_steps
     paths, index = [], []
+    total = sum(imap.n_locations for imap in maps)
     for m, imap in enumerate(maps):
-        starts = choose_starts(imap.n_locations, start_fraction, rng)
+        need = math.ceil(min_starts * imap.n_locations / total) if min_starts > 0 else 1
+        starts = choose_starts(imap.n_locations, start_fraction, rng, need)
         found = localisation_paths(
             imap, starts, question=question, mode=mode, max_steps=limit, band=area_band(criteria)
         )

@@ -13,7 +13,7 @@ import math
 import time
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -48,6 +48,7 @@ TABLE2_COLUMNS = (
     "ci_low",
     "ci_high",
     "localised_fraction",
+    "skipped",
 )
 CURVE_COLUMNS = ("signature", "module", "n", "seed", "rmse")
 
@@ -68,6 +69,8 @@ class MethodSummary:
         Fraction of localised paths at ``best_n`` (mean over seeds).
     keys : tuple of str
         Keys of the stored results at ``best_n`` (one per seed).
+    skipped : int
+        Configurations of the grid not run because ``N`` is at or above the training size.
     """
 
     signature: str
@@ -78,6 +81,7 @@ class MethodSummary:
     ci_high: float
     localised_fraction: float
     keys: tuple[str, ...]
+    skipped: int = 0
 
     @property
     def label(self) -> str:
@@ -103,6 +107,8 @@ class BenchmarkRun:
     skipped: int = 0
     seconds: float = 0.0
     options: dict = field(default_factory=dict)
+    impossible: list[Configuration] = field(default_factory=list)
+    impossible_reason: str = ""
 
     @property
     def best(self) -> MethodSummary | None:
@@ -241,6 +247,9 @@ def run_benchmark(
     settings = settings or Settings()
     start = time.perf_counter()
     configs = plan(methods, n_grid, seeds)
+    size = dataset.train_size(settings.train_stride)
+    impossible = [c for c in configs if size and c.n >= size]
+    configs = [c for c in configs if not (size and c.n >= size)]
     tasks = [
         Task.make(dataset.path, dataset.name, dataset.fingerprint, settings, c) for c in configs
     ]
@@ -249,6 +258,10 @@ def run_benchmark(
     found = store.get_many([t.key for t in tasks])
     results = [found[t.key] for t in tasks]
     table, comparison = summarise(results, bootstrap_seed)
+    per_method = defaultdict(int)
+    for c in impossible:
+        per_method[c.method.label] += 1
+    table = [replace(m, skipped=per_method[m.label]) for m in table]
     return BenchmarkRun(
         dataset=dataset,
         settings=settings,
@@ -261,6 +274,8 @@ def run_benchmark(
         computed=len(todo),
         skipped=len(done),
         seconds=time.perf_counter() - start,
+        impossible=impossible,
+        impossible_reason=f"N at or above the {size} training signatures" if impossible else "",
     )
 
 

@@ -114,6 +114,12 @@ class Settings:
         Fit the modules on every ``train_stride``-th training signature (1: all of them).
         Consecutive frames at 5 Hz are nearly identical, so a stride trades little accuracy
         for a proportionally cheaper fit.
+    min_starts : int
+        Fewest path starts over all test maps (every location when they hold fewer), shared
+        out in proportion to the maps' sizes; more than ``start_fraction`` gives only on small
+        datasets.
+    map_scale : {"robot", "spacing"}
+        Which reading set ``growth_radius`` and ``robot_area`` (see `scaled_map`).
     """
 
     criteria: dict = field(default_factory=lambda: dict(PAPER_CRITERIA))
@@ -124,6 +130,8 @@ class Settings:
     robot_area: float = 0.0418
     growth_radius: float | None = None
     train_stride: int = 1
+    min_starts: int = 300
+    map_scale: str = "robot"
 
     def to_dict(self) -> dict:
         """Plain-JSON form, used in keys and stored with every result."""
@@ -133,6 +141,43 @@ class Settings:
     def from_dict(cls, data: dict) -> Settings:
         """Inverse of :meth:`to_dict`."""
         return cls(**data)
+
+
+MAP_SCALES = ("robot", "spacing")
+PIONEER_AREA_M2 = 0.0418
+"""The paper's robot area unit, square metres (the Pioneer's 418 cm^2)."""
+SPACING_RADII = 3.0
+"""Growth radius of the ``spacing`` reading, in median location spacings: the paper's robot
+radius (0.115 m) over the median spacing of the simulated 5 Hz lab (0.0374 m) is 3.07."""
+
+
+def scaled_map(
+    scale: str,
+    spacing: float,
+    growth_radius: float | None = None,
+    robot_area: float | None = None,
+) -> tuple[float | None, float]:
+    """The growth radius (metres) and area unit (square metres) of a map-scale reading.
+
+    ``robot``: the paper's: the Pioneer's 0.0418 m^2 and the core's default radius
+    sqrt(area / pi). ``spacing``: for sparsely sampled logs, a radius of `SPACING_RADII` median
+    location spacings (``spacing``, metres) and an area unit of pi R^2, so that a map holds as
+    many locations per robot area as the paper's. Values given explicitly win.
+    """
+    if scale not in MAP_SCALES:
+        raise InputError(f"map scale must be one of {', '.join(MAP_SCALES)}, got {scale!r}")
+    for name, v in (("growth radius", growth_radius), ("robot area", robot_area)):
+        if v is not None and not (np.isfinite(v) and v > 0):
+            raise InputError(f"{name} must be a positive number, got {v}")
+    if scale == "robot":
+        return growth_radius, PIONEER_AREA_M2 if robot_area is None else float(robot_area)
+    if growth_radius is None:
+        if not (np.isfinite(spacing) and spacing > 0):
+            raise InputError("the test runs do not move: no location spacing to scale the map by")
+        growth_radius = round(SPACING_RADII * float(spacing), 6)
+    if robot_area is None:
+        robot_area = round(float(np.pi * growth_radius**2), 9)
+    return float(growth_radius), float(robot_area)
 
 
 @dataclass(frozen=True)

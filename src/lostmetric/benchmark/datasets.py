@@ -4,9 +4,12 @@ Specs accepted by :func:`resolve_dataset`:
 
 - ``essex-lab`` (default) or ``sim:SCENE``: a simulated dataset made on first use and cached in
   ``$LOSTMETRIC_HOME/datasets`` (default: the user cache folder, ``~/.cache/lostmetric``);
-- ``carmen:NAME``: a building from the download registry, with ``range`` signatures, split in
-  time (see :func:`carmen_split`);
-- a path to a dataset directory (``dataset.json``).
+- ``carmen:NAME``: a building from the download registry, with laser signatures, split by path
+  length (see :func:`split_run`);
+- a path to a dataset directory (``dataset.json``);
+- a single recording (a Carmen log, a bag, a frame folder or a run directory): read, given its
+  signatures and split as ``lostmetric dataset`` does (:func:`recording_dataset`), cached in
+  ``$LOSTMETRIC_HOME/datasets`` under a hash of its content and the options.
 """
 
 from __future__ import annotations
@@ -25,9 +28,13 @@ DEFAULT_DATASET = "essex-lab"
 SIM_SCENES = ("essex-lab",)
 
 CARMEN_TRAIN_FRACTION = 0.4
-"""Carmen logs are single runs: the first 40% of the log (by time) trains the module..."""
+"""A single recording is split: its first 40% (by path length) trains the modules..."""
 CARMEN_TEST_PARTS = 3
-"""...and the remaining 60% is cut into three equal-duration test runs."""
+"""...and the rest is cut into three test runs of equal path length."""
+SPLITS = ("length", "time", "index")
+"""How a recording is split: equal path length (metres), equal duration or equal scan counts."""
+MIN_PART = 10
+"""Fewest frames a part of a split recording may hold."""
 
 
 @dataclass(frozen=True)
@@ -48,6 +55,13 @@ class ResolvedDataset:
         Signature types present in every run.
     kind : str
         ``camera`` or ``laser``.
+    train_sizes : tuple of int
+        Frames (signatures) of each training run.
+    spacing : float
+        Median distance between consecutive locations of the test runs, metres (steps under
+        1 mm, a robot standing still, left out).
+    warnings : tuple of str
+        What the readers warned about when the dataset was made (clock repairs, poses).
     """
 
     spec: str
@@ -56,6 +70,13 @@ class ResolvedDataset:
     fingerprint: str
     signatures: tuple[str, ...]
     kind: str
+    train_sizes: tuple[int, ...] = ()
+    spacing: float = float("nan")
+    warnings: tuple[str, ...] = ()
+
+    def train_size(self, stride: int = 1) -> int:
+        """Training signatures a module is fitted on with ``stride`` (every stride-th)."""
+        return sum(-(-n // max(1, int(stride))) for n in self.train_sizes)
 
 
 def home() -> Path:
@@ -106,24 +127,40 @@ def describe(path: str | os.PathLike, spec: str | None = None) -> ResolvedDatase
         fingerprint=fingerprint(path),
         signatures=tuple(sorted(common)),
         kind=ds.train[0].kind,
+        train_sizes=tuple(len(r) for r in ds.train),
+        spacing=location_spacing(ds.test),
+        warnings=tuple(ds.meta.get("warnings", [])),
     )
 
 
-def resolve_dataset(spec: str | None = None, seed: int = 0, **sim_options) -> ResolvedDataset:
+def location_spacing(runs) -> float:
+    """Median distance (metres) between consecutive locations of ``runs``, ignoring steps < 1 mm."""
+    steps = [np.hypot(*np.diff(np.asarray(r.odom)[:, :2], axis=0).T) for r in runs if len(r) > 1]
+    steps = np.concatenate(steps) if steps else np.zeros(0)
+    steps = steps[steps >= 1e-3]
+    return float(np.median(steps)) if steps.size else float("nan")
+
+
+def resolve_dataset(
+    spec: str | None = None, seed: int = 0, split: SplitOptions | None = None, **sim_options
+) -> ResolvedDataset:
     """Turn a dataset spec into a checked dataset directory, making or fetching it if needed.
 
     Parameters
     ----------
     spec : str, optional
-        ``essex-lab`` (default), ``sim:SCENE``, ``carmen:NAME`` or a dataset directory.
+        ``essex-lab`` (default), ``sim:SCENE``, ``carmen:NAME``, a dataset directory, or one
+        recording (Carmen log, bag, frame folder, run directory).
     seed : int
         Simulation seed for simulated datasets (part of the cache name).
+    split : SplitOptions, optional
+        How a single recording (``carmen:NAME`` included) is split.
     **sim_options
         Passed to ``lostmetric.sources.sim.make_dataset`` (they also name the cache entry).
     """
     spec = spec or DEFAULT_DATASET
     if spec.startswith("carmen:"):
-        return describe(carmen_dataset(spec.split(":", 1)[1]), spec)
+        return describe(carmen_dataset(spec.split(":", 1)[1], split), spec)
     scene = spec[4:] if spec.startswith("sim:") else spec
     if scene in SIM_SCENES or spec.startswith("sim:"):
         return describe(sim_dataset(scene, seed, **sim_options), spec)
@@ -132,7 +169,15 @@ def resolve_dataset(spec: str | None = None, seed: int = 0, **sim_options) -> Re
         raise InputError(
             f"unknown dataset {spec!r}: not a directory, nor essex-lab, sim:SCENE or carmen:NAME"
         )
-    return describe(path, spec)
+    if (path / "dataset.json").is_file():
+        return describe(path, spec)
+    from lostmetric.sources.detect import source_kind
+
+    try:
+        source_kind(path)
+    except InputError:
+        return describe(path, spec)  # says: not a lostmetric dataset
+    return describe(recording_dataset(path, split), spec)
 
 
 def sim_dataset(scene: str = DEFAULT_DATASET, seed: int = 0, **options) -> Path:
@@ -146,58 +191,211 @@ def sim_dataset(scene: str = DEFAULT_DATASET, seed: int = 0, **options) -> Path:
     return out
 
 
-def carmen_split(
-    run, train_fraction: float = CARMEN_TRAIN_FRACTION, parts: int = CARMEN_TEST_PARTS
+@dataclass(frozen=True)
+class SplitOptions:
+    """How one recording becomes a dataset (see `split_run`).
+
+    Parameters
+    ----------
+    train_fraction : float
+        Share of the recording, in (0, 1), that trains the modules.
+    test_runs : int
+        Number of test runs the rest is cut into.
+    split : {"length", "time", "index"}
+        Equal path length (metres, the default), equal duration (seconds) or equal frame counts.
+    """
+
+    train_fraction: float = CARMEN_TRAIN_FRACTION
+    test_runs: int = CARMEN_TEST_PARTS
+    split: str = "length"
+
+    def __post_init__(self) -> None:
+        if not 0 < self.train_fraction < 1:
+            raise InputError(f"--train-fraction must be in (0, 1), got {self.train_fraction}")
+        if int(self.test_runs) != self.test_runs or self.test_runs < 1:
+            raise InputError(f"--test-runs must be a positive integer, got {self.test_runs}")
+        if self.split not in SPLITS:
+            raise InputError(f"--split must be one of {', '.join(SPLITS)}, got {self.split!r}")
+
+    def to_dict(self) -> dict:
+        return {
+            "train_fraction": self.train_fraction,
+            "test_parts": self.test_runs,
+            "by": self.split,
+        }
+
+
+def split_run(
+    run,
+    train_fraction: float = CARMEN_TRAIN_FRACTION,
+    parts: int = CARMEN_TEST_PARTS,
+    by: str = "length",
 ):
-    """Split one long run in time: a training run, then ``parts`` equal-duration test runs.
+    """Split one recording into a training run, then ``parts`` test runs.
+
+    The training run holds the first ``train_fraction`` of the recording and each test run an
+    equal share of the rest, measured along ``by``: ``"length"`` the odometry path length
+    (metres), ``"time"`` the timestamps (seconds), ``"index"`` the frame count.
 
     Returns
     -------
     train : Run
     test : list of Run
     """
-    t = run.t
-    span = t[-1] - t[0]
-    cuts = t[0] + span * (train_fraction + (1 - train_fraction) * np.arange(parts) / parts)
-    part = np.searchsorted(cuts, t, side="right")
+    SplitOptions(train_fraction, parts, by)
+    if by == "length":
+        coord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(run.odom[:, :2], axis=0).T))])
+    elif by == "time":
+        coord = run.t - run.t[0]
+    else:
+        coord = np.arange(len(run), dtype=np.float64)
+    span = coord[-1] if len(run) else 0.0
+    cuts = span * (train_fraction + (1 - train_fraction) * np.arange(parts) / parts)
+    part = np.searchsorted(cuts, coord, side="right")
     pieces = []
     for i in range(parts + 1):
         idx = np.flatnonzero(part == i)
-        if idx.size < 10:
-            raise InputError(f"the log is too short to split: part {i} has {idx.size} scans")
-        name = "train-0" if i == 0 else f"test-{i - 1}"
-        pieces.append(
-            replace(
-                run,
-                name=name,
-                t=run.t[idx],
-                odom=run.odom[idx],
-                truth=None if run.truth is None else run.truth[idx],
-                signatures={k: v[idx] for k, v in run.signatures.items()},
-                frames=None,
-                scans=None if run.scans is None else run.scans[idx],
+        if idx.size < MIN_PART:
+            raise InputError(
+                f"the recording is too short to split by {by}: part {i} has {idx.size} frames "
+                f"(at least {MIN_PART} needed)"
             )
-        )
+        pieces.append(_take(run, idx, "train-0" if i == 0 else f"test-{i - 1}"))
     return pieces[0], pieces[1:]
 
 
-def carmen_dataset(name: str) -> Path:
-    """The cached benchmark dataset for Carmen building ``name`` (downloaded on first use)."""
-    from lostmetric.sources import carmen, registry
+def _take(run, idx: np.ndarray, name: str):
+    return replace(
+        run,
+        name=name,
+        t=run.t[idx],
+        odom=run.odom[idx],
+        truth=None if run.truth is None else run.truth[idx],
+        signatures={k: v[idx] for k, v in run.signatures.items()},
+        frames=None,
+        scans=None if run.scans is None else run.scans[idx],
+    )
+
+
+def signed_recording(source, read_options: dict | None = None, config=None, max_range=None):
+    """Read any source (see `lostmetric.sources.detect.open_run`) and compute its signatures."""
+    from lostmetric.signatures import sign_run
+    from lostmetric.sources.detect import open_run
+
+    run = open_run(source, **(read_options or {}))
+    return sign_run(run, config, max_range)
+
+
+def build_dataset(
+    train: list,
+    test: list | None = None,
+    out: str | os.PathLike | None = None,
+    name: str | None = None,
+    split: SplitOptions | None = None,
+    read_options: dict | None = None,
+    config=None,
+    max_range: float | None = None,
+) -> Path:
+    """Make a version-1 dataset from recordings and save it at ``out``.
+
+    Parameters
+    ----------
+    train : list of source
+        One recording to split (with ``test`` empty), or the training recordings.
+    test : list of source, optional
+        Test recordings; each becomes one test run.
+    out : path-like
+        Dataset directory to write.
+    name : str, optional
+        Dataset name; default the first recording's file name without its extension.
+    split : SplitOptions, optional
+        How a single recording is split.
+    read_options, config, max_range
+        Reader options, camera `SignatureConfig` and laser maximum range (metres).
+    """
     from lostmetric.sources.run import Dataset
 
-    out = home() / "datasets" / f"carmen-{name}"
-    if (out / "dataset.json").is_file():
-        return out
-    try:
-        log = registry.fetch(name)
-    except KeyError:
-        raise InputError(f"unknown Carmen building {name!r}") from None
-    run = carmen.read_run(log)
-    train, test = carmen_split(run)
-    meta = {
-        "source": f"carmen:{name}",
-        "split": {"train_fraction": CARMEN_TRAIN_FRACTION, "test_parts": CARMEN_TEST_PARTS},
-    }
-    Dataset(f"carmen-{name}", [train], test, meta).save(out)
+    split = split or SplitOptions()
+    train, test = list(train), list(test or [])
+    if not train:
+        raise InputError("no recording given")
+    runs = [signed_recording(s, read_options, config, max_range) for s in train + test]
+    kinds = {r.kind for r in runs}
+    if len(kinds) > 1:
+        raise InputError(f"the recordings mix sensor kinds: {', '.join(sorted(kinds))}")
+    warnings = [
+        f"{r.name}: {w}" for r in runs for w in r.meta.get("source", {}).get("warnings", [])
+    ]
+    meta: dict = {"sources": [_source_name(s) for s in train + test], "warnings": warnings}
+    if test:
+        train_runs = [replace(r, name=f"train-{i}") for i, r in enumerate(runs[: len(train)])]
+        test_runs = [replace(r, name=f"test-{i}") for i, r in enumerate(runs[len(train) :])]
+    elif len(train) == 1:
+        train_runs, test_runs = split_run(
+            runs[0], split.train_fraction, split.test_runs, split.split
+        )
+        train_runs = [train_runs]
+        meta["split"] = split.to_dict()
+    else:
+        raise InputError("several recordings need --train A ... --test B ...")
+    name = name or _stem(runs[0].meta.get("source", {}).get("path") or _source_name(train[0]))
+    Dataset(name, train_runs, test_runs, meta).save(out)
+    return Path(out)
+
+
+def _source_name(source) -> str:
+    text = str(source)
+    return text if text.startswith("carmen:") else Path(text).name
+
+
+def _stem(name: str) -> str:
+    for suffix in (".gz", ".log", ".clf", ".bag"):
+        name = name.removesuffix(suffix)
+    return name
+
+
+def content_hash(path: str | os.PathLike) -> str:
+    """SHA-256 (hex) of a file, or of a folder's relative file names and contents."""
+    path = Path(path)
+    digest = hashlib.sha256()
+    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
+    for f in files:
+        digest.update((str(f.relative_to(path)) if path.is_dir() else "").encode() + b"\0")
+        with open(f, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                digest.update(block)
+    return digest.hexdigest()
+
+
+def recording_dataset(source, split: SplitOptions | None = None, name: str | None = None) -> Path:
+    """The cached dataset of one recording, split with ``split`` (made on first use).
+
+    The cache entry is named by a hash of the recording's content and the options, never by
+    where the recording or the cache lives.
+    """
+    from lostmetric.sources.detect import source_path
+
+    split = split or SplitOptions()
+    path = source_path(source)
+    key = hashlib.sha256(
+        json.dumps(
+            {"content": content_hash(path), "split": split.to_dict(), "name": name},
+            sort_keys=True,
+        ).encode()
+    ).hexdigest()[:16]
+    stem = name or _stem(path.name)
+    out = home() / "datasets" / f"{stem}-{key}"
+    if not (out / "dataset.json").is_file():
+        build_dataset([path], out=out, name=name, split=split)
     return out
+
+
+def carmen_dataset(name: str, split: SplitOptions | None = None) -> Path:
+    """The cached benchmark dataset for Carmen building ``name`` (downloaded on first use)."""
+    from lostmetric.sources import registry
+
+    try:
+        registry.file_name(name)
+    except InputError:
+        raise InputError(f"unknown Carmen building {name!r}") from None
+    return recording_dataset(f"carmen:{name}", split, name=f"carmen-{name}")

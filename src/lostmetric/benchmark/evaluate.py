@@ -151,6 +151,7 @@ def run_task(task: Task) -> ConfigResult:
         mode=settings.mode,
         start_fraction=settings.start_fraction,
         seed=settings.eval_seed,
+        min_starts=settings.min_starts,
     )
     return ConfigResult(
         key=task.key,

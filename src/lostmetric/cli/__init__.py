@@ -17,6 +17,7 @@ COMMAND_MODULES = [
     "lostmetric.cli.source_cmds",
     "lostmetric.cli.sim_cmds",
     "lostmetric.cli.bench_cmds",
+    "lostmetric.cli.dataset_cmds",
 ]
 
 

@@ -21,7 +21,8 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         "dataset",
         nargs="?",
         default="essex-lab",
-        help="essex-lab (default, simulated, cached), sim:SCENE, carmen:NAME or a dataset folder",
+        help="essex-lab (default, simulated, cached), sim:SCENE, carmen:NAME, a dataset folder, "
+        "or one recording (Carmen log, bag, frame folder, run directory) to split",
     )
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask cluster")
     p.add_argument("--jobs", type=int, metavar="N", help="local processes (default: all cores)")
@@ -50,22 +51,74 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         help="fit on every K-th training signature (default 1: all of them)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g = p.add_argument_group("map scale and starts")
+    g.add_argument(
+        "--map-scale",
+        choices=["robot", "spacing"],
+        help="robot: the Pioneer's area unit and radius; spacing: radius 3 median location "
+        "spacings, area unit pi R^2 (default: spacing for laser data, robot for camera data)",
+    )
+    g.add_argument("--growth-radius", type=float, metavar="M", help="growth radius in metres")
+    g.add_argument("--robot-area", type=float, metavar="M2", help="area unit in square metres")
+    g.add_argument(
+        "--start-fraction", type=float, default=0.1, help="share of locations used as starts (0.1)"
+    )
+    g.add_argument(
+        "--min-starts",
+        type=int,
+        default=300,
+        help="fewest starts over all test runs; all locations when they hold fewer (300)",
+    )
+    g = p.add_argument_group("splitting a single recording (carmen:NAME, a log, a bag, ...)")
+    _add_split_options(g)
 
 
-def _settings(args):
-    from lostmetric.benchmark.config import Settings
+def _add_split_options(g) -> None:
+    g.add_argument("--split", choices=["length", "time", "index"], default="length")
+    g.add_argument("--train-fraction", type=float, default=0.4, help="training share (0.4)")
+    g.add_argument("--test-runs", type=int, default=3, help="test runs the rest is cut into (3)")
+
+
+def _split(args):
+    from lostmetric.benchmark.datasets import SplitOptions
+
+    return SplitOptions(args.train_fraction, args.test_runs, args.split)
+
+
+def _settings(args, dataset):
+    import dataclasses
+
+    from lostmetric.benchmark.config import Settings, scaled_map
     from lostmetric.metric import LostCriteria
 
     criteria = LostCriteria().with_overrides(args.criterion)
-    import dataclasses
-
+    if not 0 < args.start_fraction <= 1:
+        raise InputError(f"--start-fraction must be in (0, 1], got {args.start_fraction}")
+    if args.min_starts < 0:
+        raise InputError(f"--min-starts must be >= 0, got {args.min_starts}")
+    scale = args.map_scale or ("spacing" if dataset.kind == "laser" else "robot")
+    radius, area = scaled_map(scale, dataset.spacing, args.growth_radius, args.robot_area)
     return Settings(
         criteria=dataclasses.asdict(criteria),
         question=args.question,
         mode=args.mode,
         eval_seed=args.eval_seed,
         train_stride=args.train_stride,
+        start_fraction=args.start_fraction,
+        robot_area=area,
+        growth_radius=radius,
+        min_starts=args.min_starts,
+        map_scale=scale,
     )
+
+
+def _dataset(args):
+    from lostmetric.benchmark.datasets import resolve_dataset
+
+    dataset = resolve_dataset(args.dataset, seed=args.sim_seed, split=_split(args))
+    for w in dataset.warnings:
+        print(f"lostmetric {args.command}: warning: {w}", file=sys.stderr)
+    return dataset
 
 
 def _params(items: list[str]) -> dict[str, dict]:
@@ -95,7 +148,6 @@ def cmd_bench(args) -> int:
         split_list,
     )
     from lostmetric.benchmark.config import parse_n_grid
-    from lostmetric.benchmark.datasets import resolve_dataset
     from lostmetric.benchmark.outputs import write_outputs
     from lostmetric.benchmark.store import ResultStore
 
@@ -106,8 +158,8 @@ def cmd_bench(args) -> int:
         args.seeds = DEFAULT_SEEDS
     if args.seeds < 1:
         raise InputError(f"--seeds must be >= 1, got {args.seeds}")
-    settings = _settings(args)
-    dataset = resolve_dataset(args.dataset, seed=args.sim_seed)
+    dataset = _dataset(args)
+    settings = _settings(args, dataset)
     methods = select_methods(
         dataset.signatures,
         signatures=split_list(args.signatures),
@@ -133,6 +185,12 @@ def cmd_bench(args) -> int:
         f"{run.computed} configurations computed, {run.skipped} taken from the store "
         f"({run.seconds:.1f} s)"
     )
+    if run.impossible:
+        ns = sorted({c.n for c in run.impossible})
+        print(
+            f"{len(run.impossible)} configurations skipped: {run.impossible_reason} "
+            f"(N = {', '.join(map(str, ns))})"
+        )
     for i, m in enumerate(run.table):
         print(
             f"{i + 1:3d}. {m.label:28s} N={m.best_n:<4d} RMSE={m.rmse:.3f} "
@@ -154,17 +212,20 @@ def cmd_bench(args) -> int:
 def cmd_search(args) -> int:
     """Optuna search over all of a module's parameters and N."""
     from lostmetric.benchmark.classspace import select_methods
-    from lostmetric.benchmark.datasets import resolve_dataset
     from lostmetric.benchmark.search import run_search
     from lostmetric.benchmark.store import ResultStore
 
-    settings = _settings(args)
-    dataset = resolve_dataset(args.dataset, seed=args.sim_seed)
+    dataset = _dataset(args)
+    settings = _settings(args, dataset)
     (method,) = select_methods(dataset.signatures, methods=[args.method])
     try:
         low, high = (int(v) for v in args.n_range.split(":"))
     except ValueError:
         raise InputError(f"--n-range {args.n_range!r} must be LOW:HIGH") from None
+    size = dataset.train_size(args.train_stride)
+    if size and high >= size:
+        high = max(low, size - 1)
+        print(f"N range capped at {high}: N at or above the {size} training signatures")
     folder = Path(args.out) if args.out else _store_default().parent
     storage = args.storage or f"sqlite:///{folder / 'optuna.sqlite'}"
     with ResultStore(args.store or _store_default()) as store:

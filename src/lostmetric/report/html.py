@@ -215,6 +215,17 @@ def _comparison_html(run: BenchmarkRun) -> str:
     )
 
 
+def _skipped_html(run: BenchmarkRun) -> str:
+    if not run.impossible:
+        return ""
+    ns = ", ".join(str(n) for n in sorted({c.n for c in run.impossible}))
+    return (
+        f'<p id="skipped">{len(run.impossible)} configurations skipped: '
+        f"{_esc(run.impossible_reason)} (N = {ns}); counted per method in the "
+        "<code>skipped</code> column of <code>table2.csv</code>.</p>"
+    )
+
+
 def _settings_html(settings: dict) -> str:
     rows = "".join(
         f"<tr><th>{_esc(k)}</th><td><code>{_esc(v if isinstance(v, str) else json.dumps(v))}"
@@ -242,6 +253,8 @@ def run_settings(run: BenchmarkRun) -> dict:
         "configurations": len(run.results),
         "computed this run": run.computed,
         "taken from the store": run.skipped,
+        "skipped as impossible": len(run.impossible),
+        "dataset warnings": list(run.dataset.warnings),
         "wall time (s)": round(run.seconds, 2),
         **run.options,
         "lostmetric": lostmetric.__version__,
@@ -332,6 +345,7 @@ def write_report(
 {_table2_html(run)}
 <p>Intervals: 95% bootstrap over localisation paths. Files: <code>table2.csv</code>,
 <code>curves.csv</code>.</p>
+{_skipped_html(run)}
 <h2>Figures</h2>
 {"".join(parts)}
 <h2>Settings</h2>

@@ -1,0 +1,68 @@
+"""Command ``dataset``: a benchmark dataset (version-1 format) from one or more recordings."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from lostmetric.errors import InputError
+
+
+def cmd_dataset(args: argparse.Namespace) -> int:
+    """Read the recordings, compute their signatures, split or group them, write the dataset."""
+    from lostmetric.benchmark.datasets import build_dataset, describe
+    from lostmetric.cli.bench_cmds import _split
+    from lostmetric.cli.source_cmds import _config, _read_options
+
+    if args.source and (args.train or args.test):
+        raise InputError("give one RECORDING to split, or --train A ... --test B ..., not both")
+    if args.source:
+        train, test = [args.source], []
+    elif args.train and args.test:
+        train, test = args.train, args.test
+    else:
+        raise InputError("give one RECORDING to split, or both --train and --test")
+    out = build_dataset(
+        train,
+        test,
+        out=args.out,
+        name=args.name,
+        split=_split(args),
+        read_options=_read_options(args),
+        config=_config(args),
+        max_range=args.max_range,
+    )
+    ds = describe(out)
+    for w in ds.warnings:
+        print(f"lostmetric dataset: warning: {w}", file=sys.stderr)
+    print(
+        f"wrote {out}: dataset {ds.name!r}, {ds.train_size()} training frames, "
+        f"signature types {', '.join(ds.signatures)}"
+    )
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``dataset`` command."""
+    from lostmetric.cli.bench_cmds import _add_split_options
+    from lostmetric.cli.source_cmds import SOURCE_HELP, _add_annulus_options, _add_source_options
+
+    p = subparsers.add_parser(
+        "dataset",
+        help="make a benchmark dataset from your own recording(s)",
+        description="Make a version-1 dataset for `lostmetric bench`: split one recording into "
+        "a training run and --test-runs test runs (by path length by default), or take "
+        "--train and --test recordings as they are. Signatures are computed as by "
+        "`lostmetric signatures`.",
+    )
+    p.add_argument("source", nargs="?", help=f"one recording to split: {SOURCE_HELP}")
+    p.add_argument("--train", nargs="+", metavar="SOURCE", help="training recordings")
+    p.add_argument("--test", nargs="+", metavar="SOURCE", help="test recordings, one run each")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="dataset to write")
+    p.add_argument("--name", help="dataset name (default: the first recording's file name)")
+    g = p.add_argument_group("splitting a single recording")
+    _add_split_options(g)
+    _add_annulus_options(p)
+    _add_source_options(p)
+    p.set_defaults(func=cmd_dataset)
