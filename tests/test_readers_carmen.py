@@ -9,8 +9,14 @@ import numpy as np
 import pytest
 
 from lostmetric.errors import InputError
-from lostmetric.signatures import range_signatures
-from lostmetric.sources.carmen import read_carmen, read_carmen_log, repair_times
+from lostmetric.signatures import DEFAULT_MAX_RANGE, range_signatures, sorted_range_signatures
+from lostmetric.sources.carmen import (
+    clock_problems,
+    no_return_value,
+    read_carmen,
+    read_carmen_log,
+    repair_times,
+)
 from lostmetric.sources.detect import source_kind
 
 CARMEN = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "carmen"
@@ -56,16 +62,36 @@ def test_intel_first_scan_and_poses():
     odo = read_carmen(path, pose="odometry")
     np.testing.assert_allclose(odo.odom[0], np.array(first[5 + n : 8 + n], float))
     assert run.t[0] == float(first[8 + n])
-    assert run.meta["source"]["time_repairs"] == 4  # four scans step back in time
+    src = run.meta["source"]
+    assert src["time_repairs"] == 4 and src["time_source"] == "ipc"  # four scans step back
+    assert src["warnings"] == [
+        "4 scan timestamps did not increase: each set 1 ms after the previous"
+    ]
+    assert src["path"] == "intel-corrected.log.gz"  # no absolute path: fingerprints travel
     mr = run.meta["signature_params"]["range"]["max_range"]
-    assert mr == pytest.approx(81.83)
-    np.testing.assert_allclose(run.signatures["range"], range_signatures(run.scans, mr), rtol=1e-6)
+    assert mr == DEFAULT_MAX_RANGE == 30.0
+    nr = src["no_return_m"]
+    assert nr == pytest.approx(81.83)  # the value this laser writes for "no return"
+    np.testing.assert_allclose(
+        run.signatures["range"], range_signatures(run.scans, mr, no_return=nr), rtol=1e-6
+    )
+    np.testing.assert_allclose(
+        run.signatures["range-sorted"], sorted_range_signatures(run.scans, mr, no_return=nr)
+    )
+    # No-return readings no longer pull a sector's mean towards 81.83 m.
+    assert run.signatures["range"].max() <= 30.0
+    assert odo.meta["source"]["warnings"][-1].startswith("--pose odometry: this log's FLASER")
+    assert not any("pose" in w for w in src["warnings"])
 
 
 def test_orebro_has_no_timestamps_and_strict_mode_says_so():
     path = _log("orebro")
     run = read_carmen(path)
     np.testing.assert_array_equal(run.t, np.arange(237.0))  # all logged as 0: line order
+    src = run.meta["source"]
+    assert src["time_source"] == "order" and src["time_repairs"] == 237
+    assert "1 distinct values for 237 timestamps" in src["warnings"][0]
+    assert "ODOM timestamps (92 negative timestamps" in src["warnings"][0]
     with pytest.raises(InputError, match=r"orebro-corrected.log.gz: line \d+: timestamps go"):
         read_carmen(path, strict=True)
 
@@ -136,3 +162,59 @@ def test_corrupt_gzip(tmp_path):
     p.write_bytes(bytes(bad_method))
     with pytest.raises(InputError, match=r"c.log.gz: line 1: corrupt gzip"):
         read_carmen(p)
+
+
+def test_clock_problems_closed_form():
+    assert clock_problems(np.arange(100.0)) == []
+    assert clock_problems(np.r_[np.arange(100.0), 99.0]) == []  # one repeat: repaired, usable
+    csail = np.round(1.13486e9 + np.arange(500) * 0.4, -4)  # six significant digits
+    assert np.unique(csail).size == 1 and "1 distinct values" in clock_problems(csail)[0]
+    corridor = np.r_[[-5.0, -4.0, -3.0, -2.0], np.full(40, 4.29497e9)]  # wrapped stamps
+    probs = clock_problems(corridor)
+    assert probs[0] == "4 negative timestamps" and "distinct values" in probs[1]
+    jump = np.r_[np.arange(50.0), 1e6 + np.arange(50.0)]
+    assert clock_problems(jump) == ["a jump of 999951 s (999951 scan intervals)"]
+
+
+def _clock_log(path: Path, scan_t: list[float], odom_t: list[float]) -> Path:
+    lines = []
+    for i, ts in enumerate(scan_t):
+        lines.append(f"ODOM {i} 0 0 0 0 0 {odom_t[i]} host {odom_t[i]}\n")
+        r = [1.0 + i, 2.0, 3.0, 81.83 if i % 2 else 4.0]
+        lines.append("FLASER 4 " + " ".join(map(str, r)) + f" {i} 0 0 {i} 0 0 {ts} host {ts}\n")
+    path.write_text("".join(lines))
+    return path
+
+
+def test_unusable_scan_clock_falls_back_to_odom_then_to_scan_order(tmp_path):
+    n = 30
+    wrapped = [-1.0, -1.0] + [4.29497e9] * (n - 2)
+    log = _clock_log(tmp_path / "c.log", wrapped, [100.0 + 0.5 * i for i in range(n)])
+    run = read_carmen(log, sectors=4)
+    src = run.meta["source"]
+    assert src["time_source"] == "odom" and src["time_repairs"] == n
+    assert "timed by the ODOM stream" in src["warnings"][0]
+    # Each scan lies halfway (by line) between two ODOM lines; the last has none after it and
+    # takes the time of the one before.
+    expected = 100.0 + 0.5 * np.arange(n) + 0.25
+    expected[-1] = 100.0 + 0.5 * (n - 1)
+    np.testing.assert_allclose(run.t, expected, atol=1e-9)
+    both_bad = _clock_log(tmp_path / "d.log", wrapped, [0.0] * n)
+    run = read_carmen(both_bad, sectors=4)
+    assert run.meta["source"]["time_source"] == "order"
+    np.testing.assert_array_equal(run.t, np.arange(n, dtype=float))
+    assert "timed by scan order" in run.meta["source"]["warnings"][0]
+
+
+def test_no_return_value_and_its_readings_are_left_out(tmp_path):
+    log = _clock_log(
+        tmp_path / "c.log", [float(i) for i in range(20)], [float(i) for i in range(20)]
+    )
+    run = read_carmen(log, sectors=4)
+    assert run.meta["source"]["no_return_m"] == pytest.approx(81.83)
+    # Odd scans' last beam is a no-return: its sector has no return and gets the maximum range.
+    np.testing.assert_allclose(run.signatures["range"][1], [2.0, 2.0, 3.0, DEFAULT_MAX_RANGE])
+    np.testing.assert_allclose(run.signatures["range"][0], [1.0, 2.0, 3.0, 4.0])
+    assert no_return_value(np.array([[1.0, 2.0, 1.5, 9.0]])) == 9.0  # frequent, 6x the median
+    assert no_return_value(np.array([[1.0, 2.0, 3.0]])) == np.inf  # not far beyond the median
+    assert no_return_value(np.r_[np.ones(5000), 7.0][None]) == np.inf  # a lone largest return

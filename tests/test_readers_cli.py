@@ -116,10 +116,15 @@ def test_signatures_of_a_carmen_log(tmp_path):
         main(["signatures", str(log), "-o", str(out), "--sectors", "90", "--pose", "odometry"]) == 0
     )
     with np.load(out / "signatures.npz", allow_pickle=False) as z:
-        assert z.files == ["range"] and z["range"].shape == (440, 90)
-        # 180 beams into 90 sectors: each sector is the mean of two beams
+        assert z.files == ["range", "range-sorted"] and z["range"].shape == (440, 90)
+        # 180 beams into 90 sectors: each sector is the mean of its returns among two beams
+        # (aces writes 50 m for no return), clipped to the 30 m maximum range
         scans = np.load(out / "scans.npz", allow_pickle=False)["ranges"]
-        np.testing.assert_allclose(z["range"][0], scans[0].reshape(90, 2).mean(axis=1), rtol=1e-6)
+        pairs = scans.reshape(440, 90, 2).astype(np.float64)
+        hit = pairs < 50.0
+        mean = np.minimum(pairs, 30.0).sum(axis=2, where=hit) / np.maximum(hit.sum(axis=2), 1)
+        np.testing.assert_allclose(z["range"], np.where(hit.any(axis=2), mean, 30.0), rtol=1e-5)
+        assert (np.diff(z["range-sorted"], axis=1) >= 0).all()
 
 
 def test_inspect_json_of_a_run(tmp_path, capsys):
@@ -135,6 +140,10 @@ def test_inspect_json_of_a_run(tmp_path, capsys):
         "path_length_m",
         "signature_types",
         "topics",
+        "time_source",
+        "time_repairs",
+        "dropped_frames",
+        "warnings",
     }
     assert info["kind"] == "camera" and info["frames"] == 5 and info["topics"] == []
     assert info["duration_s"] == pytest.approx(0.8)

@@ -69,7 +69,7 @@ def chromatic_frame(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
 
 def test_type_names():
     assert CAMERA_TYPES == ("red", "green", "blue", "hue", "saturation", "intensity")
-    assert SIGNATURE_TYPES == CAMERA_TYPES + ("range",)
+    assert SIGNATURE_TYPES == CAMERA_TYPES + ("range", "range-sorted")
 
 
 def test_uniform_colour_closed_form():

@@ -501,7 +501,11 @@ def laser_signatures(
 
 
 def sign_run(
-    run, cfg: SignatureConfig | None = None, max_range: float | None = None, progress=None
+    run,
+    cfg: SignatureConfig | None = None,
+    max_range: float | None = None,
+    progress=None,
+    source: str | None = None,
 ):
     """A copy of a run with the signatures of its kind computed from its frames or scans.
 
@@ -515,6 +519,8 @@ def sign_run(
         Laser: maximum range in metres; default the run's own, else `DEFAULT_MAX_RANGE`.
     progress : callable, optional
         Called with the number of frames done after each block.
+    source : str, optional
+        What errors name; default the run's source file name.
     """
     cfg = SignatureConfig() if cfg is None else cfg
     if run.kind == "laser":
@@ -530,7 +536,7 @@ def sign_run(
         raise InputError(f"camera run {run.name!r} has no frames to compute signatures from")
     parts: list[dict[str, np.ndarray]] = []
     step = 64
-    source = str(run.meta.get("source", {}).get("path", run.name))
+    source = source or str(run.meta.get("source", {}).get("path", run.name))
     for i in range(0, len(run), step):
         parts.append(camera_signatures(run.frames[i : i + step], cfg, source=source))
         if progress is not None:

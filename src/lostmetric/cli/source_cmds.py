@@ -177,7 +177,9 @@ def cmd_signatures(args: argparse.Namespace) -> int:
         run = open_run(path, **opts)
         bar.update(reading, total=len(run), completed=len(run))
         task = bar.add_task("signatures", total=len(run))
-        out = sign_run(run, cfg, args.max_range, progress=lambda k: bar.advance(task, k))
+        out = sign_run(
+            run, cfg, args.max_range, progress=lambda k: bar.advance(task, k), source=str(path)
+        )
         if not args.frames:
             out.frames = None
         out.save(args.output)

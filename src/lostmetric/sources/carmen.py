@@ -20,10 +20,11 @@ previous one plus 1 ms; ``run.meta["source"]["time_repairs"]`` counts the change
 ``time_source`` says which clock was used. ``strict=True`` raises on the first timestamp that does
 not increase instead.
 
-**Ranges.** Readings at or above the log's no-return value (its largest reading, when that value
-makes up at least 0.1% of the readings: 50 m in aces, 81.83 m in intel, 32.767 m in orebro) and
-+inf are no-returns. The signatures use one maximum range for every log, `DEFAULT_MAX_RANGE`
-(30 m), unless ``max_range`` is given: returns beyond it count as it.
+**Ranges.** Readings at or above the log's no-return value and +inf are no-returns. The
+no-return value is the log's largest reading when that value makes up at least 0.1% of the
+readings and is at least 4 times the median: 50 m in aces, 81.83 m in intel, 32.767 m in orebro.
+The signatures use one maximum range for every log, `DEFAULT_MAX_RANGE` (30 m), unless
+``max_range`` is given: returns beyond it count as it.
 """
 
 from __future__ import annotations
@@ -43,7 +44,9 @@ from lostmetric.sources.run import Run, check_increasing
 
 POSES = ("corrected", "odometry")
 NO_RETURN_SHARE = 1e-3
-"""The largest reading of a log is its no-return value when it makes up this share of readings."""
+"""The largest reading of a log is its no-return value when it makes up this share of readings..."""
+NO_RETURN_RATIO = 4.0
+"""...and is at least this many times the median reading (11.8 to 53 in the five shared logs)."""
 MAX_JUMP = 1000.0
 """A clock that jumps forward by more than this many median scan intervals is unusable."""
 _GZIP_MAGIC = b"\x1f\x8b"
@@ -268,13 +271,14 @@ def scan_times(log: CarmenLog) -> tuple[np.ndarray, int, str, list[str]]:
 
 
 def no_return_value(ranges: np.ndarray) -> float:
-    """The log's no-return reading (metres): its largest reading if frequent enough, else inf."""
+    """The log's no-return reading (metres): its largest, if frequent and far enough, else inf."""
     r = np.asarray(ranges)
     valid = r[np.isfinite(r) & (r > 0)]
     if not valid.size:
         return float("inf")
     top = float(valid.max())
-    return top if (valid >= top).mean() >= NO_RETURN_SHARE else float("inf")
+    frequent = (valid >= top).mean() >= NO_RETURN_SHARE
+    return top if frequent and top >= NO_RETURN_RATIO * float(np.median(valid)) else float("inf")
 
 
 def read_carmen(
