@@ -203,11 +203,20 @@ class SplitOptions:
         Number of test runs the rest is cut into.
     split : {"length", "time", "index"}
         Equal path length (metres, the default), equal duration (seconds) or equal frame counts.
+    read_options : dict, optional
+        Reader options (see `lostmetric.sources.detect.open_run`).
+    config : SignatureConfig, optional
+        Camera sampling (and sectors of laser signatures).
+    max_range : float, optional
+        Laser maximum range in metres.
     """
 
     train_fraction: float = CARMEN_TRAIN_FRACTION
     test_runs: int = CARMEN_TEST_PARTS
     split: str = "length"
+    read_options: dict | None = None
+    config: object = None
+    max_range: float | None = None
 
     def __post_init__(self) -> None:
         if not 0 < self.train_fraction < 1:
@@ -218,11 +227,19 @@ class SplitOptions:
             raise InputError(f"--split must be one of {', '.join(SPLITS)}, got {self.split!r}")
 
     def to_dict(self) -> dict:
+        """The split, as stored in ``dataset.json``."""
         return {
             "train_fraction": self.train_fraction,
             "test_parts": self.test_runs,
             "by": self.split,
         }
+
+    def key(self) -> dict:
+        """Everything the dataset depends on, as plain JSON (names its cache entry)."""
+        opts = {k: str(v) for k, v in sorted((self.read_options or {}).items()) if v is not None}
+        opts.pop("progress", None)
+        cfg = None if self.config is None else self.config.to_dict()
+        return {**self.to_dict(), "read": opts, "config": cfg, "max_range": self.max_range}
 
 
 def split_run(
@@ -292,9 +309,6 @@ def build_dataset(
     out: str | os.PathLike | None = None,
     name: str | None = None,
     split: SplitOptions | None = None,
-    read_options: dict | None = None,
-    config=None,
-    max_range: float | None = None,
 ) -> Path:
     """Make a version-1 dataset from recordings and save it at ``out``.
 
@@ -309,9 +323,7 @@ def build_dataset(
     name : str, optional
         Dataset name; default the first recording's file name without its extension.
     split : SplitOptions, optional
-        How a single recording is split.
-    read_options, config, max_range
-        Reader options, camera `SignatureConfig` and laser maximum range (metres).
+        How a single recording is split, and how recordings are read and given signatures.
     """
     from lostmetric.sources.run import Dataset
 
@@ -319,7 +331,9 @@ def build_dataset(
     train, test = list(train), list(test or [])
     if not train:
         raise InputError("no recording given")
-    runs = [signed_recording(s, read_options, config, max_range) for s in train + test]
+    runs = [
+        signed_recording(s, split.read_options, split.config, split.max_range) for s in train + test
+    ]
     kinds = {r.kind for r in runs}
     if len(kinds) > 1:
         raise InputError(f"the recordings mix sensor kinds: {', '.join(sorted(kinds))}")
@@ -379,7 +393,7 @@ def recording_dataset(source, split: SplitOptions | None = None, name: str | Non
     path = source_path(source)
     key = hashlib.sha256(
         json.dumps(
-            {"content": content_hash(path), "split": split.to_dict(), "name": name},
+            {"content": content_hash(path), "split": split.key(), "name": name},
             sort_keys=True,
         ).encode()
     ).hexdigest()[:16]

@@ -71,6 +71,10 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     )
     g = p.add_argument_group("splitting a single recording (carmen:NAME, a log, a bag, ...)")
     _add_split_options(g)
+    from lostmetric.cli.source_cmds import _add_annulus_options, _add_source_options
+
+    _add_annulus_options(p)
+    _add_source_options(p, pose=False)
 
 
 def _add_split_options(g) -> None:
@@ -81,8 +85,16 @@ def _add_split_options(g) -> None:
 
 def _split(args):
     from lostmetric.benchmark.datasets import SplitOptions
+    from lostmetric.cli.source_cmds import _config, _read_options
 
-    return SplitOptions(args.train_fraction, args.test_runs, args.split)
+    return SplitOptions(
+        args.train_fraction,
+        args.test_runs,
+        args.split,
+        read_options=_read_options(args),
+        config=_config(args),
+        max_range=args.max_range,
+    )
 
 
 def _settings(args, dataset):

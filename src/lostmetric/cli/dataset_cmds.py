@@ -13,7 +13,6 @@ def cmd_dataset(args: argparse.Namespace) -> int:
     """Read the recordings, compute their signatures, split or group them, write the dataset."""
     from lostmetric.benchmark.datasets import build_dataset, describe
     from lostmetric.cli.bench_cmds import _split
-    from lostmetric.cli.source_cmds import _config, _read_options
 
     if args.source and (args.train or args.test):
         raise InputError("give one RECORDING to split, or --train A ... --test B ..., not both")
@@ -29,9 +28,6 @@ def cmd_dataset(args: argparse.Namespace) -> int:
         out=args.out,
         name=args.name,
         split=_split(args),
-        read_options=_read_options(args),
-        config=_config(args),
-        max_range=args.max_range,
     )
     ds = describe(out)
     for w in ds.warnings:

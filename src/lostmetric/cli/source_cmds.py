@@ -35,7 +35,7 @@ def _pair(kind: type):
     return parse
 
 
-def _add_source_options(p: argparse.ArgumentParser) -> None:
+def _add_source_options(p: argparse.ArgumentParser, pose: bool = True) -> None:
     g = p.add_argument_group("reading the source")
     g.add_argument("--image-topic", help="bag: image topic (default: the only one)")
     g.add_argument("--odom-topic", help="bag: odometry topic (default: the only one)")
@@ -46,12 +46,13 @@ def _add_source_options(p: argparse.ArgumentParser) -> None:
         default=None,
         help="bag, TUM folder: largest frame-to-pose time gap in seconds (0.05)",
     )
-    g.add_argument(
-        "--pose",
-        choices=("corrected", "odometry"),
-        default=None,
-        help="Carmen log: which FLASER pose is the odometry (corrected)",
-    )
+    if pose:
+        g.add_argument(
+            "--pose",
+            choices=("corrected", "odometry"),
+            default=None,
+            help="Carmen log: which FLASER pose is the odometry (corrected)",
+        )
     g.add_argument(
         "--max-range",
         type=float,
@@ -131,7 +132,7 @@ def _read_options(args: argparse.Namespace) -> dict[str, Any]:
         "odom_topic": args.odom_topic,
         "poses": args.poses,
         "tolerance": args.tolerance,
-        "pose": args.pose,
+        "pose": getattr(args, "pose", None),
         "max_range": args.max_range,
         "sectors": args.sectors,
         "strict": args.strict_time or None,

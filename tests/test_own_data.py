@@ -1,0 +1,121 @@
+"""docs/own-data.md, run as written: a ROS 2 bag (rosbags), frame folders and a Carmen log."""
+
+from __future__ import annotations
+
+import re
+import shlex
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lostmetric.cli import main
+from test_readers_bag import write_bag
+from test_readers_folder import write_frames
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "own-data.md"
+ACES = ROOT / ".." / "shared" / "data" / "carmen" / "aces-corrected.log.gz"
+WALLS = np.array([[220, 40, 40], [40, 200, 60], [50, 60, 230], [230, 220, 50]], float)
+
+
+def loop_recording(n: int = 240, seed: int = 0, size: int = 40):
+    """A robot circling a 4 m x 3 m room at 0.25 m/s, 5 Hz, seeing four coloured walls.
+
+    Returns times (s), poses (x, y metres, yaw radians) and RGB frames (n, size, size, 3), whose
+    sector at image angle a shows the wall in world direction yaw + a, darker further away.
+    """
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * 0.2
+    s = 0.05 * np.arange(n)
+    ang = s / 1.6 + seed
+    x, y = 2.0 + 1.4 * np.cos(ang), 1.5 + 0.9 * np.sin(ang)
+    yaw = ang + np.pi / 2
+    c = (size - 1) / 2
+    yy, xx = np.mgrid[:size, :size]
+    pix = np.arctan2(yy - c, xx - c)
+    frames = np.empty((n, size, size, 3), np.uint8)
+    for i in range(n):
+        bearing = np.mod(pix + yaw[i], 2 * np.pi)
+        dx, dy = np.cos(bearing), np.sin(bearing)
+        with np.errstate(divide="ignore"):
+            tx = np.where(dx > 0, (4.0 - x[i]) / dx, -x[i] / np.where(dx < 0, dx, -1))
+            ty = np.where(dy > 0, (3.0 - y[i]) / dy, -y[i] / np.where(dy < 0, dy, -1))
+        wall = np.where(tx < ty, np.where(dx > 0, 0, 2), np.where(dy > 0, 1, 3))
+        dist = np.minimum(tx, ty)
+        img = WALLS[wall] * (1.2 / (1 + 0.3 * dist))[..., None]
+        img += rng.normal(0, 3, img.shape)
+        frames[i] = np.clip(img, 0, 255).astype(np.uint8)
+    return t, np.c_[x, y, yaw], frames
+
+
+def write_folder(path: Path, seed: int) -> Path:
+    t, poses, frames = loop_recording(seed=seed)
+    write_frames(path, frames)
+    rows = "\n".join(
+        f"{a:.3f},{p[0]:.6f},{p[1]:.6f},{p[2]:.6f}" for a, p in zip(t, poses, strict=True)
+    )
+    (path / "poses.csv").write_text("t,x,y,theta\n" + rows + "\n")
+    return path
+
+
+def blocks(need: str) -> list[list[str]]:
+    """The ``lostmetric`` command lines of the doc's shell blocks marked ``# needs: NEED``."""
+    out = []
+    for body in re.findall(r"```sh\n(.*?)```", DOC.read_text(), flags=re.S):
+        lines = body.strip().splitlines()
+        if lines and lines[0] == f"# needs: {need}":
+            out += [shlex.split(ln)[1:] for ln in lines[1:] if ln.startswith("lostmetric ")]
+    return out
+
+
+def run_doc(need: str, capsys) -> None:
+    commands = blocks(need)
+    assert commands, f"no '# needs: {need}' commands in {DOC}"
+    for argv in commands:
+        code = main(argv)
+        out = capsys.readouterr()
+        assert code == 0, f"lostmetric {' '.join(argv)} failed: {out.err}"
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("LOSTMETRIC_HOME", str(tmp_path / "home"))
+    return tmp_path
+
+
+def test_tutorial_on_a_ros2_bag(workdir, capsys):
+    t, poses, frames = loop_recording()
+    write_bag(workdir / "my-robot-bag", 2, frames, t, t, poses)
+    run_doc("bag", capsys)
+    two = (workdir / "my-robot-bench" / "table2.csv").read_text()
+    assert two == (workdir / "my-robot-direct" / "table2.csv").read_text()
+    assert len(two.splitlines()) == 1 + 24  # 6 camera types x 4 modules
+    assert (workdir / "my-robot-bench" / "report.html").is_file()
+
+
+def test_tutorial_on_frame_folders(workdir, capsys):
+    write_folder(workdir / "my-run", 0)
+    write_folder(workdir / "my-run-2", 1)
+    run_doc("folder", capsys)
+    two = (workdir / "my-run-bench" / "table2.csv").read_text()
+    assert two == (workdir / "my-run-direct" / "table2.csv").read_text()
+    assert main(["inspect", "two-runs-ds", "--json"]) == 0
+    info = __import__("json").loads(capsys.readouterr().out)
+    assert [(r["name"], r["part"], r["frames"]) for r in info["runs"]] == [
+        ("train-0", "train", 240),
+        ("test-0", "test", 240),
+    ]
+
+
+def test_tutorial_on_a_carmen_log(workdir, capsys):
+    if not ACES.exists():
+        pytest.skip("../shared/data/carmen is absent")
+    shutil.copy(ACES, workdir / "my-building.log.gz")
+    run_doc("carmen", capsys)
+    two = (workdir / "my-building-bench" / "table2.csv").read_text()
+    assert two == (workdir / "my-building-direct" / "table2.csv").read_text()
+    rows = two.splitlines()
+    assert len(rows) == 1 + 4 and {r.split(",")[0] for r in rows[1:]} == {"range", "range-sorted"}
