@@ -20,7 +20,7 @@ from lostmetric.benchmark.config import (
     Settings,
     derive_seed,
 )
-from lostmetric.benchmark.datasets import carmen_split, describe
+from lostmetric.benchmark.datasets import describe, split_run
 from lostmetric.benchmark.stats import bootstrap_rmse, paired_comparison
 from lostmetric.benchmark.store import ConfigResult, ResultStore
 from lostmetric.errors import InputError
@@ -229,7 +229,7 @@ def test_local_processes_equal_in_process(dataset):
         np.testing.assert_array_equal(r1.scores, r2.scores)
 
 
-def test_carmen_time_split():
+def test_split_run_by_time_length_and_index():
     from lostmetric.sources.run import Run
 
     n = 1000
@@ -237,13 +237,26 @@ def test_carmen_time_split():
     run = Run(
         "log", t, np.zeros((n, 3)), signatures={"range": np.ones((n, 4), np.float32)}, kind="laser"
     )
-    train, test = carmen_split(run, 0.4, 3)
+    train, test = split_run(run, 0.4, 3, by="time")
     assert len(test) == 3 and train.name == "train-0"
     assert train.t[-1] < test[0].t[0] and test[0].t[-1] < test[1].t[0]
     assert sum(len(r) for r in (train, *test)) == n
     assert abs(len(train) - 400) <= 1 and all(abs(len(r) - 200) <= 1 for r in test)
     with pytest.raises(InputError, match="too short"):
-        carmen_split(Run("s", t[:20], np.zeros((20, 3))), 0.4, 3)
+        split_run(Run("s", t[:20], np.zeros((20, 3))), 0.4, 3)
+    # A robot that stands still for the first half: equal seconds are not equal metres.
+    x = np.r_[np.zeros(500), np.linspace(0, 60, 500)]
+    moving = Run("m", t, np.c_[x, np.zeros(n), np.zeros(n)])
+    by_time = [len(r) for r in (lambda a: [a[0], *a[1]])(split_run(moving, 0.4, 3, by="time"))]
+    by_length = [len(r) for r in (lambda a: [a[0], *a[1]])(split_run(moving, 0.4, 3, by="length"))]
+    by_index = [len(r) for r in (lambda a: [a[0], *a[1]])(split_run(moving, 0.5, 5, by="index"))]
+    assert by_time == [400, 200, 200, 200]
+    assert by_length == [700, 100, 100, 100]  # 24 m, then 12 m each
+    assert by_index == [500, 100, 100, 100, 100, 100]
+    with pytest.raises(InputError, match="--split must be one of"):
+        split_run(moving, 0.4, 3, by="distance")
+    with pytest.raises(InputError, match="--train-fraction"):
+        split_run(moving, 1.0, 3)
 
 
 @given(st.dictionaries(st.integers(1, 400), st.floats(0, 1), min_size=1, max_size=12))

@@ -52,15 +52,21 @@ def test_user_folder_and_bad_specs(tmp_path):
         resolve_dataset(str(tmp_path / "empty"))
 
 
-def test_carmen_building_time_split(monkeypatch, tmp_path):
-    log = DATA / "carmen" / "aces-corrected.log.gz"
-    if not log.exists():
-        pytest.skip("shared Carmen data not available")
-    monkeypatch.setenv("LOSTMETRIC_HOME", str(tmp_path))
-    (tmp_path / "carmen").mkdir()
-    shutil.copy(log, tmp_path / "carmen" / log.name)  # the registry's cache: no download
+def _home_with(home: Path, *names: str) -> Path:
+    """A LOSTMETRIC_HOME whose registry cache holds the shared logs (so nothing is downloaded)."""
+    (home / "carmen").mkdir(parents=True, exist_ok=True)
+    for name in names:
+        log = DATA / "carmen" / f"{name}-corrected.log.gz"
+        if not log.exists():
+            pytest.skip("shared Carmen data not available")
+        shutil.copy(log, home / "carmen" / log.name)
+    return home
+
+
+def test_carmen_building_length_split(monkeypatch, tmp_path):
+    monkeypatch.setenv("LOSTMETRIC_HOME", str(_home_with(tmp_path, "aces")))
     ds = resolve_dataset("carmen:aces")
-    assert ds.signatures == ("range",) and ds.kind == "laser"
+    assert ds.signatures == ("range", "range-sorted") and ds.kind == "laser"
     from lostmetric.sources.run import Dataset
 
     loaded = Dataset.load(ds.path)
@@ -68,13 +74,39 @@ def test_carmen_building_time_split(monkeypatch, tmp_path):
     n = len(loaded.train[0]) + sum(len(r) for r in loaded.test)
     assert n == 440  # every FLASER scan of aces, none lost or repeated
     assert loaded.train[0].t[-1] < loaded.test[0].t[0]
+    lengths = [r.path_length_m for r in loaded.test]
+    assert max(lengths) - min(lengths) < 3.0  # equal metres (one scan spacing is ~1 m)
+    assert loaded.meta["split"] == {"train_fraction": 0.4, "test_parts": 3, "by": "length"}
+    assert ds.train_size() == len(loaded.train[0]) and 0.9 < ds.spacing < 1.1
     methods = select_methods(ds.signatures, modules=["kmeans"])
-    assert [m.label for m in methods] == ["range/kmeans"]
+    assert [m.label for m in methods] == ["range/kmeans", "range-sorted/kmeans"]
     with ResultStore(":memory:") as store:
-        run = run_benchmark(ds, methods, store, n_grid=[4, 12], seeds=1, n_jobs=1)
+        run = run_benchmark(ds, methods, store, n_grid=[4, 12, 500], seeds=1, n_jobs=1)
     assert 0 <= run.best.rmse <= 1
+    assert len(run.impossible) == 2 and {c.n for c in run.impossible} == {500}
+    assert all(m.skipped == 1 for m in run.table)
     with pytest.raises(InputError, match="unknown Carmen building"):
         resolve_dataset("carmen:nosuch")
+
+
+def test_table2_is_the_same_in_any_home_folder_and_job_count(monkeypatch, tmp_path, capsys):
+    from lostmetric.cli import main
+
+    tables = []
+    for i, jobs in enumerate(("1", "2")):
+        home = _home_with(tmp_path / f"home-{i}", "orebro")
+        monkeypatch.setenv("LOSTMETRIC_HOME", str(home))
+        work = tmp_path / f"work-{i}"
+        work.mkdir()
+        monkeypatch.chdir(work)
+        argv = ["bench", "carmen:orebro", "--out", "out", "--n-grid", "4,16", "--seeds", "1"]
+        argv += ["--modules", "kmeans", "--jobs", jobs, "--no-report"]
+        assert main(argv) == 0
+        assert "timed by scan order" in capsys.readouterr().err  # orebro's clock is all zeros
+        tables.append((work / "out" / "table2.csv").read_bytes())
+        data = next((home / "datasets").iterdir())
+        assert str(home) not in (data / "train-0" / "run.json").read_text()
+    assert tables[0] == tables[1]
 
 
 def test_simulated_default_is_made_once_and_cached(monkeypatch, tmp_path):

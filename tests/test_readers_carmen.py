@@ -218,3 +218,65 @@ def test_no_return_value_and_its_readings_are_left_out(tmp_path):
     assert no_return_value(np.array([[1.0, 2.0, 1.5, 9.0]])) == 9.0  # frequent, 6x the median
     assert no_return_value(np.array([[1.0, 2.0, 3.0]])) == np.inf  # not far beyond the median
     assert no_return_value(np.r_[np.ones(5000), 7.0][None]) == np.inf  # a lone largest return
+
+
+def _rewrite_clock(src: Path, dst: Path, stamp, odom_too: bool) -> Path:
+    """Copy a log with its FLASER (and, with ``odom_too``, ODOM) timestamps replaced."""
+    out, k = [], 0
+    with gzip.open(src, "rt") as fh:
+        for line in fh:
+            parts = line.split()
+            if parts and parts[0] == "FLASER":
+                n = int(parts[1])
+                parts[n + 8] = parts[n + 10] = stamp(k)
+                k += 1
+            elif parts and parts[0] == "ODOM" and odom_too:
+                parts[7] = parts[9] = stamp(k)
+            out.append(" ".join(parts) + "\n")
+    dst.write_text("".join(out))
+    return dst
+
+
+@pytest.mark.parametrize(
+    ("kind", "stamp", "odom_too", "clock"),
+    [
+        ("csail", lambda k: f"{1.13486e9 + 0.5 * k:.6g}", True, "order"),
+        ("infinite-corridor", lambda k: "-3.2" if k < 4 else "4.29497e+09", True, "order"),
+        ("csail", lambda k: f"{1.13486e9 + 0.5 * k:.6g}", False, "order"),  # aces' ODOM jumps
+    ],
+)
+def test_broken_clocks_still_bench_with_a_warning(tmp_path, capsys, kind, stamp, odom_too, clock):
+    from lostmetric.cli import main
+
+    log = _rewrite_clock(_log("aces"), tmp_path / f"{kind}-like.log", stamp, odom_too)
+    assert main(["inspect", str(log), "--json"]) == 0
+    info = __import__("json").loads(capsys.readouterr().out)
+    assert info["time_source"] == clock and info["time_repairs"] == 440
+    assert "unusable scan timestamps" in info["warnings"][0]
+    argv = ["bench", str(log), "--modules", "kmeans", "--n-grid", "4,16", "--seeds", "1"]
+    argv += ["--jobs", "1", "--no-report", "--out", str(tmp_path / "out")]
+    argv += ["--store", str(tmp_path / "r.sqlite")]
+    assert main(argv) == 0, capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "warning" in err and "unusable scan timestamps" in err
+    rows = (tmp_path / "out" / "table2.csv").read_text().splitlines()
+    assert len(rows) == 3
+
+
+def test_inspect_carmen_name_prints_warnings(tmp_path, monkeypatch, capsys):
+    import shutil
+
+    from lostmetric.cli import main
+
+    (tmp_path / "carmen").mkdir()
+    shutil.copy(_log("intel"), tmp_path / "carmen")
+    monkeypatch.setenv("LOSTMETRIC_HOME", str(tmp_path))
+    assert main(["inspect", "carmen:intel", "--json"]) == 0
+    info = __import__("json").loads(capsys.readouterr().out)
+    assert info["frames"] == 910 and info["time_repairs"] == 4
+    assert info["warnings"] == [
+        "4 scan timestamps did not increase: each set 1 ms after the previous"
+    ]
+    assert main(["signatures", "carmen:intel", "-o", str(tmp_path / "run")]) == 0
+    assert main(["inspect", "carmen:nosuch"]) == 2
+    assert "unknown Carmen building 'nosuch'" in capsys.readouterr().err
