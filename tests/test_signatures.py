@@ -22,6 +22,7 @@ from lostmetric.signatures import (
     annulus_mask,
     camera_signatures,
     range_signatures,
+    sorted_range_signatures,
 )
 
 NOFILTER = {"gaussian_ksize": 0, "median_ksize": 0}
@@ -365,3 +366,35 @@ def test_property_matches_naive_reference(h, w, fx, fy, inner, sectors, seed):
         np.testing.assert_allclose(sig[key][0], ref[key], rtol=1e-5, atol=1e-4, err_msg=key)
     diff = (sig["hue"][0] - ref["hue"] + 180.0) % 360.0 - 180.0
     np.testing.assert_allclose(diff, 0.0, atol=0.05)
+
+
+def test_range_signatures_leave_no_returns_out():
+    # Two beams a sector: a return and a no-return give the return, not their mean.
+    r = np.array([[2.0, np.inf, 3.0, 81.83, 81.83, 81.83, 40.0, 1.0]])
+    out = range_signatures(r, 30.0, sectors=4, no_return=81.83)
+    np.testing.assert_allclose(out, [[2.0, 3.0, 30.0, (30.0 + 1.0) / 2]])
+
+
+def test_sorted_range_signatures_closed_form():
+    r = np.array([[4.0, 1.0, 3.0, 2.0], [np.nan, 5.0, np.inf, 0.0]])
+    out = sorted_range_signatures(r, 10.0, sectors=4)
+    np.testing.assert_allclose(out[0], [1, 2, 3, 4])
+    # two valid readings, 5 and a no-return (10): quantiles 1/8, 3/8, 5/8, 7/8 of [5, 10]
+    np.testing.assert_allclose(out[1], [5.0, 6.25, 8.75, 10.0])
+    np.testing.assert_allclose(sorted_range_signatures(r[:1], 10.0, sectors=2), [[1.5, 3.5]])
+    assert (sorted_range_signatures(np.full((1, 5), np.nan), 10.0, 3) == 10.0).all()
+
+
+@given(
+    hnp.arrays(np.float64, st.integers(1, 60), elements=st.floats(0.01, 100.0)),
+    st.integers(1, 40),
+    st.randoms(use_true_random=False),
+)
+@settings(max_examples=60, deadline=None)
+def test_sorted_range_signature_ignores_heading(scan, sectors, rnd):
+    perm = list(range(scan.size))
+    rnd.shuffle(perm)
+    a = sorted_range_signatures(scan, 30.0, sectors, no_return=80.0)
+    np.testing.assert_array_equal(a, sorted_range_signatures(scan[perm], 30.0, sectors, 80.0))
+    np.testing.assert_array_equal(a, sorted_range_signatures(scan[::-1], 30.0, sectors, 80.0))
+    assert (np.diff(a, axis=1) >= 0).all() and a.min() > 0 and a.max() <= 30.0
