@@ -63,7 +63,9 @@ def test_one_class_module_matches_closed_form(dataset):
 
     method = Method("hue", "bench_helpers:PositionOracle")
     with ResultStore(":memory:") as store:
-        run = run_benchmark(dataset, [method], store, n_grid=[1], seeds=1, n_jobs=1)
+        run = run_benchmark(
+            dataset, [method], store, n_grid=[1], seeds=1, n_jobs=1, settings=Settings(min_starts=0)
+        )
     (res,) = run.results
     ds = Dataset.load(dataset.path)
     errors = []
@@ -98,7 +100,8 @@ def test_configuration_equals_manual_pipeline(dataset):
         build_inference_map(r.odom[:, :2], module.predict(r.signatures["intensity"]))
         for r in ds.test
     ]
-    ref = evaluate_maps(maps, LostCriteria(), "where-was-i", "explore", 0.1, 0)
+    ref = evaluate_maps(maps, LostCriteria(), "where-was-i", "explore", 0.1, 0, min_starts=300)
+    assert ref.scores.size == 300  # 3 x 240 locations: 10% would be 72 starts
     assert res.rmse == ref.rmse
     np.testing.assert_array_equal(res.scores, ref.scores)
 

@@ -59,7 +59,7 @@ def test_report_files_and_columns(report):
     run, paths = report
     out = paths["report"].parent
     header = (out / "table2.csv").read_text().splitlines()[0]
-    assert header == "signature,module,best_n,rmse,ci_low,ci_high,localised_fraction"
+    assert header == "signature,module,best_n,rmse,ci_low,ci_high,localised_fraction,skipped"
     curves = (out / "curves.csv").read_text().splitlines()
     assert curves[0] == "signature,module,n,seed,rmse"
     assert len(curves) - 1 == 2 * 2 + 2  # kmeans: 2 N x 2 seeds, leader: 2 N x 1 seed
