@@ -216,3 +216,33 @@ def test_signatures_of_a_bag_and_of_a_run_directory(tmp_path, ros):
         assert run.meta["source"]["reader"] == "bag"
         for key in CAMERA_TYPES:
             np.testing.assert_array_equal(run.signatures[key], expect[key])
+
+
+def test_inspect_warns_about_a_run_of_136_years(tmp_path, capsys):
+    from lostmetric.sources.run import Run
+
+    n = 20
+    t = np.r_[np.arange(n - 1.0), 136 * 365.25 * 86400]  # a wrapped clock, as in a real log
+    Run("old", t, np.zeros((n, 3)), signatures={"range": np.ones((n, 4))}, kind="laser").save(
+        tmp_path / "old"
+    )
+    assert main(["inspect", str(tmp_path / "old"), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["warnings"] == ["the run lasts 49674 days: its timestamps are probably wrong"]
+    assert main(["inspect", str(tmp_path / "old")]) == 0
+    assert "warning: the run lasts 49674 days" in capsys.readouterr().out
+
+
+def test_a_run_directory_benches_like_any_recording(tmp_path, capsys, monkeypatch):
+    log = CARMEN / "orebro-corrected.log.gz"
+    if not log.exists():
+        pytest.skip("../shared/data/carmen is absent")
+    monkeypatch.setenv("LOSTMETRIC_HOME", str(tmp_path / "home"))
+    assert main(["signatures", str(log), "-o", str(tmp_path / "run")]) == 0
+    argv = ["bench", str(tmp_path / "run"), "--modules", "leader", "--n-grid", "8", "--jobs", "1"]
+    assert main([*argv, "--no-report", "--out", str(tmp_path / "out")]) == 0
+    rows = (tmp_path / "out" / "table2.csv").read_text().splitlines()
+    assert sorted(r.split(",")[:3] for r in rows[1:]) == [
+        ["range", "leader", "8"],
+        ["range-sorted", "leader", "8"],
+    ]
