@@ -85,6 +85,14 @@ def test_carmen_building_length_split(monkeypatch, tmp_path):
     assert 0 <= run.best.rmse <= 1
     assert len(run.impossible) == 2 and {c.n for c in run.impossible} == {500}
     assert all(m.skipped == 1 for m in run.table)
+    from lostmetric.benchmark.outputs import write_outputs
+    from lostmetric.report.html import _skipped_html
+
+    write_outputs(run, tmp_path / "out", report=False)
+    rows = (tmp_path / "out" / "table2.csv").read_text().splitlines()
+    assert rows[0].endswith(",skipped") and all(r.endswith(",1") for r in rows[1:])
+    note = _skipped_html(run)
+    assert "2 configurations skipped: N at or above the 183 training signatures (N = 500)" in note
     with pytest.raises(InputError, match="unknown Carmen building"):
         resolve_dataset("carmen:nosuch")
 
