@@ -176,6 +176,8 @@ def resolve_dataset(
     try:
         source_kind(path)
     except InputError:
+        if path.is_file():
+            raise
         return describe(path, spec)  # says: not a lostmetric dataset
     return describe(recording_dataset(path, split), spec)
 
