@@ -10,6 +10,7 @@ stopped and no finished configuration is computed again.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,7 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from lostmetric.benchmark.classspace import compute_missing
-from lostmetric.benchmark.config import Configuration, Method, Settings, make_params
+from lostmetric.benchmark.config import (
+    Configuration,
+    Method,
+    Settings,
+    canonical_json,
+    make_params,
+)
 from lostmetric.benchmark.datasets import ResolvedDataset
 from lostmetric.benchmark.evaluate import Task
 from lostmetric.benchmark.execution import default_jobs
@@ -183,8 +190,9 @@ def run_search(
     if not 1 <= low <= high:
         raise InputError(f"bad N range {n_range}")
     two = objectives == "rmse,classes"
+    settings_id = hashlib.sha256(canonical_json(settings.to_dict()).encode()).hexdigest()[:8]
     name = study_name or (
-        f"search-{dataset.fingerprint[:12]}-{method.signature}-{method.module}-"
+        f"search-{dataset.fingerprint[:12]}-{settings_id}-{method.signature}-{method.module}-"
         f"{objectives.replace(',', '-')}"
     )
     optuna.logging.set_verbosity(optuna.logging.WARNING)
