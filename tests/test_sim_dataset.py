@@ -85,6 +85,15 @@ def test_same_seed_same_bytes_other_seed_other_data(tiny, tmp_path):
     )
 
 
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_same_bytes_for_any_number_of_workers(tiny, tmp_path, jobs):
+    again = make_dataset("essex-lab", tmp_path / "w", seed=5, n_jobs=jobs, **TINY)
+    files = sorted(p.relative_to(tiny) for p in tiny.rglob("*") if p.is_file())
+    assert len(files) == 1 + 3 * 3
+    for rel in files:
+        assert (tiny / rel).read_bytes() == (again / rel).read_bytes(), (jobs, rel)
+
+
 def test_cli_writes_a_dataset_with_frames(tmp_path):
     out = tmp_path / "ds"
     code = main(

@@ -58,6 +58,12 @@ def register(subparsers) -> None:
         metavar="PNG",
         help="instead of a dataset, draw a few frames and their places on the plan",
     )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        metavar="N",
+        help="runs simulated at once, one process each (default: all cores; same output)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -95,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
         save_frames=args.save_frames,
         progress=not args.no_progress,
         config=cfg,
+        n_jobs=args.jobs,
     )
     print(f"wrote {path}")
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -381,27 +382,31 @@ def simulate_run(
         )
     sig_cfg = cfg.signature_config()
     img = cfg.image
-    chunk = np.empty((cfg.signature_chunk, img.height, img.width, 3), dtype=np.uint8)
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in CAMERA_TYPES}
+    # Two chunk buffers: signatures of one are computed on a thread while the other fills.
+    buffers = [
+        np.empty((cfg.signature_chunk, img.height, img.width, 3), dtype=np.uint8) for _ in range(2)
+    ]
+    pending: list[Future] = []
     kept: list[np.ndarray] = []
-    state = {"fill": 0, "seen": 0}
+    state = {"fill": 0, "buf": 0}
 
     def flush() -> None:
         if state["fill"]:
-            sig = camera_signatures(chunk[: state["fill"]], sig_cfg)
-            for k in CAMERA_TYPES:
-                parts[k].append(sig[k])
-            state["fill"] = 0
+            chunk = buffers[state["buf"]][: state["fill"]]
+            pending.append(pool.submit(camera_signatures, chunk, sig_cfg))
+            state["fill"], state["buf"] = 0, 1 - state["buf"]
+            if len(pending) > 1:
+                pending[-2].result()  # the buffer filled next is free again
 
     def on_frame(_: int, frame: np.ndarray) -> None:
-        chunk[state["fill"]] = frame
+        buffers[state["buf"]][state["fill"]] = frame
         state["fill"] += 1
         if save_frames:
             kept.append(frame.copy())
-        if state["fill"] == len(chunk):
+        if state["fill"] == cfg.signature_chunk:
             flush()
 
-    with LabSimulator(scene, start, seed, cfg) as sim:
+    with LabSimulator(scene, start, seed, cfg) as sim, ThreadPoolExecutor(1) as pool:
         done = 0
         block = 100
         records = []
@@ -415,9 +420,12 @@ def simulate_run(
         record = _concat(records, cfg)
         odom = sim.odometry(record)
         scene_obj = sim.scene
+        parts = [f.result() for f in pending]
     sigs = {
-        k: np.concatenate(v) if v else np.zeros((0, sig_cfg.sectors), np.float32)
-        for k, v in parts.items()
+        k: np.concatenate([p[k] for p in parts])
+        if parts
+        else np.zeros((0, sig_cfg.sectors), np.float32)
+        for k in CAMERA_TYPES
     }
     meta = {
         "signature_params": sig_cfg.to_dict(),
@@ -467,6 +475,50 @@ def _concat(records: list[RunRecord], cfg: SimConfig) -> RunRecord:
     )
 
 
+def _cores() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _simulate_spec(scene, spec, cfg, save_frames, queue):
+    return simulate_run(scene, *spec, cfg, save_frames, None if queue is None else queue.put)
+
+
+def _simulate_parallel(scene, specs, cfg, save_frames, jobs, advance, progress):
+    """Simulate the runs of ``specs`` on ``jobs`` loky processes, in order (longest first)."""
+    import multiprocessing
+    import queue as queues
+    import threading
+
+    from joblib import Parallel, delayed
+
+    manager = multiprocessing.Manager() if progress else None
+    q = None if manager is None else manager.Queue()
+    stop = threading.Event()
+
+    def drain() -> None:
+        while not (stop.is_set() and q.empty()):
+            try:
+                advance(q.get(timeout=0.1))
+            except queues.Empty:
+                pass
+
+    thread = None if q is None else threading.Thread(target=drain, daemon=True)
+    try:
+        if thread is not None:
+            thread.start()
+        parallel = Parallel(n_jobs=jobs, backend="loky")
+        return parallel(delayed(_simulate_spec)(scene, s, cfg, save_frames, q) for s in specs)
+    finally:
+        stop.set()
+        if thread is not None:
+            thread.join()
+        if manager is not None:
+            manager.shutdown()
+
+
 def iter_run_specs(
     scene: Scene, seed: int, train_minutes: float, test_minutes: float, test_runs: int
 ) -> Iterator[tuple[str, float, tuple[float, float, float], int]]:
@@ -491,6 +543,7 @@ def make_dataset(
     save_frames: bool = False,
     progress: bool = True,
     config: SimConfig | None = None,
+    n_jobs: int | None = None,
 ) -> Path:
     """Simulate the paper's protocol and write it as a dataset directory.
 
@@ -517,6 +570,9 @@ def make_dataset(
         Show a rich progress bar on stderr.
     config : SimConfig, optional
         Camera, faults, odometry noise and robot settings.
+    n_jobs : int, optional
+        Runs simulated at once, each in its own process (joblib loky); default all cores. Every
+        run is a pure function of its own seed, so the output is the same for any number.
 
     Returns
     -------
@@ -537,10 +593,12 @@ def make_dataset(
     if min(periods) < 2:
         raise InputError(f"runs must last at least two frames at {cfg.frame_rate} Hz")
     total = sum(periods)
-    runs = []
+    jobs = min(len(specs), _cores() if n_jobs is None else max(1, int(n_jobs)))
     with progress_bar(f"simulating {sc.name}", total, progress, unit="frames") as advance:
-        for name, mins, start, rseed in specs:
-            runs.append(simulate_run(sc, name, mins, start, rseed, cfg, save_frames, advance))
+        if jobs == 1:
+            runs = [simulate_run(sc, *spec, cfg, save_frames, advance) for spec in specs]
+        else:
+            runs = _simulate_parallel(sc, specs, cfg, save_frames, jobs, advance, progress)
     meta = {
         "scene": sc.name,
         "source": "lostmetric simulate (MuJoCo)",
