@@ -14,7 +14,7 @@ from sklearn.exceptions import NotFittedError
 
 from lostmetric.errors import InputError
 from lostmetric.perception import CentreCollapseWarning, FuzzyCMeans
-from lostmetric.perception.fcm import memberships
+from lostmetric.perception.fcm import _sq_distances, memberships
 
 skfuzzy = pytest.importorskip("skfuzzy")
 
@@ -37,6 +37,41 @@ def test_same_numbers_as_skfuzzy_from_same_start(m, iters):
     np.testing.assert_allclose(est.predict_proba(X), u.T, rtol=1e-7, atol=1e-9)
     np.testing.assert_array_equal(est.labels_, u.argmax(axis=0))
     assert est.n_iter_ == iters
+
+
+def plain_numpy_fit(X, u, m, tol, max_iter):
+    """The straightforward NumPy iteration that the compiled loop must reproduce bit for bit."""
+    x_sq = np.einsum("ij,ij->i", X, X)
+    n_iter = 0
+    while n_iter < max_iter:
+        n_iter += 1
+        um = u * u if m == 2.0 else u**m
+        centres = (um.T @ X) / um.sum(axis=0)[:, None]
+        d2 = _sq_distances(X, x_sq, centres)
+        objective = float(np.vdot(um.astype(np.float64), d2.astype(np.float64)))
+        u_new = memberships(d2, m)
+        change = float(np.abs(u_new - u).max())
+        u = u_new
+        if change <= tol:
+            break
+    return centres, u, n_iter, objective
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+@pytest.mark.parametrize(("m", "c"), [(2.0, 3), (2.0, 40), (1.3, 7), (1.3, 130), (2.5, 12)])
+def test_compiled_iteration_is_bitwise_the_plain_numpy_one(dtype, m, c):
+    X = np.random.default_rng(c).gamma(2.0, 30.0, size=(900, 16)).astype(dtype)
+    centres0, _ = kmeans_plusplus(X, c, random_state=3)
+    x_sq = np.einsum("ij,ij->i", X, X)
+    u0 = memberships(_sq_distances(X, x_sq, centres0), m)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CentreCollapseWarning)
+        est = FuzzyCMeans(n_classes=c, m=m, tol=1e-5, max_iter=60, init=centres0).fit(X)
+    centres, u, n_iter, objective = plain_numpy_fit(X, u0, m, 1e-5, 60)
+    assert est.cluster_centers_.dtype == dtype and est.n_iter_ == n_iter
+    np.testing.assert_array_equal(est.cluster_centers_, centres)
+    np.testing.assert_array_equal(est.labels_, u.argmax(axis=1))
+    assert est.objective_ == pytest.approx(objective, rel=1e-9)
 
 
 def test_converged_fixed_point_matches_skfuzzy():

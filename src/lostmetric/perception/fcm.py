@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import warnings
 
+import numba
 import numpy as np
 from sklearn.base import BaseEstimator, ClusterMixin
 from sklearn.cluster import kmeans_plusplus
@@ -50,12 +51,97 @@ def memberships(d2: np.ndarray, m: float, *, copy: bool = True) -> np.ndarray:
     return u
 
 
-def _weights(u: np.ndarray, m: float) -> np.ndarray:
-    return u * u if m == 2.0 else u**m
+def _weights(u: np.ndarray, m: float, out: np.ndarray | None = None) -> np.ndarray:
+    if m == 2.0:
+        return np.multiply(u, u, out=out)
+    return np.power(u, m, out=out)
 
 
-def _centres(X: np.ndarray, um: np.ndarray) -> np.ndarray:
-    return (um.T @ X) / um.sum(axis=0)[:, None]
+@numba.njit(cache=True)
+def _relative_inverse(g, x_sq, c_sq, um, eps2, neg2, zero):
+    """In place: ``g`` (X c^T) -> min_k d_ik^2 / d_ij^2; returns sum um * d^2 (float64).
+
+    Element for element the operations, in the dtype of ``g``, of `_sq_distances` followed by
+    the first steps of `memberships` (``eps2``, ``neg2``, ``zero`` are of that dtype).
+    """
+    n, c = g.shape
+    objective = 0.0
+    for i in range(n):
+        row = g[i]
+        xs = x_sq[i]
+        low = eps2
+        for j in range(c):
+            d2 = row[j] * neg2
+            d2 = d2 + xs
+            d2 = max(d2 + c_sq[j], zero)
+            objective += float(um[i, j]) * float(d2)
+            v = max(d2, eps2)
+            row[j] = v
+            low = v if j == 0 else min(low, v)
+        for j in range(c):
+            row[j] = low / row[j]
+    return objective
+
+
+@numba.njit(cache=True, fastmath={"nnan", "ninf"})
+def _normalise(v, total, u, um, colsum, square):
+    """In place: ``u`` <- v / total (per row); returns max |change|; ``square``: um <- u * u."""
+    n, c = v.shape
+    change = 0.0
+    colsum[:] = 0.0
+    for i in range(n):
+        t = total[i]
+        vi, ui = v[i], u[i]
+        for j in range(c):
+            vi[j] = vi[j] / t
+        for j in range(c):
+            change = max(change, abs(vi[j] - ui[j]))
+        ui[:] = vi
+        if square:
+            wi = um[i]
+            for j in range(c):
+                w = vi[j] * vi[j]
+                wi[j] = w
+                colsum[j] += w
+    return change
+
+
+def _centres(X: np.ndarray, um: np.ndarray, colsum: np.ndarray | None = None) -> np.ndarray:
+    if colsum is None:
+        colsum = um.sum(axis=0)
+    return (um.T @ X) / colsum[:, None]
+
+
+def _iterate(X, x_sq, u, m, tol, max_iter):
+    """Alternate centres and memberships, updating ``u`` in place.
+
+    Returns the last centres, the number of iterations and the objective (float64 sum).
+    Gives the same numbers, bit for bit, as the plain NumPy sequence `_weights`, `_centres`,
+    `_sq_distances`, `memberships`; only the loops between the BLAS products and NumPy's
+    ``power`` and row sums are fused and compiled.
+    """
+    dtype = X.dtype.type
+    um = _weights(u, m)
+    colsum = um.sum(axis=0)
+    g = np.empty_like(u)
+    exponent = 1.0 / (m - 1.0)
+    consts = dtype(_EPS2), dtype(-2.0), dtype(0.0)
+    n_iter, objective = 0, 0.0
+    while n_iter < max_iter:
+        n_iter += 1
+        centres = _centres(X, um, colsum)
+        np.matmul(X, centres.T, out=g)
+        c_sq = np.einsum("ij,ij->i", centres, centres)
+        objective = _relative_inverse(g, x_sq, c_sq, um, *consts)
+        if m != 2.0:
+            np.power(g, exponent, out=g)
+        change = _normalise(g, g.sum(axis=1), u, um, colsum, m == 2.0)
+        if m != 2.0:
+            _weights(u, m, out=um)
+            um.sum(axis=0, out=colsum)
+        if change <= tol:
+            break
+    return centres, n_iter, float(objective)
 
 
 class FuzzyCMeans(ClusterMixin, BaseEstimator):
@@ -95,7 +181,7 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         Centres found collapsed onto the data mean.
     objective_ : float
         Final value of ``J_m = sum_ij u_ij^m d_ij^2`` (signature units squared), from the
-        memberships before the last centre update.
+        memberships before the last centre update, summed in float64.
     n_features_in_ : int
     """
 
@@ -158,19 +244,7 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         rng = check_random_state(self.random_state)
         x_sq = np.einsum("ij,ij->i", X, X)
         u = self._initial_memberships(X, x_sq, n_classes, m, rng)
-        n_iter = 0
-        while n_iter < max_iter:
-            n_iter += 1
-            um = _weights(u, m)
-            centres = _centres(X, um)
-            d2 = _sq_distances(X, x_sq, centres)
-            objective = float(np.vdot(um, d2))
-            u_new = memberships(d2, m, copy=False)
-            change = np.subtract(u_new, u, out=um)
-            np.abs(change, out=change)
-            u = u_new
-            if float(change.max()) <= tol:
-                break
+        centres, n_iter, objective = _iterate(X, x_sq, u, m, tol, max_iter)
         self.cluster_centers_ = centres
         self.labels_ = u.argmax(axis=1).astype(np.intp)
         self.n_iter_ = n_iter
