@@ -1,21 +1,31 @@
 """Measure the benchmark's performance targets in one run and print them as ratios.
 
-- end-to-end time of ``lostmetric bench`` (dataset creation included on first use);
-- the fraction of that time not spent fitting classifiers (target <= 30%);
-- the speed-up of a 2-worker over a 1-worker Dask cluster on the same work (target >= 1.8x).
+- the time to make the default dataset (``essex-lab``) from scratch, in a fresh
+  ``LOSTMETRIC_HOME`` (target <= 100 s on 2 cores);
+- the end-to-end time of ``lostmetric bench`` on that (now cached) dataset;
+- the reference workload: scikit-learn ``KMeans(n_clusters=N, n_init=1, random_state=0)`` fitted
+  for the 20 default N values on the dataset's ``blue`` training signatures (float32), in a fresh
+  process with default threading, once before and once after the benchmark; the benchmark's
+  wall time over their mean (target <= 30);
+- the fraction of the benchmark's time not spent fitting classifiers (target <= 15%);
+- unless ``--skip-dask``, the speed-up of a 2-worker over a 1-worker Dask cluster on the same work.
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_benchmark.py            # the full default benchmark
-    .venv/bin/python benchmarks/bench_benchmark.py --quick    # a small subset, for a smoke run
+    .venv/bin/python benchmarks/bench_benchmark.py                 # everything, from scratch
+    .venv/bin/python benchmarks/bench_benchmark.py --home ~/.cache/lostmetric --skip-dataset
+    .venv/bin/python benchmarks/bench_benchmark.py --quick         # a small subset, smoke run
 
-``LOSTMETRIC_HOME`` (or ``--home``) chooses where the dataset is cached; results go to a fresh
-temporary store so nothing is taken from an earlier run.
+Without ``--skip-dataset`` the dataset is made in a fresh folder inside the work folder (the
+benchmark then uses it); with it, ``--home`` (or ``LOSTMETRIC_HOME``) says where the cached
+dataset is. Results go to a fresh store, so nothing is taken from an earlier run. The load
+average is printed at the start and the end: the machine may be shared.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import subprocess
@@ -27,17 +37,56 @@ from pathlib import Path
 QUICK = ["--n-grid", "4,16,64", "--seeds", "1", "--signatures", "intensity,hue"]
 DASK_METHODS = ["intensity/kmeans", "hue/kmeans", "intensity/fcm", "hue/fcm"]
 DASK_GRID = [12, 24, 48, 96, 192]
+REFERENCE = """
+import json, sys, time
+import numpy as np
+from sklearn.cluster import KMeans
+from threadpoolctl import threadpool_limits
+from lostmetric.benchmark.classspace import DEFAULT_GRID
+from lostmetric.benchmark.datasets import resolve_dataset
+from lostmetric.sources.run import Dataset
+ds = Dataset.load(resolve_dataset(sys.argv[1]).path, frames=False)
+X = np.concatenate([np.asarray(r.signatures["blue"], dtype=np.float32) for r in ds.train])
+threads = int(sys.argv[2]) or None
+with threadpool_limits(threads):
+    t0 = time.perf_counter()
+    for n in DEFAULT_GRID:
+        KMeans(n_clusters=n, n_init=1, random_state=0).fit(X)
+print(json.dumps({"seconds": time.perf_counter() - t0, "shape": list(X.shape)}))
+"""
+
+
+def make_dataset_timed(dataset: str) -> float:
+    """Seconds to make ``dataset`` (a simulated spec) in the current, empty LOSTMETRIC_HOME."""
+    code = "import sys; from lostmetric.benchmark.datasets import resolve_dataset; "
+    code += "resolve_dataset(sys.argv[1])"
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code, dataset], check=True)
+    return time.perf_counter() - t0
+
+
+def reference(dataset: str, threads: int = 0) -> dict:
+    """The reference workload in a fresh process (``threads`` 0: default threading)."""
+    out = subprocess.run(
+        [sys.executable, "-c", REFERENCE, dataset, str(threads)],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def references(dataset: str) -> dict:
+    """The reference with default threading and on one thread (robust on a busy machine)."""
+    default, one = reference(dataset), reference(dataset, 1)
+    return {"default": default["seconds"], "one": one["seconds"], "shape": one["shape"]}
 
 
 def end_to_end(dataset: str, extra: list[str], work: Path) -> dict:
-    from lostmetric.benchmark.datasets import home
     from lostmetric.benchmark.execution import default_jobs
     from lostmetric.benchmark.store import ResultStore
 
     store = work / "results.sqlite"
-    cached = dataset != "essex-lab" or any(
-        (home() / "datasets").glob("essex-lab-seed0*/dataset.json")
-    )
     cmd = [
         sys.executable,
         "-m",
@@ -61,7 +110,6 @@ def end_to_end(dataset: str, extra: list[str], work: Path) -> dict:
     jobs = default_jobs()
     return {
         "wall": wall,
-        "cached": cached,
         "configs": len(rows),
         "fit": fit,
         "task": task,
@@ -112,33 +160,63 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--dataset", default="essex-lab")
     p.add_argument("--quick", action="store_true", help="a small subset instead of the default")
-    p.add_argument("--home", help="LOSTMETRIC_HOME for the dataset cache")
+    p.add_argument("--home", help="LOSTMETRIC_HOME of the cached dataset (with --skip-dataset)")
     p.add_argument("--keep", type=Path, help="keep the results store and outputs in this folder")
+    p.add_argument("--skip-dataset", action="store_true", help="use the cached dataset")
     p.add_argument("--skip-e2e", action="store_true")
     p.add_argument("--skip-dask", action="store_true")
     args = p.parse_args()
-    if args.home:
-        os.environ["LOSTMETRIC_HOME"] = args.home
     print(
-        f"machine: {platform.platform()}, {os.cpu_count()} cores, "
-        f"load average {os.getloadavg()[0]:.1f}"
+        f"machine: {platform.platform()}, {os.cpu_count()} cores; "
+        f"load average at the start {os.getloadavg()[0]:.2f} (1 min), "
+        f"{os.getloadavg()[1]:.2f} (5 min)",
+        flush=True,
     )
     with tempfile.TemporaryDirectory(prefix="lostmetric-bench-") as tmp:
         work = Path(tmp) if args.keep is None else args.keep
         work.mkdir(parents=True, exist_ok=True)
         if any(work.glob("*.sqlite")):
             p.error(f"{work} already holds results; give an empty folder to --keep")
+        if args.skip_dataset:
+            if args.home:
+                os.environ["LOSTMETRIC_HOME"] = args.home
+            print("dataset_seconds: skipped (cached dataset)", flush=True)
+        else:
+            os.environ["LOSTMETRIC_HOME"] = str(work / "home")
+            made = make_dataset_timed(args.dataset)
+            print(f"dataset_seconds: {made:.1f} (made from scratch; target <= 100 s)", flush=True)
+        ref = [references(args.dataset)]
+        rows, cols = ref[0]["shape"]
+        print(
+            f"reference_seconds (before): {ref[0]['default']:.2f} default threads, "
+            f"{ref[0]['one']:.2f} one thread (KMeans n_init=1, random_state=0, over the 20 "
+            f"default N on {rows} x {cols} float32 blue training signatures, fresh process)",
+            flush=True,
+        )
         if not args.skip_e2e:
             e = end_to_end(args.dataset, QUICK if args.quick else [], work)
+            ref.append(references(args.dataset))
+            print(
+                f"reference_seconds (after): {ref[1]['default']:.2f} default threads, "
+                f"{ref[1]['one']:.2f} one thread"
+            )
+            mean = {k: sum(r[k] for r in ref) / len(ref) for k in ("default", "one")}
             print(
                 f"end_to_end_seconds: {e['wall']:.1f} ({e['configs']} configurations, "
-                f"dataset {'cached' if e['cached'] else 'made on first use'}; target "
-                f"{600 if e['cached'] else 900} s)"
+                f"dataset cached)"
+            )
+            print(
+                f"ratio_to_reference: {e['wall'] / mean['default']:.1f} (wall / mean reference "
+                f"{mean['default']:.2f} s, default threads); target <= 30"
+            )
+            print(
+                f"ratio_to_reference_one_thread: {e['wall'] / mean['one']:.1f} (wall / mean "
+                f"one-thread reference {mean['one']:.2f} s)"
             )
             print(f"fit_seconds_total: {e['fit']:.1f} over {e['jobs']} processes")
             print(
                 f"non_fit_fraction: {e['non_fit_fraction']:.3f} of wall x processes "
-                f"({e['non_fit_in_tasks']:.3f} inside the tasks); target <= 0.30"
+                f"({e['non_fit_in_tasks']:.3f} inside the tasks); target <= 0.15"
             )
         if not args.skip_dask:
             d = dask_speedup(args.dataset, work)
@@ -146,10 +224,8 @@ def main() -> int:
                 f"dask_1_worker_seconds: {d['t1']:.1f}, dask_2_worker_seconds: {d['t2']:.1f} "
                 f"({d['configs']} configurations)"
             )
-            print(
-                f"dask_speedup_2v1: {d['speedup']:.2f}; target >= 1.8 "
-                f"(load average now {os.getloadavg()[0]:.1f})"
-            )
+            print(f"dask_speedup_2v1: {d['speedup']:.2f}; target >= 1.8")
+    print(f"load average at the end {os.getloadavg()[0]:.2f} (1 min)")
     return 0
 
 
