@@ -5,21 +5,22 @@
 - the end-to-end time of ``lostmetric bench`` on that (now cached) dataset;
 - the reference workload: scikit-learn ``KMeans(n_clusters=N, n_init=1, random_state=0)`` fitted
   for the 20 default N values on the dataset's ``blue`` training signatures (float32), in a fresh
-  process with default threading, once before and once after the benchmark; the benchmark's
-  wall time over their mean (target <= 30);
+  process with default threading (and on one thread), once before and once after the benchmark;
+  the benchmark's wall time over their mean (target <= 30);
 - the fraction of the benchmark's time not spent fitting classifiers (target <= 15%);
 - unless ``--skip-dask``, the speed-up of a 2-worker over a 1-worker Dask cluster on the same work.
 
 Usage::
 
     .venv/bin/python benchmarks/bench_benchmark.py                 # everything, from scratch
-    .venv/bin/python benchmarks/bench_benchmark.py --home ~/.cache/lostmetric --skip-dataset
+    .venv/bin/python benchmarks/bench_benchmark.py --home ~/.cache/lostmetric  # cached dataset
     .venv/bin/python benchmarks/bench_benchmark.py --quick         # a small subset, smoke run
 
-Without ``--skip-dataset`` the dataset is made in a fresh folder inside the work folder (the
-benchmark then uses it); with it, ``--home`` (or ``LOSTMETRIC_HOME``) says where the cached
-dataset is. Results go to a fresh store, so nothing is taken from an earlier run. The load
-average is printed at the start and the end: the machine may be shared.
+Without ``--home`` or ``--skip-dataset`` the dataset is made in a fresh folder inside the work
+folder (the benchmark then uses it); ``--home DIR`` uses the dataset cached under ``DIR`` and
+``--skip-dataset`` the one under ``LOSTMETRIC_HOME``. Results go to a fresh store, so nothing is
+taken from an earlier run. The reference also runs on one thread, which is less sensitive to
+other load. The load average is printed at the start and the end: the machine may be shared.
 """
 
 from __future__ import annotations
@@ -160,9 +161,11 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--dataset", default="essex-lab")
     p.add_argument("--quick", action="store_true", help="a small subset instead of the default")
-    p.add_argument("--home", help="LOSTMETRIC_HOME of the cached dataset (with --skip-dataset)")
+    p.add_argument("--home", help="LOSTMETRIC_HOME of a cached dataset (implies --skip-dataset)")
     p.add_argument("--keep", type=Path, help="keep the results store and outputs in this folder")
-    p.add_argument("--skip-dataset", action="store_true", help="use the cached dataset")
+    p.add_argument(
+        "--skip-dataset", action="store_true", help="use the dataset cached in LOSTMETRIC_HOME"
+    )
     p.add_argument("--skip-e2e", action="store_true")
     p.add_argument("--skip-dask", action="store_true")
     args = p.parse_args()
@@ -177,7 +180,7 @@ def main() -> int:
         work.mkdir(parents=True, exist_ok=True)
         if any(work.glob("*.sqlite")):
             p.error(f"{work} already holds results; give an empty folder to --keep")
-        if args.skip_dataset:
+        if args.skip_dataset or args.home:
             if args.home:
                 os.environ["LOSTMETRIC_HOME"] = args.home
             print("dataset_seconds: skipped (cached dataset)", flush=True)
