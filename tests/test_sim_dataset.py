@@ -112,6 +112,8 @@ def test_cli_writes_a_dataset_with_frames(tmp_path):
             "--test-runs",
             "1",
             "--save-frames",
+            "--jobs",
+            "2",
             "--no-progress",
         ]
     )

@@ -475,6 +475,9 @@ def _concat(records: list[RunRecord], cfg: SimConfig) -> RunRecord:
     )
 
 
+_PARALLEL_PERIODS = 3000
+
+
 def _cores() -> int:
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -571,8 +574,9 @@ def make_dataset(
     config : SimConfig, optional
         Camera, faults, odometry noise and robot settings.
     n_jobs : int, optional
-        Runs simulated at once, each in its own process (joblib loky); default all cores. Every
-        run is a pure function of its own seed, so the output is the same for any number.
+        Runs simulated at once, each in its own process (joblib loky); default all cores, or 1
+        for datasets under 3,000 frame periods in all. Every run is a pure function of its own
+        seed, so the output is the same for any number.
 
     Returns
     -------
@@ -593,7 +597,9 @@ def make_dataset(
     if min(periods) < 2:
         raise InputError(f"runs must last at least two frames at {cfg.frame_rate} Hz")
     total = sum(periods)
-    jobs = min(len(specs), _cores() if n_jobs is None else max(1, int(n_jobs)))
+    if n_jobs is None:  # starting the processes costs seconds: not worth it for short runs
+        n_jobs = _cores() if total >= _PARALLEL_PERIODS else 1
+    jobs = min(len(specs), max(1, int(n_jobs)))
     with progress_bar(f"simulating {sc.name}", total, progress, unit="frames") as advance:
         if jobs == 1:
             runs = [simulate_run(sc, *spec, cfg, save_frames, advance) for spec in specs]
