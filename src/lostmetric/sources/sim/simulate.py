@@ -478,13 +478,6 @@ def _concat(records: list[RunRecord], cfg: SimConfig) -> RunRecord:
 _PARALLEL_PERIODS = 3000
 
 
-def _cores() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
-
-
 def _simulate_spec(scene, spec, cfg, save_frames, queue):
     return simulate_run(scene, *spec, cfg, save_frames, None if queue is None else queue.put)
 
@@ -598,7 +591,9 @@ def make_dataset(
         raise InputError(f"runs must last at least two frames at {cfg.frame_rate} Hz")
     total = sum(periods)
     if n_jobs is None:  # starting the processes costs seconds: not worth it for short runs
-        n_jobs = _cores() if total >= _PARALLEL_PERIODS else 1
+        from joblib import cpu_count
+
+        n_jobs = cpu_count() if total >= _PARALLEL_PERIODS else 1
     jobs = min(len(specs), max(1, int(n_jobs)))
     with progress_bar(f"simulating {sc.name}", total, progress, unit="frames") as advance:
         if jobs == 1:
