@@ -169,6 +169,6 @@ def test_bad_criteria_and_options(capsys, demo_csv):
     code, _, err = run(capsys, "evaluate", str(demo_csv), "--criteria", "nonsense=1")
     assert code == 2 and "unknown criterion" in err
     code, _, err = run(capsys, "evaluate", str(demo_csv), "--start-fraction", "0")
-    assert code == 2 and "start fraction" in err
+    assert code == 2 and "--start-fraction" in err and "(0, 1]" in err
     code, _, err = run(capsys, "plot-criteria", "-o", "fig.bmp")
     assert code == 2 and "unsupported figure type" in err

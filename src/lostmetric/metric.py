@@ -67,8 +67,10 @@ class LostCriteria:
                 raise InputError(f"criterion {field.name} must be a finite number, got {value!r}")
         if self.omega < 0 or self.lam < 0:
             raise InputError("criteria omega and lambda must be >= 0")
-        if not 0 <= self.theta:
-            raise InputError("criterion theta must be >= 0")
+        if not 0 <= self.theta <= 1:
+            raise InputError(
+                f"criterion theta must be in [0, 1] (f_steps lies in [0, 1]), got {self.theta:g}"
+            )
         if self.t_w > self.t_lambda:
             raise InputError(
                 f"criterion t_w ({self.t_w}) must not exceed t_lambda ({self.t_lambda})"
@@ -278,6 +280,15 @@ def score_paths(
     )
 
 
+def step_limit(criteria: LostCriteria, max_steps: int | None = None) -> int:
+    """The localisation step limit: ``max_steps`` (an integer >= 1) or the criteria's default."""
+    if max_steps is None:
+        return criteria.max_steps()
+    if isinstance(max_steps, bool) or int(max_steps) != max_steps or max_steps < 1:
+        raise InputError(f"the step limit must be an integer >= 1, got {max_steps!r}")
+    return int(max_steps)
+
+
 def evaluate_graphs(
     graphs: Sequence[AreaGraph],
     criteria: LostCriteria = LostCriteria(),
@@ -304,7 +315,7 @@ def evaluate_graphs(
 
     if mode != "explore":
         raise InputError(f"mode {mode!r} needs a recorded path; area graphs support 'explore' only")
-    limit = criteria.max_steps() if max_steps is None else max_steps
+    limit = step_limit(criteria, max_steps)
     paths, index = [], []
     for g, graph in enumerate(graphs):
         start_areas = range(graph.n_areas) if starts is None else starts[g]
@@ -362,7 +373,7 @@ def evaluate_maps(
     if len(maps) == 0:
         raise InputError("no maps to evaluate")
     rng = np.random.default_rng(seed)
-    limit = criteria.max_steps() if max_steps is None else max_steps
+    limit = step_limit(criteria, max_steps)
     paths, index = [], []
     for m, imap in enumerate(maps):
         starts = choose_starts(imap.n_locations, start_fraction, rng)

@@ -1,16 +1,28 @@
 """The ``lostmetric`` command line: a thin layer over the library.
 
 Each command lives in a module of this package that defines ``register(subparsers)``;
-``register`` adds a parser whose ``func(args) -> int`` does the work.
+``register`` adds a parser whose ``func(args) -> int`` does the work. Options are checked where
+they are parsed, with the validators of :mod:`lostmetric.cli.options`.
+
+Every expected failure (bad input, an unusable path, a refused option) prints one line
+``lostmetric CMD: error: PATH: WHERE: WHAT`` and exits 2; Ctrl-C exits 130 and SIGTERM 143, each
+with a short message, after stopping local workers. Only a genuine bug prints a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import traceback
 
 from lostmetric.errors import InputError
+
+EXIT_INPUT = 2
+EXIT_INTERRUPT = 130
+EXIT_TERMINATED = 128 + signal.SIGTERM
+BUG_REPORT = "this is a bug in lostmetric; please report it with the command line and the traceback"
 
 COMMAND_MODULES = [
     "lostmetric.cli.metric_cmds",
@@ -20,8 +32,43 @@ COMMAND_MODULES = [
 ]
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line: ``PROG: error: MESSAGE`` and exit 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        """Print ``message`` on one line and exit with status 2."""
+        message = " ".join(message.split())
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+class Terminated(BaseException):
+    """Raised in the main thread by SIGTERM, so that it unwinds like Ctrl-C."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated()
+
+
+def os_error_text(exc: OSError) -> str:
+    """``PATH: WHAT`` of an operating-system error (the path when it names one)."""
+    what = exc.strerror or str(exc) or type(exc).__name__
+    names = [str(n) for n in (exc.filename, exc.filename2) if n is not None]
+    return ": ".join([names[0], what] if names else [what])
+
+
+def stop_workers() -> None:
+    """Stop the local worker processes that joblib's loky keeps for reuse, if any were started."""
+    loky = sys.modules.get("joblib.externals.loky.reusable_executor")
+    executor = getattr(loky, "_executor", None) if loky is not None else None
+    if executor is not None:
+        try:
+            executor.shutdown(wait=False, kill_workers=True)
+        except Exception:  # already broken or shut down: nothing left to stop
+            pass
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="lostmetric",
         description="The Lost Metric benchmark for autonomous mobile robot maps.",
     )
@@ -39,19 +86,44 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; return the exit status."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else EXIT_INPUT
+    prog = f"lostmetric {args.command}"
+    previous = None
+    try:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread (an embedding application): leave SIGTERM alone
+        pass
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
-        print(f"lostmetric {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return EXIT_INPUT
     except BrokenPipeError:
         sys.stderr.close()
         return 0
+    except OSError as exc:
+        print(f"{prog}: error: {' '.join(os_error_text(exc).split())}", file=sys.stderr)
+        return EXIT_INPUT
     except KeyboardInterrupt:
-        print(f"lostmetric {args.command}: interrupted", file=sys.stderr)
-        return 130
+        stop_workers()
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPT
+    except Terminated:
+        stop_workers()
+        print(f"{prog}: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+    except Exception:
+        traceback.print_exc()
+        print(f"{prog}: {BUG_REPORT}", file=sys.stderr)
+        return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from lostmetric.cli import options
 from lostmetric.errors import InputError
 
 
@@ -24,10 +25,12 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         help="essex-lab (default, simulated, cached), sim:SCENE, carmen:NAME or a dataset folder",
     )
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask cluster")
-    p.add_argument("--jobs", type=int, metavar="N", help="local processes (default: all cores)")
+    p.add_argument(
+        "--jobs", type=options.count, metavar="N", help="local processes (default: all cores)"
+    )
     p.add_argument(
         "--store",
-        type=Path,
+        type=options.output_file,
         metavar="FILE",
         help="results database (default: $LOSTMETRIC_HOME/results.sqlite)",
     )
@@ -40,11 +43,11 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--question", default="where-was-i", choices=["where-was-i", "where-am-i"])
     p.add_argument("--mode", default="explore", choices=["explore", "recorded"])
-    p.add_argument("--eval-seed", type=int, default=0, help="seed of the start locations")
-    p.add_argument("--sim-seed", type=int, default=0, help="seed of a simulated dataset")
+    p.add_argument("--eval-seed", type=options.seed, default=0, help="seed of the start locations")
+    p.add_argument("--sim-seed", type=options.seed, default=0, help="seed of a simulated dataset")
     p.add_argument(
         "--train-stride",
-        type=int,
+        type=options.count,
         default=1,
         metavar="K",
         help="fit on every K-th training signature (default 1: all of them)",
@@ -228,7 +231,7 @@ def register(subparsers) -> None:
     _add_common(p)
     p.add_argument(
         "--out",
-        type=Path,
+        type=options.output_dir,
         metavar="DIR",
         help="write table2.csv, curves.csv, report.html and figures/ here",
     )
@@ -239,7 +242,7 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--seeds",
-        type=int,
+        type=options.count,
         default=None,
         help="seeds per N for stochastic modules (default 3)",
     )
@@ -264,7 +267,7 @@ def register(subparsers) -> None:
     )
     _add_common(s)
     s.add_argument("--method", required=True, help="SIGNATURE/MODULE, e.g. intensity/kmeans")
-    s.add_argument("--trials", type=int, default=40, help="total trials in the study")
+    s.add_argument("--trials", type=options.count, default=40, help="total trials in the study")
     s.add_argument("--sampler", choices=["nsga2", "tpe"], default="nsga2")
     s.add_argument(
         "--objectives",
@@ -275,9 +278,11 @@ def register(subparsers) -> None:
     s.add_argument("--n-range", default="2:400", help="range of N, LOW:HIGH")
     s.add_argument("--storage", help="Optuna storage URL (default sqlite in --out or the home)")
     s.add_argument("--study-name", help="study name (default from dataset and method)")
-    s.add_argument("--seed", type=int, default=0, help="sampler seed")
-    s.add_argument("--batch", type=int, help="trials evaluated in parallel (default: workers)")
-    s.add_argument("--out", type=Path, metavar="DIR", help="write search.json here")
+    s.add_argument("--seed", type=options.seed, default=0, help="sampler seed")
+    s.add_argument(
+        "--batch", type=options.count, help="trials evaluated in parallel (default: workers)"
+    )
+    s.add_argument("--out", type=options.output_dir, metavar="DIR", help="write search.json here")
     s.set_defaults(func=cmd_search)
 
     r = subparsers.add_parser("results", help="list or export stored benchmark results")
@@ -288,7 +293,9 @@ def register(subparsers) -> None:
         help="results database (default: $LOSTMETRIC_HOME/results.sqlite)",
     )
     r.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
-    r.add_argument("--output", "-o", type=Path, metavar="FILE", help="write to a file")
+    r.add_argument(
+        "--output", "-o", type=options.output_file, metavar="FILE", help="write to a file"
+    )
     r.add_argument("--dataset", help="only this dataset name")
     r.add_argument("--signature", help="only this signature type")
     r.add_argument("--module", help="only this module")

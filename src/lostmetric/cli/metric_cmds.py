@@ -4,24 +4,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from typing import Any
 
 import numpy as np
 
+from lostmetric.cli import options
 from lostmetric.errors import InputError
 from lostmetric.localisation import MODES, QUESTIONS
 from lostmetric.metric import PIONEER_AREA_M2, LostCriteria, LostMetricResult
 
-
-def _float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
-    return value
+_float = options.number
 
 
 def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> None:
@@ -41,7 +33,7 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
         )
     p.add_argument(
         "--robot-area",
-        type=_float,
+        type=options.positive,
         default=PIONEER_AREA_M2,
         metavar="M2",
         help="robot footprint in m² (one robot-area unit); default 0.0418",
@@ -57,7 +49,7 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
     )
     p.add_argument(
         "--max-steps",
-        type=int,
+        type=options.count,
         default=None,
         help="step limit (default: where f_steps falls below 1e-3)",
     )
@@ -67,14 +59,14 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
 def _map_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--growth-radius",
-        type=_float,
+        type=options.positive,
         default=None,
         metavar="M",
         help="largest growth of a location in metres (default: the robot radius)",
     )
     p.add_argument(
         "--cell-size",
-        type=_float,
+        type=options.positive,
         default=None,
         metavar="M",
         help="grid cell side in metres for --method grid (default R/50)",
@@ -351,11 +343,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     _map_options(p)
     p.add_argument(
         "--start-fraction",
-        type=_float,
+        type=options.fraction,
         default=0.1,
         help="fraction of each map's locations used as starts (default 0.1)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the start locations")
+    p.add_argument("--seed", type=options.seed, default=0, help="seed of the start locations")
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser(
@@ -368,12 +360,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_evaluate_map)
 
     p = sub.add_parser("starmaze", help="the paper's Starmaze under both questions")
-    p.add_argument("--arms", type=int, default=9)
+    p.add_argument("--arms", type=options.count, default=9)
     add_metric_options(p, recorded=False)
     p.set_defaults(func=cmd_starmaze)
 
     p = sub.add_parser("plot-criteria", help="draw the Lost Metric surface (paper Figure 4)")
-    p.add_argument("-o", "--output", required=True, metavar="FIG.png|.svg")
+    p.add_argument(
+        "-o", "--output", type=options.figure_file, required=True, metavar="FIG.png|.svg|.pdf"
+    )
     p.add_argument(
         "--figure4",
         action="store_true",
@@ -386,14 +380,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("plot-map", help="draw the inference map of a classified path")
     p.add_argument("path", metavar="PATH.csv")
-    p.add_argument("-o", "--output", required=True, metavar="MAP.png|.svg")
-    p.add_argument("--robot-area", type=_float, default=PIONEER_AREA_M2, metavar="M2")
+    p.add_argument(
+        "-o", "--output", type=options.figure_file, required=True, metavar="MAP.png|.svg|.pdf"
+    )
+    p.add_argument("--robot-area", type=options.positive, default=PIONEER_AREA_M2, metavar="M2")
     _map_options(p)
     p.set_defaults(func=cmd_plot_map)
 
     p = sub.add_parser("demo", help="evaluate a synthetic classified wander")
-    p.add_argument("--locations", type=int, default=3000)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--save", metavar="PATH.csv", help="also write the demo path")
+    p.add_argument("--locations", type=options.count, default=3000)
+    p.add_argument("--seed", type=options.seed, default=0)
+    p.add_argument(
+        "--save", type=options.output_file, metavar="PATH.csv", help="also write the demo path"
+    )
     add_metric_options(p)
     p.set_defaults(func=cmd_demo)

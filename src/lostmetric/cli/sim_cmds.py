@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
+from lostmetric.cli import options
+
 
 def register(subparsers) -> None:
     """Add the ``simulate`` command to ``subparsers``."""
@@ -20,21 +22,23 @@ def register(subparsers) -> None:
         default="essex-lab",
         help="built-in scene (essex-lab, starmaze, four-rooms) or scene JSON file",
     )
-    p.add_argument("--out", help="dataset directory to write")
-    p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
+    p.add_argument("--out", type=options.output_dir, help="dataset directory to write")
+    p.add_argument("--seed", type=options.seed, default=0, help="dataset seed (default 0)")
     p.add_argument(
         "--train-minutes",
-        type=float,
+        type=options.positive,
         default=60.0,
         help="training wander length in minutes (default 60)",
     )
     p.add_argument(
         "--test-minutes",
-        type=float,
+        type=options.positive,
         default=None,
         help="length of each test wander in minutes (default 18.75: ~5000 frames)",
     )
-    p.add_argument("--test-runs", type=int, default=3, help="number of test wanders (default 3)")
+    p.add_argument(
+        "--test-runs", type=options.count, default=3, help="number of test wanders (default 3)"
+    )
     p.add_argument("--save-frames", action="store_true", help="also store every frame as PNG")
     p.add_argument(
         "--projection",
@@ -55,6 +59,7 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--gallery",
+        type=options.png_file,
         metavar="PNG",
         help="instead of a dataset, draw a few frames and their places on the plan",
     )

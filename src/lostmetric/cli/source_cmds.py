@@ -11,23 +11,11 @@ from typing import Any
 import numpy as np
 
 from lostmetric.atomic import atomic_path
+from lostmetric.cli import options
 from lostmetric.errors import InputError
 from lostmetric.signatures import SignatureConfig, camera_signatures, range_signatures
 from lostmetric.sources.detect import open_run, source_kind
 from lostmetric.sources.run import Run
-
-
-def _pair(kind: type):
-    def parse(text: str) -> tuple:
-        parts = text.split(",")
-        try:
-            if len(parts) != 2:
-                raise ValueError
-            return tuple(kind(p) for p in parts)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected two numbers A,B, got {text!r}") from None
-
-    return parse
 
 
 def _add_source_options(p: argparse.ArgumentParser) -> None:
@@ -37,7 +25,7 @@ def _add_source_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--poses", type=Path, help="folder: pose file (default poses.csv / TUM)")
     g.add_argument(
         "--tolerance",
-        type=float,
+        type=options.positive,
         default=None,
         help="bag, TUM folder: largest frame-to-pose time gap in seconds (0.05)",
     )
@@ -49,7 +37,7 @@ def _add_source_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--max-range",
-        type=float,
+        type=options.positive,
         default=None,
         help="laser: maximum range in metres (default: the largest reading)",
     )
@@ -64,34 +52,34 @@ def _add_annulus_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("sampling (paper section 5)")
     g.add_argument(
         "--centre",
-        type=_pair(float),
+        type=options.pair(float),
         metavar="CX,CY",
         help="annulus centre in pixels (default: frame centre)",
     )
     g.add_argument(
         "--radii",
-        type=_pair(float),
+        type=options.pair(float, options.non_negative),
         metavar="R0,R1",
         default=(90.0, 130.0),
         help="annulus radii in pixels (default 90,130)",
     )
-    g.add_argument("--sectors", type=int, default=128, help="sectors per signature (128)")
+    g.add_argument("--sectors", type=options.count, default=128, help="sectors per signature (128)")
     g.add_argument(
         "--panorama",
-        type=_pair(int),
+        type=options.pair(int, options.count_or_zero),
         metavar="ROW0,ROW1",
         help="equirectangular panorama: column bands over rows [ROW0, ROW1)",
     )
     g.add_argument(
         "--gaussian",
-        type=_pair(float),
+        type=options.pair(float, options.non_negative),
         metavar="K,SIGMA",
         default=(5, 1.0),
         help="Gaussian filter kernel size and sigma in pixels (5,1); K 0 turns it off",
     )
     g.add_argument(
         "--median",
-        type=int,
+        type=options.count_or_zero,
         metavar="K",
         default=3,
         help="median filter kernel size (3); 0 turns it off",
@@ -317,7 +305,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "whose signatures.npz holds one float32 (frames, sectors) array per type.",
     )
     p.add_argument("run", type=Path, help="run directory, frame folder, bag or Carmen log")
-    p.add_argument("-o", "--output", type=Path, required=True, help="run directory to write")
+    p.add_argument(
+        "-o", "--output", type=options.output_dir, required=True, help="run directory to write"
+    )
     p.add_argument("--frames", action="store_true", help="also store the frames (PNG)")
     _add_annulus_options(p)
     _add_source_options(p)
@@ -337,7 +327,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     q.add_argument(
         "-o",
         "--output",
-        type=Path,
+        type=options.png_file,
         help="write a PNG of the path and a sample frame with the annulus",
     )
     _add_annulus_options(q)

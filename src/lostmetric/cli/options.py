@@ -1,0 +1,187 @@
+"""Shared option validators of the command line: argparse ``type=`` functions.
+
+Each validator turns the option's text into a value or raises ``argparse.ArgumentTypeError``,
+which the parser prints on one line (``lostmetric CMD: error: argument --X: WHAT``) with exit
+status 2, before any computation starts. Path validators only look at the file system; they
+never create anything.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+
+MAX_SEED = 2**32 - 1
+"""Largest seed: every RNG we pass seeds to (NumPy, scikit-learn, Optuna) accepts ``< 2**32``."""
+
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+"""Figure formats matplotlib writes for us; the file name's suffix picks one."""
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        shown = text if len(text) <= 40 else text[:37] + "..."
+        raise argparse.ArgumentTypeError(f"not an integer: {shown!r}") from None
+
+
+def number(text: str) -> float:
+    """A finite float."""
+    try:
+        value = float(text)
+    except ValueError:
+        shown = text if len(text) <= 40 else text[:37] + "..."
+        raise argparse.ArgumentTypeError(f"not a number: {shown!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def seed(text: str) -> int:
+    """A seed: an integer in [0, 2**32 - 1]."""
+    value = _int(text)
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"a seed must be in [0, {MAX_SEED}], got {value}")
+    return value
+
+
+def count(text: str) -> int:
+    """An integer >= 1 (workers, trials, runs, steps, sectors...)."""
+    value = _int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
+
+
+def count_or_zero(text: str) -> int:
+    """An integer >= 0 (0 switches a feature off)."""
+    value = _int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
+    return value
+
+
+def fraction(text: str) -> float:
+    """A fraction in (0, 1]."""
+    value = number(text)
+    if not 0 < value <= 1:
+        raise argparse.ArgumentTypeError(f"must be a fraction in (0, 1], got {value:g}")
+    return value
+
+
+def theta(text: str) -> float:
+    """The step tolerance theta of the Lost Criteria, in [0, 1] (paper: 0 gives none)."""
+    value = number(text)
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError(f"theta must be in [0, 1], got {value:g}")
+    return value
+
+
+def positive(text: str) -> float:
+    """A finite number > 0: a length in metres, an area in m², a time in seconds or minutes."""
+    value = number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {value:g}")
+    return value
+
+
+def non_negative(text: str) -> float:
+    """A finite number >= 0."""
+    value = number(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {value:g}")
+    return value
+
+
+def pair(kind, check=None):
+    """Two values ``A,B`` converted by ``kind`` and each checked by ``check`` (a validator)."""
+
+    def parse(text: str) -> tuple:
+        parts = text.split(",")
+        if len(parts) != 2:
+            raise argparse.ArgumentTypeError(f"expected two numbers A,B, got {text!r}")
+        values = []
+        for part in parts:
+            try:
+                value = kind(part)
+            except (ValueError, OverflowError):
+                raise argparse.ArgumentTypeError(
+                    f"expected two numbers A,B, got {text!r}"
+                ) from None
+            if isinstance(value, float) and not math.isfinite(value):
+                raise argparse.ArgumentTypeError(f"expected two finite numbers, got {text!r}")
+            values.append(check(part) if check is not None else value)
+        return tuple(values)
+
+    return parse
+
+
+def _nearest_existing(path: Path) -> Path:
+    path = Path(os.path.abspath(path))
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path
+
+
+def _writable_parent(path: Path) -> None:
+    parent = Path(os.path.abspath(path)).parent
+    base = _nearest_existing(parent)
+    if not base.is_dir():
+        raise argparse.ArgumentTypeError(f"{path}: {base} is not a folder")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"{path}: folder {base} is not writable")
+
+
+def output_file(text: str) -> Path:
+    """A file to write: not a folder, inside a folder that exists or can be made, writable."""
+    if not text:
+        raise argparse.ArgumentTypeError("empty file name")
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{path}: is a folder, expected a file name")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise argparse.ArgumentTypeError(f"{path}: file is not writable")
+    _writable_parent(path)
+    return path
+
+
+def output_dir(text: str) -> Path:
+    """A folder to write into: an existing writable folder, or one that can be made."""
+    if not text:
+        raise argparse.ArgumentTypeError("empty folder name")
+    path = Path(text)
+    if path.exists():
+        if not path.is_dir():
+            raise argparse.ArgumentTypeError(f"{path}: exists and is not a folder")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise argparse.ArgumentTypeError(f"{path}: folder is not writable")
+        return path
+    _writable_parent(path)
+    return path
+
+
+def _with_suffix(text: str, suffixes: tuple[str, ...], noun: str = "figure") -> Path:
+    suffix = os.path.splitext(text)[1].lower()
+    if suffix not in suffixes:
+        raise argparse.ArgumentTypeError(
+            f"{text}: unsupported {noun} type {suffix or '(none)'}; use {', '.join(suffixes)}"
+        )
+    return output_file(text)
+
+
+def figure_file(text: str) -> Path:
+    """A figure to write, named ``.png``, ``.svg`` or ``.pdf``."""
+    return _with_suffix(text, FIGURE_SUFFIXES)
+
+
+def png_file(text: str) -> Path:
+    """A PNG image to write."""
+    return _with_suffix(text, (".png",))
+
+
+def csv_file(text: str) -> Path:
+    """A CSV file to write."""
+    return _with_suffix(text, (".csv",), "file")
