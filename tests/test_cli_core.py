@@ -142,7 +142,7 @@ def test_evaluate_missing_file(capsys, tmp_path):
 
 GOOD = {"id": "a", "class": 1, "size": 1.0}
 BAD_MAPS = {
-    "unparsable": ('{"areas": [', "unparsable JSON"),
+    "unparsable": ('{"areas": [', "not valid JSON"),
     "unknown-edge": (json.dumps({"areas": [GOOD], "edges": [["a", "zz"]]}), "unknown area id"),
     "negative": (json.dumps({"areas": [{**GOOD, "size": -1}]}), "must not be negative"),
     "duplicate": (json.dumps({"areas": [GOOD, GOOD]}), "duplicate area id"),

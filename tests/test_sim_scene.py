@@ -117,7 +117,7 @@ def test_bad_json_names_file_and_line(tmp_path):
     with pytest.raises(InputError) as err:
         load_scene(path)
     assert err.value.source == str(path)
-    assert err.value.where == "line 3"
+    assert err.value.where == "line 3 column 21"
 
 
 def test_unknown_scene_name():

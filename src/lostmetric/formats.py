@@ -18,11 +18,9 @@ Area graph, JSON::
 from __future__ import annotations
 
 import csv
-import json
 import math
 import os
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,6 +28,7 @@ import numpy as np
 from lostmetric.atomic import atomic_path
 from lostmetric.errors import InputError
 from lostmetric.inference_map import AreaGraph
+from lostmetric.jsonfile import read_json
 from lostmetric.metric import PIONEER_AREA_M2
 
 PATH_COLUMNS = ("t", "x", "y", "theta", "class")
@@ -73,7 +72,7 @@ def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
     """Read a classified path; bad input raises ``InputError`` naming the file and line."""
     source = os.fspath(path)
     try:
-        handle = open(source, newline="", encoding="utf-8")
+        handle = open(source, newline="", encoding="utf-8-sig")
     except OSError as exc:
         raise InputError(f"cannot read file ({exc.strerror})", source) from None
     with handle:
@@ -138,19 +137,7 @@ def write_path_csv(path: str | os.PathLike, t: Any, xy: Any, theta: Any, labels:
 def read_area_graph(path: str | os.PathLike, robot_area: float = PIONEER_AREA_M2) -> AreaGraph:
     """Read an explicit area graph (JSON); sizes in ``m2`` are converted to robot-area units."""
     source = os.fspath(path)
-    try:
-        text = Path(source).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read file ({exc.strerror})", source) from None
-    except UnicodeDecodeError:
-        raise InputError("not a UTF-8 text file", source) from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            f"unparsable JSON ({exc.msg})", source, f"line {exc.lineno} column {exc.colno}"
-        ) from None
-    return area_graph_from_json(doc, source, robot_area)
+    return area_graph_from_json(read_json(source), source, robot_area)
 
 
 def area_graph_from_json(

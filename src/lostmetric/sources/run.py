@@ -29,6 +29,7 @@ import numpy as np
 
 from lostmetric.atomic import atomic_dir
 from lostmetric.errors import InputError
+from lostmetric.jsonfile import read_json, require
 
 RUN_FORMAT = "lostmetric-run"
 DATASET_FORMAT = "lostmetric-dataset"
@@ -45,6 +46,27 @@ def _as_poses(value: Any, n: int, what: str) -> np.ndarray:
     if bad.size:
         raise InputError(f"{what} pose is not finite (NaN or infinite)", where=f"frame {bad[0]}")
     return arr
+
+
+def check_name(name: Any, source: str | os.PathLike | None = None, where: str | None = None) -> str:
+    """A run name: a plain folder name (no separator, not ``.`` or ``..``); else `InputError`."""
+    if not isinstance(name, str) or not name:
+        raise InputError(f"a run name must be a non-empty string, got {name!r}", source, where)
+    bad = (
+        name in (".", "..")
+        or "/" in name
+        or "\\" in name
+        or "\0" in name
+        or os.path.isabs(name)
+        or name != name.strip()
+    )
+    if bad or any(ord(c) < 32 for c in name):
+        raise InputError(
+            f"a run name must be a plain folder name (no separator, '.' or '..'), got {name!r}",
+            source,
+            where,
+        )
+    return name
 
 
 def check_increasing(t: np.ndarray, source: str | os.PathLike | None, where) -> None:
@@ -108,8 +130,7 @@ class Run:
 
     def validate(self) -> None:
         """Convert arrays to their canonical dtypes and check shapes; raise `InputError`."""
-        if not isinstance(self.name, str) or not self.name or "/" in self.name:
-            raise InputError(f"run name must be a non-empty string without '/', got {self.name!r}")
+        check_name(self.name)
         if self.kind not in RUN_KINDS:
             raise InputError(f"run kind must be one of {RUN_KINDS}, got {self.kind!r}")
         t = np.asarray(self.t, dtype=np.float64)
@@ -245,10 +266,14 @@ class Run:
             Decode ``frames/`` into memory (default); ``False`` skips them.
         """
         path = Path(path)
-        head = _read_json(path / "run.json", RUN_FORMAT)
-        for key in ("name", "kind", "n_frames"):
-            if key not in head:
-                raise InputError(f"missing key {key!r}", source=path / "run.json")
+        src = path / "run.json"
+        head = _read_json(src, RUN_FORMAT)
+        require(head, "name", str, src, "a string")
+        require(head, "kind", str, src, f"one of {', '.join(RUN_KINDS)}")
+        require(head, "n_frames", int, src, "an integer")
+        require(head, "meta", dict, src, "an object", optional=True)
+        require(head, "signature_params", dict, src, "an object", optional=True)
+        require(head, "source", (dict, str), src, "an object or a string", optional=True)
         poses = _read_npz(path / "poses.npz", required=("t", "odom"))
         sigs = _read_npz(path / "signatures.npz") if (path / "signatures.npz").exists() else {}
         scans = None
@@ -260,7 +285,7 @@ class Run:
 
             files = sorted((path / "frames").glob("*.png"))
             frame_arr = read_frames(files)
-        meta = dict(head.get("meta", {}))
+        meta = dict(head.get("meta") or {})
         for key in _META_KEYS:
             if head.get(key):
                 meta[key] = head[key]
@@ -371,11 +396,13 @@ class Dataset:
     def load(cls, path: str | os.PathLike, frames: bool = False) -> Dataset:
         """Read a dataset directory; ``frames=True`` also decodes the runs' frames."""
         path = Path(path)
-        head = _read_json(path / "dataset.json", DATASET_FORMAT)
-        for key in ("name", "train", "test"):
-            if key not in head:
-                raise InputError(f"missing key {key!r}", source=path / "dataset.json")
-        meta = dict(head.get("meta", {}))
+        src = path / "dataset.json"
+        head = _read_json(src, DATASET_FORMAT)
+        run_names(head, src)
+        require(head, "name", str, src, "a string")
+        require(head, "meta", dict, src, "an object", optional=True)
+        require(head, "scene", (str, type(None)), src, "a scene name", optional=True)
+        meta = dict(head.get("meta") or {})
         if head.get("scene") is not None:
             meta["scene"] = head["scene"]
         train = [Run.load(path / n, frames=frames) for n in head["train"]]
@@ -383,13 +410,17 @@ class Dataset:
         return cls(head["name"], train, test, meta)
 
 
+def run_names(head: dict[str, Any], source: str | os.PathLike) -> list[str]:
+    """The checked run names (``train`` then ``test``) of a parsed ``dataset.json``."""
+    names = []
+    for key in ("train", "test"):
+        value = require(head, key, list, source, "a list of run names")
+        names += [check_name(n, source, f"{key}[{i}]") for i, n in enumerate(value)]
+    return names
+
+
 def _read_json(path: Path, fmt: str) -> dict[str, Any]:
-    try:
-        head = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError as exc:
-        raise InputError("file not found", source=path) from exc
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"not valid JSON ({exc})", source=path) from exc
+    head = read_json(path)
     if not isinstance(head, dict) or head.get("format") != fmt:
         raise InputError(f"not a {fmt} file (format field)", source=path)
     if head.get("version") != FORMAT_VERSION:
@@ -400,8 +431,52 @@ def _read_json(path: Path, fmt: str) -> dict[str, Any]:
     return head
 
 
+MAX_DEFLATE_RATIO = 1100
+"""Deflate cannot compress more than about 1032:1, so a member claiming more is refused."""
+
+
+def check_npz(path: Path) -> None:
+    """Check each ``.npy`` header of an ``.npz`` against the bytes stored, before allocating.
+
+    Raises `InputError` when a member declares more data than it holds (a hostile or truncated
+    file), is compressed beyond what deflate can do, or holds objects (pickles).
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            for info in archive.infolist():
+                if info.compress_type != zipfile.ZIP_STORED and (
+                    info.file_size > MAX_DEFLATE_RATIO * info.compress_size + 4096
+                ):
+                    raise InputError(
+                        f"member {info.filename!r} claims {info.file_size} bytes from "
+                        f"{info.compress_size} compressed (not a plausible deflate stream)",
+                        path,
+                    )
+                with archive.open(info) as fh:
+                    version = np.lib.format.read_magic(fh)
+                    if version == (1, 0):
+                        shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
+                    else:
+                        shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
+                    offset = fh.tell()
+                if dtype.hasobject:
+                    raise InputError(f"member {info.filename!r} holds Python objects", path)
+                need = int(np.prod(shape, dtype=object)) * dtype.itemsize
+                if need > info.file_size - offset:
+                    raise InputError(
+                        f"member {info.filename!r} declares shape {tuple(shape)} "
+                        f"({need} bytes) but holds {info.file_size - offset} bytes",
+                        path,
+                    )
+    except FileNotFoundError:
+        raise InputError("file not found", source=path) from None
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+        raise InputError(f"not a readable .npz file ({exc})", source=path) from None
+
+
 def _read_npz(path: Path, required: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     """Read every array of an ``.npz`` (no pickles) into a dict; raise `InputError` if bad."""
+    check_npz(path)
     try:
         with np.load(path, allow_pickle=False) as data:
             out = {k: data[k] for k in data.files}

@@ -28,7 +28,6 @@ in degrees, colours as a palette name or ``[r, g, b]`` in 0..1):
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -40,6 +39,7 @@ import numpy as np
 from matplotlib.path import Path as MplPath
 
 from lostmetric.errors import InputError
+from lostmetric.jsonfile import parse_json, read_json
 
 PALETTE: dict[str, tuple[float, float, float]] = {
     "red": (0.85, 0.12, 0.10),
@@ -166,10 +166,27 @@ def _number(value: Any, what: str, src: str, positive: bool = False) -> float:
     return float(value)
 
 
+MAX_SCENE_EXTENT_M = 1000.0
+"""Scene coordinates are refused beyond ±1000 m: a lab, or a building, fits well inside."""
+
+MAX_LIGHT_GRID = 16
+"""At most 16 × 16 ceiling lights (MuJoCo renders every light each frame)."""
+
+
+def _list(data: dict, key: str, src: str, default: Any = ()) -> list:
+    value = data.get(key, list(default))
+    if not isinstance(value, list):
+        raise InputError(f"{key} must be a list, got {type(value).__name__}", source=src)
+    return value
+
+
 def _vec(value: Any, n: int, what: str, src: str) -> tuple[float, ...]:
     if not isinstance(value, list | tuple) or len(value) != n:
         raise InputError(f"{what} must be a list of {n} numbers, got {value!r}", source=src)
-    return tuple(_number(v, what, src) for v in value)
+    out = tuple(_number(v, what, src) for v in value)
+    if any(abs(v) > MAX_SCENE_EXTENT_M for v in out):
+        raise InputError(f"{what} lies beyond ±{MAX_SCENE_EXTENT_M:g} m, got {value!r}", src)
+    return out
 
 
 def _colour(value: Any, what: str, src: str) -> tuple[float, float, float]:
@@ -224,13 +241,15 @@ def scene_from_dict(data: dict[str, Any], source: str = "scene") -> Scene:
     for key in ("name", "bounds", "walls"):
         if key not in data:
             raise InputError(f"missing key {key!r}", source=src)
+    if not isinstance(data["name"], str) or not isinstance(data.get("description", ""), str):
+        raise InputError("name and description must be strings", source=src)
     x0, y0, x1, y1 = _vec(data["bounds"], 4, "bounds", src)
     if not (x1 > x0 and y1 > y0):
         raise InputError("bounds must be [x0, y0, x1, y1] with x1 > x0 and y1 > y0", source=src)
     wall_h = _number(data.get("wall_height", 0.8), "wall_height", src, positive=True)
     wall_t = _number(data.get("wall_thickness", 0.05), "wall_thickness", src, positive=True)
     solids: list[Solid] = []
-    for i, w in enumerate(data.get("walls", [])):
+    for i, w in enumerate(_list(data, "walls", src)):
         what = f"walls[{i}]"
         if not isinstance(w, dict) or "from" not in w or "to" not in w:
             raise InputError(f"{what} needs 'from' and 'to'", source=src)
@@ -248,7 +267,7 @@ def scene_from_dict(data: dict[str, Any], source: str = "scene") -> Scene:
         solids.append(
             Solid("wall", _rect(cx, cy, hx, hy, yaw), height, rgb, (cx, cy), (hx, hy), yaw)
         )
-    for i, b in enumerate(data.get("boxes", [])):
+    for i, b in enumerate(_list(data, "boxes", src)):
         what = f"boxes[{i}]"
         if not isinstance(b, dict) or "centre" not in b or "size" not in b:
             raise InputError(f"{what} needs 'centre' and 'size'", source=src)
@@ -260,7 +279,7 @@ def scene_from_dict(data: dict[str, Any], source: str = "scene") -> Scene:
         rgb = _colour(b.get("rgb", "grey"), f"{what}.rgb", src)
         fp = _rect(cx, cy, sx / 2, sy / 2, yaw)
         solids.append(Solid("box", fp, sz, rgb, (cx, cy), (sx / 2, sy / 2), yaw))
-    for i, c in enumerate(data.get("cylinders", [])):
+    for i, c in enumerate(_list(data, "cylinders", src)):
         what = f"cylinders[{i}]"
         if not isinstance(c, dict) or "centre" not in c or "radius" not in c:
             raise InputError(f"{what} needs 'centre' and 'radius'", source=src)
@@ -272,29 +291,35 @@ def scene_from_dict(data: dict[str, Any], source: str = "scene") -> Scene:
         fp = np.c_[cx + r * np.cos(ang), cy + r * np.sin(ang)]
         solids.append(Solid("cylinder", fp, h, rgb, (cx, cy), (r, r), 0.0))
     regions: list[Region] = []
-    for i, r in enumerate(data.get("regions", [])):
+    for i, r in enumerate(_list(data, "regions", src)):
         what = f"regions[{i}]"
         if not isinstance(r, dict) or "id" not in r or "points" not in r:
             raise InputError(f"{what} needs 'id' and 'points'", source=src)
         if isinstance(r["id"], bool) or not isinstance(r["id"], int) or r["id"] < 0:
             raise InputError(f"{what}.id must be a non-negative integer", source=src)
+        if not isinstance(r["points"], list):
+            raise InputError(f"{what}.points must be a list of [x, y] points", source=src)
         pts = np.array([_vec(p, 2, f"{what}.points", src) for p in r["points"]], dtype=float)
         pts = _convex_ccw(pts, what, src)
         rgb = _colour(r["rgb"], f"{what}.rgb", src) if r.get("rgb") is not None else None
         regions.append(Region(int(r["id"]), str(r.get("name", f"region-{r['id']}")), pts, rgb))
     starts = []
-    for i, s in enumerate(data.get("starts", [[(x0 + x1) / 2, (y0 + y1) / 2, 0.0]])):
+    for i, s in enumerate(_list(data, "starts", src, [[(x0 + x1) / 2, (y0 + y1) / 2, 0.0]])):
         sx, sy, sh = _vec(s, 3, f"starts[{i}]", src)
         if not (x0 < sx < x1 and y0 < sy < y1):
             raise InputError(f"starts[{i}] lies outside the bounds", source=src)
         starts.append((sx, sy, math.radians(sh)))
-    light = dict(data.get("light", {}))
+    light = data.get("light", {})
+    if not isinstance(light, dict):
+        raise InputError("light must be an object", source=src)
     light_out = {
         "diffuse": _number(light.get("diffuse", 0.6), "light.diffuse", src),
         "ambient": _number(light.get("ambient", 0.35), "light.ambient", src),
         "height": _number(light.get("height", 2.5), "light.height", src, positive=True),
         "grid": [int(v) for v in _vec(light.get("grid", [2, 2]), 2, "light.grid", src)],
     }
+    if not all(1 <= g <= MAX_LIGHT_GRID for g in light_out["grid"]):
+        raise InputError(f"light.grid must be two integers in 1..{MAX_LIGHT_GRID}", source=src)
     scene = Scene(
         name=str(data["name"]),
         bounds=(x0, y0, x1, y1),
@@ -324,20 +349,15 @@ def load_scene(scene: str | os.PathLike | Scene) -> Scene:
             .joinpath("scenes")
             .joinpath(f"{text_name}.json")
         )
-        text, src = res.read_text(encoding="utf-8"), f"built-in scene {text_name}"
+        src = f"built-in scene {text_name}"
+        data = parse_json(res.read_text(encoding="utf-8"), src)
     else:
         path = Path(text_name)
         if not path.is_file():
             raise InputError(
                 f"no such scene file (built-in scenes: {', '.join(BUILTIN_SCENES)})", source=path
             )
-        text, src = path.read_text(encoding="utf-8"), str(path)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            f"not valid JSON: {exc.msg}", source=src, where=f"line {exc.lineno}"
-        ) from exc
+        src, data = str(path), read_json(path)
     return scene_from_dict(data, source=src)
 
 
