@@ -19,3 +19,7 @@ class InputError(ValueError):
         self.where = where
         parts = [p for p in (self.source, where, what) if p]
         super().__init__(": ".join(parts))
+
+
+class InputWarning(UserWarning):
+    """Input that is accepted but probably not what was meant; the CLI prints it on one line."""

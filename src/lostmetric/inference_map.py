@@ -41,6 +41,14 @@ from lostmetric.metric import PIONEER_AREA_M2
 GRID_CELLS_PER_RADIUS = 50
 """Default grid cell side is ``R / 50``: corridor areas within 1% of the exact value."""
 
+MAX_COORDINATE_M = 1e7
+"""Locations beyond ±10,000 km are refused: UTM coordinates fit, and region areas computed at
+that offset agree with those at the origin to 1e-8 m² (``build_inference_map`` centres them)."""
+
+MAX_GRID_CELLS = 10**9
+"""The ``grid`` method refuses a bounding box of more than 10⁹ cells (at the default cell size
+R/50, a building about 70 m × 70 m); use the ``exact`` method, or a larger ``cell_size``."""
+
 TOUCH_TOLERANCE = 1e-9
 """Relative slack when deciding that two regions touch (their common ridge is within R)."""
 
@@ -304,6 +312,12 @@ def _validate_path(xy: ArrayLike, labels: Sequence[Any] | np.ndarray | None) -> 
     bad = ~np.isfinite(pts).all(axis=1)
     if bad.any():
         raise InputError(f"location {int(np.argmax(bad))} has a NaN or infinite coordinate")
+    far = (np.abs(pts) > MAX_COORDINATE_M).any(axis=1)
+    if far.any():
+        raise InputError(
+            f"location {int(np.argmax(far))} lies beyond ±{MAX_COORDINATE_M:g} m "
+            f"({pts[int(np.argmax(far))].tolist()})"
+        )
     if labels is not None and len(labels) != len(pts):
         raise InputError(f"{len(pts)} locations but {len(labels)} class labels")
     return pts
@@ -363,6 +377,13 @@ def path_geometry(
     if method == "exact":
         sizes_m2, touch, overlap = _regions_exact(pts, radius)
     elif method == "grid":
+        extent = np.ptp(pts, axis=0) + 2 * radius
+        cells = float(np.prod(np.ceil(extent / cell) + 1))
+        if cells > MAX_GRID_CELLS:
+            raise InputError(
+                f"the grid method would need {cells:.3g} cells of {cell:g} m, more than "
+                f"{MAX_GRID_CELLS:.0e}; use the exact method or a larger cell size"
+            )
         sizes_m2, touch = _regions_grid(pts, radius, cell)
         overlap = touch
     else:

@@ -16,6 +16,7 @@ import importlib
 import signal
 import sys
 import traceback
+import warnings
 
 from lostmetric.errors import InputError
 
@@ -93,11 +94,25 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else EXIT_INPUT
     prog = f"lostmetric {args.command}"
+
+    def one_line_warning(message, category, filename, lineno, file=None, line=None):
+        print(f"{prog}: warning: {' '.join(str(message).split())}", file=sys.stderr)
+
     previous = None
     try:
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     except ValueError:  # not the main thread (an embedding application): leave SIGTERM alone
         pass
+    try:
+        with warnings.catch_warnings():
+            warnings.showwarning = one_line_warning
+            return _run(prog, args)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(prog: str, args: argparse.Namespace) -> int:
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
@@ -121,9 +136,6 @@ def main(argv: list[str] | None = None) -> int:
         traceback.print_exc()
         print(f"{prog}: {BUG_REPORT}", file=sys.stderr)
         return 1
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

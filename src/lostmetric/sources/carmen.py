@@ -106,6 +106,10 @@ def read_carmen_log(path: str | os.PathLike) -> CarmenLog:
                         raise InputError(
                             "FLASER line has no range count", path, f"line {ln}"
                         ) from exc
+                    if n < 1:
+                        raise InputError(
+                            f"FLASER line says {n} ranges, expected at least 1", path, f"line {ln}"
+                        )
                     if len(parts) != n + 11:
                         got = len(parts) - 11
                         raise InputError(
@@ -212,7 +216,9 @@ def read_carmen(
     else:
         t, repairs = repair_times(log.t)
     valid = log.ranges[np.isfinite(log.ranges) & (log.ranges > 0)]
-    mr = float(max_range) if max_range is not None else float(valid.max() if valid.size else 1.0)
+    if not valid.size:
+        raise InputError("no laser reading is a finite positive range", path)
+    mr = float(max_range) if max_range is not None else float(valid.max())
     sig = range_signatures(log.ranges, mr, sectors)
     stem = path.name.removesuffix(".gz").removesuffix(".log")
     return Run(

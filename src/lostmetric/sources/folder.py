@@ -113,10 +113,7 @@ def read_poses_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, lis
         The ``frame`` column, if present.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read pose file ({exc.strerror})", path) from exc
+    text = read_text(path, "pose file")
     rows = csv.reader(text.splitlines())
     header = [h.strip() for h in next(rows, [])]
     need = ["t", "x", "y", "theta"]
@@ -145,13 +142,20 @@ def read_poses_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, lis
     return t_arr, np.asarray(poses), (names if fcol is not None else None)
 
 
+def read_text(path: Path, what: str) -> str:
+    """A UTF-8 text file (a byte-order mark is dropped); unreadable or not UTF-8: `InputError`."""
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise InputError(f"cannot read {what} ({exc.strerror or exc})", path) from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{what} is not UTF-8 text (byte {exc.start})", path) from None
+
+
 def read_tum(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     """Read a TUM trajectory (``t x y z qx qy qz qw``) as times and planar poses (x, y, yaw)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read trajectory ({exc.strerror})", path) from exc
+    text = read_text(path, "trajectory")
     rows, lines = [], []
     for ln, line in enumerate(text.splitlines(), start=1):
         line = line.strip()
@@ -190,15 +194,16 @@ def _frame_times(folder: Path, files: list[Path]) -> np.ndarray:
     table = folder / "frames.csv"
     if table.exists():
         t_of: dict[str, float] = {}
-        with open(table, newline="", encoding="utf-8") as fh:
-            rows = csv.reader(fh)
-            header = [h.strip() for h in next(rows, [])]
-            if "frame" not in header or "t" not in header:
-                raise InputError("header must name the columns frame,t", table, "line 1")
-            fi, ti = header.index("frame"), header.index("t")
-            for ln, row in enumerate(rows, start=2):
-                if row:
-                    t_of[row[fi].strip()] = _float(row[ti].strip(), table, ln, "t")
+        rows = csv.reader(read_text(table, "frame table").splitlines())
+        header = [h.strip() for h in next(rows, [])]
+        if "frame" not in header or "t" not in header:
+            raise InputError("header must name the columns frame,t", table, "line 1")
+        fi, ti = header.index("frame"), header.index("t")
+        for ln, row in enumerate(rows, start=2):
+            if row:
+                if len(row) <= max(fi, ti):
+                    raise InputError(f"expected {len(header)} fields", table, f"line {ln}")
+                t_of[row[fi].strip()] = _float(row[ti].strip(), table, ln, "t")
         missing = [f.name for f in files if f.name not in t_of]
         if missing:
             raise InputError(f"no timestamp for frame {missing[0]!r}", table)
