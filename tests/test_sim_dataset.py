@@ -129,8 +129,8 @@ def test_cli_gallery(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--test-runs", "-1"], "test runs"),
-        (["--train-minutes", "0"], "minutes must be a positive"),
+        (["--test-runs", "-1"], "--test-runs"),
+        (["--train-minutes", "0"], "--train-minutes: must be a finite number > 0"),
         (["--scene", "atlantis"], "built-in scenes"),
         (["--test-minutes", "0.001"], "at least two frames"),
     ],

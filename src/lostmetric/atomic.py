@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
 import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+
+from lostmetric.errors import InputError
 
 
 def _umask() -> int:
@@ -39,12 +42,62 @@ def atomic_path(target: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
         raise
 
 
-@contextlib.contextmanager
-def atomic_dir(target: str | os.PathLike) -> Iterator[Path]:
-    """Yield a temporary directory next to ``target``; on success it replaces ``target``."""
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def sweep_stale(target: str | os.PathLike) -> None:
+    """Remove what a killed `atomic_dir` of ``target`` left: its temporary folder, and put back
+    the previous ``target`` if the kill came between the two renames."""
     target = Path(target)
+    if not target.parent.is_dir():
+        return
+    for leftover in target.parent.glob(f".{glob.escape(target.name)}.*-*"):
+        kind, _, rest = leftover.name[len(target.name) + 2 :].partition("-")
+        pid = rest.split("-")[0]
+        if kind not in ("tmp", "old") or not pid.isdigit() or _pid_alive(int(pid)):
+            continue
+        if kind == "old" and not target.exists():
+            os.replace(leftover, target)
+        else:
+            shutil.rmtree(leftover, ignore_errors=True)
+
+
+def check_dir_target(target: str | os.PathLike, markers: tuple[str, ...] = ()) -> None:
+    """Refuse (`InputError`) to replace ``target`` unless it is missing, an empty folder, or a
+    folder holding one of ``markers`` (a folder we wrote before): never a file, never a folder
+    of someone else's files."""
+    target = Path(target)
+    if not target.exists() and not target.is_symlink():
+        return
+    if not target.is_dir() or target.is_symlink():
+        raise InputError("exists and is not a folder; will not replace it with one", target)
+    if any(target.iterdir()) and not any((target / m).exists() for m in markers):
+        raise InputError(
+            f"folder is not empty and holds no {' or '.join(markers) or 'output of ours'}; "
+            "will not replace it (name a new folder)",
+            target,
+        )
+
+
+@contextlib.contextmanager
+def atomic_dir(target: str | os.PathLike, markers: tuple[str, ...] = ()) -> Iterator[Path]:
+    """Yield a temporary directory next to ``target``; on success it replaces ``target``.
+
+    ``target`` must be missing, empty, or hold one of ``markers`` (see `check_dir_target`).
+    A killed run leaves the old ``target`` or the new one; its leftovers are swept next time.
+    """
+    target = Path(target)
+    check_dir_target(target, markers)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    sweep_stale(target)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-{os.getpid()}-", dir=target.parent))
     try:
         yield tmp
         os.chmod(tmp, 0o777 & ~_umask())

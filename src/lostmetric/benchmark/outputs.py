@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lostmetric.atomic import write_text
+from lostmetric.atomic import atomic_dir, write_text
 from lostmetric.benchmark.classspace import CURVE_COLUMNS, TABLE2_COLUMNS, BenchmarkRun
 from lostmetric.benchmark.config import Configuration, Method
 from lostmetric.benchmark.evaluate import fit_module, inference_maps, load_dataset, signatures_of
@@ -57,7 +57,23 @@ def scene_plan(run: BenchmarkRun):
         return None
 
 
+OUTPUT_MARKERS = ("table2.csv", "settings.json")
+"""An existing ``--out`` folder is replaced only if empty or holding one of these (ours)."""
+
+
 def write_outputs(run: BenchmarkRun, out: str | Path, report: bool = True) -> dict[str, Path]:
+    """Write the output set into a temporary folder next to ``out``, then rename it into place.
+
+    A kill leaves the previous set or the new one, never a mix (see `atomic_dir`). Returns
+    output name -> final path.
+    """
+    out = Path(out)
+    with atomic_dir(out, markers=OUTPUT_MARKERS) as tmp:
+        paths = _write_set(run, tmp, report)
+    return {name: out / path.relative_to(tmp) for name, path in paths.items()}
+
+
+def _write_set(run: BenchmarkRun, out: str | Path, report: bool = True) -> dict[str, Path]:
     """Write ``table2.csv``, ``curves.csv``, ``comparison.json``, ``settings.json`` and the report.
 
     Returns

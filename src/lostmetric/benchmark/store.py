@@ -158,19 +158,38 @@ class ResultStore:
     Parameters
     ----------
     path : str or os.PathLike
-        Database file; created (with its folder) when missing.
+        Database file; created (with its folder) when missing, unless ``readonly``.
+    readonly : bool
+        Only read: the file must exist and is opened read-only (``lostmetric results``).
 
     Notes
     -----
     Only the process that owns the store writes to it (the benchmark driver); workers return
     results, they never open the database. WAL mode lets ``lostmetric results`` read while a
-    benchmark is writing.
+    benchmark is writing. An existing file is first opened read-only and its tables checked, so
+    an SQLite file of another application is refused untouched. A store this object created
+    and that is still empty when the ``with`` block fails is removed again.
     """
 
-    def __init__(self, path: str | os.PathLike):
+    def __init__(self, path: str | os.PathLike, readonly: bool = False):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.readonly = readonly
+        self._created = False
+        if self.path.is_dir():
+            raise InputError("is a folder, expected a results database file", path)
+        exists = self.path.exists()
+        if readonly and not exists:
+            raise InputError("no results database (run `lostmetric bench` first)", path)
+        if exists and self.path.stat().st_size > 0:
+            self._check_schema()
+        elif readonly:
+            raise InputError("empty file, not a lostmetric results database", path)
         try:
+            if readonly:
+                self._conn = sqlite3.connect(_readonly_uri(self.path), uri=True, timeout=30.0)
+                return
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._created = not exists
             self._conn = sqlite3.connect(self.path, timeout=30.0)
             self._conn.execute("PRAGMA journal_mode=WAL")
             self._conn.execute("PRAGMA synchronous=NORMAL")
@@ -180,11 +199,38 @@ class ResultStore:
                     "INSERT OR IGNORE INTO meta (name, value) VALUES ('schema', ?)",
                     (str(SCHEMA_VERSION),),
                 )
-            version = self._conn.execute("SELECT value FROM meta WHERE name='schema'").fetchone()
-        except sqlite3.DatabaseError as exc:
-            raise InputError(f"not a lostmetric results database ({exc})", source=path) from None
-        if version is None or int(version[0]) != SCHEMA_VERSION:
-            raise InputError(f"unsupported results schema {version}", source=path)
+        except sqlite3.Error as exc:
+            raise InputError(f"cannot open the results database ({exc})", source=path) from None
+
+    def _check_schema(self) -> None:
+        """Refuse, without writing to it, a file that is not a lostmetric store of our version."""
+        try:
+            conn = sqlite3.connect(_readonly_uri(self.path), uri=True, timeout=30.0)
+            try:
+                names = {
+                    r[0]
+                    for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")
+                    if not r[0].startswith("sqlite_")
+                }
+                version = None
+                if names == {"meta", "results"}:
+                    version = conn.execute("SELECT value FROM meta WHERE name='schema'").fetchone()
+            finally:
+                conn.close()
+        except sqlite3.Error as exc:
+            raise InputError(f"not a lostmetric results database ({exc})", self.path) from None
+        if names != {"meta", "results"}:
+            shown = ", ".join(sorted(names)[:5]) or "none"
+            raise InputError(
+                f"not a lostmetric results database (its tables: {shown}); left untouched",
+                self.path,
+            )
+        if version is None or version[0] != str(SCHEMA_VERSION):
+            raise InputError(
+                f"unsupported results schema {version[0] if version else None!r} "
+                f"(this is version {SCHEMA_VERSION})",
+                self.path,
+            )
 
     def close(self) -> None:
         """Close the database connection."""
@@ -193,8 +239,12 @@ class ResultStore:
     def __enter__(self) -> ResultStore:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, exc_type, *exc) -> None:
+        empty = self._created and exc_type is not None and len(self) == 0
         self.close()
+        if empty:
+            for suffix in ("", "-wal", "-shm", "-journal"):
+                Path(f"{self.path}{suffix}").unlink(missing_ok=True)
 
     def __len__(self) -> int:
         return self._conn.execute("SELECT COUNT(*) FROM results").fetchone()[0]
@@ -218,6 +268,12 @@ class ResultStore:
     def put(self, result: ConfigResult) -> None:
         """Insert one finished result (a no-op if its key is already stored)."""
         created = result.created or time.time()
+        try:
+            self._insert(result, created)
+        except sqlite3.Error as exc:
+            raise InputError(f"cannot write the result ({exc})", self.path) from None
+
+    def _insert(self, result: ConfigResult, created: float) -> None:
         with self._conn:
             self._conn.execute(
                 "INSERT OR IGNORE INTO results VALUES "
@@ -294,6 +350,22 @@ class ResultStore:
                 d[name] = float("nan") if d[name] is None else d[name]
             out.append(ConfigResult(**d))
         return out
+
+
+def check_store(path: str | os.PathLike) -> None:
+    """Refuse (`InputError`), before any work, a store path that cannot become our store."""
+    path = Path(path)
+    if path.is_dir() or (path.exists() and path.stat().st_size > 0):
+        ResultStore(path, readonly=True).close()
+
+
+def _readonly_uri(path: Path) -> str:
+    """URI opening ``path`` read-only; with no ``-wal`` file no one is writing, so it is opened
+    immutable and SQLite leaves no ``-wal`` or ``-shm`` file behind."""
+    from urllib.parse import quote
+
+    uri = f"file:{quote(str(path.resolve()))}?mode=ro"
+    return uri if Path(f"{path}-wal").exists() else uri + "&immutable=1"
 
 
 def export_rows(results: Sequence[ConfigResult], fmt: str) -> str:

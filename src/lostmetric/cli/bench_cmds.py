@@ -91,6 +91,7 @@ def _params(items: list[str]) -> dict[str, dict]:
 
 def cmd_bench(args) -> int:
     """Run the class-space benchmark and write Table 2, curves and the report."""
+    from lostmetric.atomic import check_dir_target
     from lostmetric.benchmark.classspace import (
         DEFAULT_SEEDS,
         run_benchmark,
@@ -99,9 +100,12 @@ def cmd_bench(args) -> int:
     )
     from lostmetric.benchmark.config import parse_n_grid
     from lostmetric.benchmark.datasets import resolve_dataset
-    from lostmetric.benchmark.outputs import write_outputs
-    from lostmetric.benchmark.store import ResultStore
+    from lostmetric.benchmark.outputs import OUTPUT_MARKERS, write_outputs
+    from lostmetric.benchmark.store import ResultStore, check_store
 
+    check_store(args.store or _store_default())
+    if args.out:
+        check_dir_target(args.out, OUTPUT_MARKERS)
     n_grid = parse_n_grid(args.n_grid)
     if args.train_stride < 1:
         raise InputError(f"--train-stride must be >= 1, got {args.train_stride}")
@@ -159,8 +163,9 @@ def cmd_search(args) -> int:
     from lostmetric.benchmark.classspace import select_methods
     from lostmetric.benchmark.datasets import resolve_dataset
     from lostmetric.benchmark.search import run_search
-    from lostmetric.benchmark.store import ResultStore
+    from lostmetric.benchmark.store import ResultStore, check_store
 
+    check_store(args.store or _store_default())
     settings = _settings(args)
     dataset = resolve_dataset(args.dataset, seed=args.sim_seed)
     (method,) = select_methods(dataset.signatures, methods=[args.method])
@@ -207,9 +212,7 @@ def cmd_results(args) -> int:
     from lostmetric.benchmark.store import ResultStore, export_rows
 
     path = args.store or _store_default()
-    if not Path(path).exists():
-        raise InputError("no results database (run `lostmetric bench` first)", source=path)
-    with ResultStore(path) as store:
+    with ResultStore(path, readonly=True) as store:
         rows = store.query(dataset=args.dataset, signature=args.signature, module=args.module)
     text = export_rows(rows, args.format)
     if args.output:

@@ -250,7 +250,7 @@ class Run:
     def save(self, path: str | os.PathLike) -> Path:
         """Write the run directory atomically (replacing an existing one) and return its path."""
         path = Path(path)
-        with atomic_dir(path) as tmp:
+        with atomic_dir(path, markers=("run.json",)) as tmp:
             self._write(tmp)
         return path
 
@@ -386,7 +386,7 @@ class Dataset:
             text = json.dumps(head, indent=2, allow_nan=False)
         except (TypeError, ValueError) as exc:
             raise InputError(f"dataset meta is not JSON-serialisable: {exc}", source=path) from exc
-        with atomic_dir(path) as tmp:
+        with atomic_dir(path, markers=("dataset.json",)) as tmp:
             for run in self.runs:
                 run._write(tmp / run.name)
             (tmp / "dataset.json").write_text(text + "\n", encoding="utf-8")
