@@ -152,9 +152,9 @@ def test_search_resumes(data, tmp_path, capsys):
         str(tmp_path / "s"),
     ]
     assert main([*base, "--trials", "4"]) == 0
-    assert "4 trials (4 new)" in capsys.readouterr().out
+    assert "4 trials (4 new, 0 failed)" in capsys.readouterr().out
     assert main([*base, "--trials", "6"]) == 0
-    assert "6 trials (2 new)" in capsys.readouterr().out
+    assert "6 trials (2 new, 0 failed)" in capsys.readouterr().out
     summary = json.loads((tmp_path / "s" / "search.json").read_text())
     assert summary["n_trials"] == 6 and summary["best"]
     front = [(b["rmse"], b["n_classes"]) for b in summary["best"]]

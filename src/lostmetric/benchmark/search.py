@@ -94,7 +94,11 @@ def signature_scale(dataset: ResolvedDataset, signature: str, seed: int = 0) -> 
 
 @dataclass
 class SearchOutcome:
-    """What a search produced: the study name, trial counts and the best trials."""
+    """What a search produced: the study name, trial counts and the best trials.
+
+    ``n_trials`` counts the study's finished trials, ``new_trials`` those this call finished
+    and ``failed_trials`` those this call tried that failed (not counted in either).
+    """
 
     study_name: str
     storage: str
@@ -102,6 +106,7 @@ class SearchOutcome:
     new_trials: int
     objectives: str
     best: list[dict] = field(default_factory=list)
+    failed_trials: int = 0
 
     def summary(self) -> dict:
         return {
@@ -109,6 +114,7 @@ class SearchOutcome:
             "storage": self.storage,
             "n_trials": self.n_trials,
             "new_trials": self.new_trials,
+            "failed_trials": self.failed_trials,
             "objectives": self.objectives,
             "best": self.best,
         }
@@ -189,14 +195,21 @@ def run_search(
     )
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     if storage and storage.startswith("sqlite:///"):
+        check_optuna_sqlite(Path(storage[len("sqlite:///") :]))
         Path(storage[len("sqlite:///") :]).parent.mkdir(parents=True, exist_ok=True)
-    study = optuna.create_study(
-        study_name=name,
-        storage=storage,
-        load_if_exists=True,
-        sampler=make_sampler(sampler, seed, n_trials),
-        directions=["minimize", "minimize"] if two else ["minimize"],
-    )
+    from sqlalchemy.exc import SQLAlchemyError
+
+    try:
+        study = optuna.create_study(
+            study_name=name,
+            storage=storage,
+            load_if_exists=True,
+            sampler=make_sampler(sampler, seed, n_trials),
+            directions=["minimize", "minimize"] if two else ["minimize"],
+        )
+    except (ValueError, SQLAlchemyError) as exc:
+        reason = " ".join(str(exc).split())[:200]
+        raise InputError(f"cannot open the Optuna study {name!r} ({reason})", storage) from None
     for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         study.enqueue_trial(stale.params, skip_if_exists=False)
         study.tell(stale.number, state=TrialState.FAIL)
@@ -218,8 +231,9 @@ def run_search(
         states = (TrialState.COMPLETE, TrialState.PRUNED)
         return len(study.get_trials(deepcopy=False, states=states))
 
-    new = 0
-    while finished() < n_trials:
+    new = failed = 0
+    first_error = None
+    while finished() < n_trials and failed < n_trials:
         k = min(batch, n_trials - finished())
         trials, tasks = [], []
         for _ in range(k):
@@ -237,19 +251,48 @@ def run_search(
         compute_missing(tasks, store, scheduler, n_jobs, progress, description="trials")
         for trial, task in zip(trials, tasks, strict=True):
             result = store.get(task.key)
-            _tell(study, trial, result, two)
-            new += 1
+            if _tell(study, trial, result, two):
+                new += 1
+            else:
+                failed += 1
+                first_error = first_error or result.error or "no result"
+    if finished() == 0:
+        raise InputError(f"all {failed} trials failed; the first: {first_error}")
     return SearchOutcome(
         study_name=name,
         storage=storage or "memory",
         n_trials=finished(),
         new_trials=new,
+        failed_trials=failed,
         objectives=objectives,
         best=[_describe(t) for t in _best(study, two)],
     )
 
 
-def _tell(study, trial, result: ConfigResult, two: bool) -> None:
+def check_optuna_sqlite(path: Path) -> None:
+    """Refuse, untouched, an existing SQLite file that is not an Optuna storage."""
+    import sqlite3
+
+    from lostmetric.benchmark.store import readonly_uri
+
+    if path.is_dir():
+        raise InputError("is a folder, expected an Optuna SQLite file", path)
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    try:
+        conn = sqlite3.connect(readonly_uri(path), uri=True)
+        try:
+            rows = conn.execute("SELECT name FROM sqlite_master WHERE type='table'").fetchall()
+        finally:
+            conn.close()
+    except sqlite3.Error as exc:
+        raise InputError(f"not an Optuna storage ({exc})", path) from None
+    if "studies" not in {r[0] for r in rows}:
+        raise InputError("not an Optuna storage (no studies table); left untouched", path)
+
+
+def _tell(study, trial, result: ConfigResult, two: bool) -> bool:
+    """Report a trial's result to the study; ``False`` if it failed."""
     from optuna.trial import TrialState
 
     trial.set_user_attr("key", result.key)
@@ -258,9 +301,10 @@ def _tell(study, trial, result: ConfigResult, two: bool) -> None:
     if not result.ok or not math.isfinite(result.rmse):
         trial.set_user_attr("error", result.error or "no result")
         study.tell(trial, state=TrialState.FAIL)
-        return
+        return False
     values = [result.rmse, float(result.n_classes)] if two else result.rmse
     study.tell(trial, values)
+    return True
 
 
 def _best(study, two: bool) -> list:

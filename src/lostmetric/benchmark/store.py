@@ -186,7 +186,7 @@ class ResultStore:
             raise InputError("empty file, not a lostmetric results database", path)
         try:
             if readonly:
-                self._conn = sqlite3.connect(_readonly_uri(self.path), uri=True, timeout=30.0)
+                self._conn = sqlite3.connect(readonly_uri(self.path), uri=True, timeout=30.0)
                 return
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._created = not exists
@@ -205,7 +205,7 @@ class ResultStore:
     def _check_schema(self) -> None:
         """Refuse, without writing to it, a file that is not a lostmetric store of our version."""
         try:
-            conn = sqlite3.connect(_readonly_uri(self.path), uri=True, timeout=30.0)
+            conn = sqlite3.connect(readonly_uri(self.path), uri=True, timeout=30.0)
             try:
                 names = {
                     r[0]
@@ -359,7 +359,7 @@ def check_store(path: str | os.PathLike) -> None:
         ResultStore(path, readonly=True).close()
 
 
-def _readonly_uri(path: Path) -> str:
+def readonly_uri(path: Path) -> str:
     """URI opening ``path`` read-only; with no ``-wal`` file no one is writing, so it is opened
     immutable and SQLite leaves no ``-wal`` or ``-shm`` file behind."""
     from urllib.parse import quote

@@ -195,7 +195,7 @@ def cmd_search(args) -> int:
         )
     print(
         f"study {outcome.study_name!r} in {storage}: {outcome.n_trials} trials "
-        f"({outcome.new_trials} new)"
+        f"({outcome.new_trials} new, {outcome.failed_trials} failed)"
     )
     for t in outcome.best:
         print(f"  RMSE={t['rmse']:.4f} classes={t['n_classes']} N={t['n']} params={t['params']}")
