@@ -8,11 +8,22 @@ result is a pure function of the task, so the collected results do not.
 from __future__ import annotations
 
 import os
+import threading
+import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
 from lostmetric.errors import InputError
 from lostmetric.progress import progress_bar
+
+WORKER_IDLE_SECONDS = 10.0
+"""Local workers exit after 10 s without a task (loky's default is 300 s)."""
+
+PARENT_POLL_SECONDS = 0.5
+"""A local worker checks this often that the main process lives, and exits if it was killed
+(SIGKILL leaves no chance to stop workers; loky alone lets them idle for 40 s or more)."""
+
+_watchdog: threading.Thread | None = None
 
 
 def default_jobs() -> int:
@@ -93,11 +104,29 @@ def _indexed(fn, i, task):
     return i, fn(task)
 
 
-def _iterate_loky(fn, tasks, jobs) -> Iterator[tuple[int, Any]]:
-    from joblib import Parallel, delayed
+def _watch_parent(parent: int) -> None:
+    while True:
+        time.sleep(PARENT_POLL_SECONDS)
+        if os.getppid() != parent:
+            os._exit(1)
 
-    parallel = Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered")
-    yield from parallel(delayed(_indexed)(fn, i, t) for i, t in enumerate(tasks))
+
+def _indexed_local(fn, i, task, parent: int):
+    """`_indexed` in a local worker, which exits as soon as its main process ``parent`` dies."""
+    global _watchdog
+    if _watchdog is None and os.getppid() == parent and os.getpid() != parent:
+        _watchdog = threading.Thread(target=_watch_parent, args=(parent,), daemon=True)
+        _watchdog.start()
+    return i, fn(task)
+
+
+def _iterate_loky(fn, tasks, jobs) -> Iterator[tuple[int, Any]]:
+    from joblib import Parallel, delayed, parallel_config
+
+    with parallel_config(backend="loky", idle_worker_timeout=WORKER_IDLE_SECONDS):
+        parallel = Parallel(n_jobs=jobs, return_as="generator_unordered")
+        me = os.getpid()
+        yield from parallel(delayed(_indexed_local)(fn, i, t, me) for i, t in enumerate(tasks))
 
 
 def _iterate_dask(fn, tasks, keys, scheduler) -> Iterator[tuple[int, Any]]:
