@@ -10,10 +10,11 @@ from __future__ import annotations
 import os
 import threading
 import time
+import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, InputWarning
 from lostmetric.progress import progress_bar
 
 WORKER_IDLE_SECONDS = 10.0
@@ -34,14 +35,61 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def connect(address: str, timeout: float = 5.0):
-    """Connect a Dask ``Client`` to ``address``; an unreachable scheduler raises ``InputError``."""
+def client_security(
+    ca_file: str | os.PathLike | None = None,
+    cert: str | os.PathLike | None = None,
+    key: str | os.PathLike | None = None,
+):
+    """Dask ``Security`` of a client: the files given, else Dask's configuration.
+
+    Parameters
+    ----------
+    ca_file, cert, key : path-like, optional
+        PEM files: the certificate authority that signed the scheduler's certificate, this
+        client's certificate and its private key. Missing ones come from Dask's configuration
+        (``distributed.comm.tls.ca-file``, ``.client.cert``, ``.client.key``).
+    """
+    from distributed.security import Security
+
+    given = {"tls_ca_file": ca_file, "tls_client_cert": cert, "tls_client_key": key}
+    kwargs = {k: os.fspath(v) for k, v in given.items() if v is not None}
+    try:
+        return Security(**kwargs) if kwargs else Security()
+    except (OSError, ValueError) as exc:
+        raise InputError(f"unusable TLS settings ({exc})") from None
+
+
+def _loopback(address: str) -> bool:
+    host = address.split("://", 1)[1].rsplit(":", 1)[0].strip("[]")
+    return host in ("localhost", "::1") or host.startswith("127.")
+
+
+def connect(address: str, timeout: float = 5.0, security=None):
+    """Connect a Dask ``Client`` to ``address``; an unreachable scheduler raises ``InputError``.
+
+    ``tls://`` needs a certificate authority (``security``, or Dask's configuration); a plain
+    ``tcp://`` scheduler off this machine draws an `InputWarning`: anyone who can reach it can
+    run code on its workers and on this client.
+    """
     from distributed import Client
 
     if not address.startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://", "ucx://")):
-        raise InputError(f"scheduler address {address!r} must look like tcp://HOST:PORT")
+        raise InputError(f"scheduler address {address!r} must look like tls://HOST:PORT")
+    security = client_security() if security is None else security
+    if address.startswith("tls://") and not security.tls_ca_file:
+        raise InputError(
+            f"{address}: tls:// needs the scheduler's certificate authority "
+            "(--tls-ca-file, or Dask's distributed.comm.tls.ca-file)"
+        )
+    if address.startswith("tcp://") and not _loopback(address):
+        warnings.warn(
+            f"{address} is plain tcp://: tasks travel unencrypted and anyone who can reach the "
+            "scheduler can run code; use tls:// with certificates",
+            InputWarning,
+            stacklevel=2,
+        )
     try:
-        return Client(address, timeout=timeout, set_as_default=False)
+        return Client(address, timeout=timeout, set_as_default=False, security=security)
     except (OSError, TimeoutError) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"cannot reach Dask scheduler at {address} ({reason[:160]})") from None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -24,7 +25,22 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         default="essex-lab",
         help="essex-lab (default, simulated, cached), sim:SCENE, carmen:NAME or a dataset folder",
     )
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask cluster")
+    p.add_argument(
+        "--scheduler",
+        metavar="tls://HOST:PORT",
+        help="run on a Dask cluster (tls:// with the options below; tcp:// is unencrypted)",
+    )
+    for name, what in (
+        ("--tls-ca-file", "certificate authority of the scheduler"),
+        ("--tls-cert", "this client's certificate"),
+        ("--tls-key", "this client's private key"),
+    ):
+        p.add_argument(
+            name,
+            type=options.input_file,
+            metavar="PEM",
+            help=f"{what} (default: Dask's distributed.comm.tls configuration)",
+        )
     p.add_argument(
         "--jobs", type=options.count, metavar="N", help="local processes (default: all cores)"
     )
@@ -53,6 +69,22 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         help="fit on every K-th training signature (default 1: all of them)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+@contextlib.contextmanager
+def _cluster(args):
+    """A Dask client for ``--scheduler`` with the TLS options, or ``None`` (local processes)."""
+    if not args.scheduler:
+        yield None
+        return
+    from lostmetric.benchmark.execution import client_security, connect
+
+    security = client_security(args.tls_ca_file, args.tls_cert, args.tls_key)
+    client = connect(args.scheduler, security=security)
+    try:
+        yield client
+    finally:
+        client.close()
 
 
 def _settings(args):
@@ -122,7 +154,7 @@ def cmd_bench(args) -> int:
         methods=split_list(args.methods),
         params=_params(args.params),
     )
-    with ResultStore(args.store or _store_default()) as store:
+    with ResultStore(args.store or _store_default()) as store, _cluster(args) as cluster:
         run = run_benchmark(
             dataset,
             methods,
@@ -130,7 +162,7 @@ def cmd_bench(args) -> int:
             n_grid=n_grid,
             seeds=args.seeds,
             settings=settings,
-            scheduler=args.scheduler,
+            scheduler=cluster,
             n_jobs=args.jobs,
             progress=not args.no_progress and sys.stderr.isatty(),
         )
@@ -175,7 +207,7 @@ def cmd_search(args) -> int:
         raise InputError(f"--n-range {args.n_range!r} must be LOW:HIGH") from None
     folder = Path(args.out) if args.out else _store_default().parent
     storage = args.storage or f"sqlite:///{folder / 'optuna.sqlite'}"
-    with ResultStore(args.store or _store_default()) as store:
+    with ResultStore(args.store or _store_default()) as store, _cluster(args) as cluster:
         outcome = run_search(
             dataset,
             method,
@@ -189,7 +221,7 @@ def cmd_search(args) -> int:
             study_name=args.study_name,
             seed=args.seed,
             batch=args.batch,
-            scheduler=args.scheduler,
+            scheduler=cluster,
             n_jobs=args.jobs,
             progress=not args.no_progress and sys.stderr.isatty(),
         )

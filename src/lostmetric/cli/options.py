@@ -163,6 +163,15 @@ def output_dir(text: str) -> Path:
     return path
 
 
+def input_file(text: str) -> Path:
+    """An existing regular file to read."""
+    path = Path(text)
+    if not path.is_file():
+        what = "is a folder" if path.is_dir() else "no such file"
+        raise argparse.ArgumentTypeError(f"{path}: {what}")
+    return path
+
+
 def _with_suffix(text: str, suffixes: tuple[str, ...], noun: str = "figure") -> Path:
     suffix = os.path.splitext(text)[1].lower()
     if suffix not in suffixes:
