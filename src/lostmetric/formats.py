@@ -20,14 +20,13 @@ from __future__ import annotations
 import csv
 import math
 import os
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from lostmetric.atomic import atomic_path
-from lostmetric.errors import InputError, InputWarning
+from lostmetric.errors import InputError
 from lostmetric.inference_map import AreaGraph
 from lostmetric.jsonfile import read_json
 from lostmetric.metric import PIONEER_AREA_M2
@@ -123,16 +122,7 @@ def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
         labels = [int(v) for v in labels]
     except ValueError:
         pass
-    xy = np.column_stack([x, y])
-    distinct = len(np.unique(xy, axis=0))
-    if distinct < len(xy):
-        warnings.warn(
-            f"{source}: {len(xy) - distinct} of {len(xy)} locations repeat an earlier point; "
-            "they own no region of their own (a stopped robot, or repeated rows?)",
-            InputWarning,
-            stacklevel=2,
-        )
-    return ClassifiedPath(np.array(t), xy, np.array(th), labels, source)
+    return ClassifiedPath(np.array(t), np.column_stack([x, y]), np.array(th), labels, source)
 
 
 def write_path_csv(path: str | os.PathLike, t: Any, xy: Any, theta: Any, labels: Any) -> None:

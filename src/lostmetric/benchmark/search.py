@@ -194,8 +194,9 @@ def run_search(
         f"{objectives.replace(',', '-')}"
     )
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if storage:
+        check_storage(storage)
     if storage and storage.startswith("sqlite:///"):
-        check_optuna_sqlite(Path(storage[len("sqlite:///") :]))
         Path(storage[len("sqlite:///") :]).parent.mkdir(parents=True, exist_ok=True)
     from sqlalchemy.exc import SQLAlchemyError
 
@@ -267,6 +268,20 @@ def run_search(
         objectives=objectives,
         best=[_describe(t) for t in _best(study, two)],
     )
+
+
+def check_storage(storage: str) -> None:
+    """Refuse (`InputError`), before any work, an Optuna storage URL that cannot be used."""
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError, NoSuchModuleError
+
+    try:
+        make_url(storage).get_dialect()
+    except (ArgumentError, NoSuchModuleError, ValueError, ImportError) as exc:
+        reason = " ".join(str(exc).split())[:160]
+        raise InputError(f"not a usable Optuna storage URL ({reason})", storage) from None
+    if storage.startswith("sqlite:///"):
+        check_optuna_sqlite(Path(storage[len("sqlite:///") :]))
 
 
 def check_optuna_sqlite(path: Path) -> None:

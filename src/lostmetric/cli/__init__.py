@@ -90,10 +90,16 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else EXIT_INPUT
     prog = f"lostmetric {args.command}"
+    if extra:
+        shown = " ".join(extra)[:200]
+        print(
+            f"{prog}: error: unrecognized arguments: {shown} (see {prog} --help)", file=sys.stderr
+        )
+        return EXIT_INPUT
 
     def one_line_warning(message, category, filename, lineno, file=None, line=None):
         print(f"{prog}: warning: {' '.join(str(message).split())}", file=sys.stderr)

@@ -154,7 +154,7 @@ def cmd_bench(args) -> int:
         methods=split_list(args.methods),
         params=_params(args.params),
     )
-    with ResultStore(args.store or _store_default()) as store, _cluster(args) as cluster:
+    with _cluster(args) as cluster, ResultStore(args.store or _store_default()) as store:
         run = run_benchmark(
             dataset,
             methods,
@@ -194,7 +194,7 @@ def cmd_search(args) -> int:
     """Optuna search over all of a module's parameters and N."""
     from lostmetric.benchmark.classspace import select_methods
     from lostmetric.benchmark.datasets import resolve_dataset
-    from lostmetric.benchmark.search import run_search
+    from lostmetric.benchmark.search import check_storage, run_search
     from lostmetric.benchmark.store import ResultStore, check_store
 
     check_store(args.store or _store_default())
@@ -207,7 +207,8 @@ def cmd_search(args) -> int:
         raise InputError(f"--n-range {args.n_range!r} must be LOW:HIGH") from None
     folder = Path(args.out) if args.out else _store_default().parent
     storage = args.storage or f"sqlite:///{folder / 'optuna.sqlite'}"
-    with ResultStore(args.store or _store_default()) as store, _cluster(args) as cluster:
+    check_storage(storage)
+    with _cluster(args) as cluster, ResultStore(args.store or _store_default()) as store:
         outcome = run_search(
             dataset,
             method,

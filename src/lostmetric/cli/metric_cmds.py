@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import warnings
 from typing import Any
 
 import numpy as np
 
 from lostmetric.cli import options
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, InputWarning
 from lostmetric.localisation import MODES, QUESTIONS
 from lostmetric.metric import PIONEER_AREA_M2, LostCriteria, LostMetricResult
 
@@ -77,6 +78,19 @@ def _map_options(p: argparse.ArgumentParser) -> None:
         default="exact",
         help="inference-map geometry: exact Voronoi clipping, or a grid",
     )
+
+
+def warn_empty_areas(imap: Any, source: str) -> None:
+    """Warn on one line when perception areas own no region: locations at the very point of a
+    location of another class (repeated rows, or many locations at one point)."""
+    empty = int(np.count_nonzero(imap.graph.sizes == 0))
+    if empty:
+        warnings.warn(
+            f"{source}: {empty} of {imap.n_areas} perception areas have no region (their "
+            "locations coincide with a location of another class)",
+            InputWarning,
+            stacklevel=2,
+        )
 
 
 def _criteria(args: argparse.Namespace) -> LostCriteria:
@@ -181,6 +195,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             )
         except InputError as exc:
             raise InputError(exc.what, name, exc.where) from None
+        warn_empty_areas(maps[-1], name)
     result = evaluate_maps(
         maps, criteria, args.question, args.mode, args.start_fraction, args.seed, args.max_steps
     )
@@ -260,9 +275,13 @@ def cmd_plot_map(args: argparse.Namespace) -> int:
     from lostmetric.report.figures import plot_inference_map, save_figure
 
     path = read_path_csv(args.path)
-    imap = build_inference_map(
-        path.xy, path.labels, args.growth_radius, args.robot_area, args.method, args.cell_size
-    )
+    try:
+        imap = build_inference_map(
+            path.xy, path.labels, args.growth_radius, args.robot_area, args.method, args.cell_size
+        )
+    except InputError as exc:
+        raise InputError(exc.what, args.path, exc.where) from None
+    warn_empty_areas(imap, args.path)
     ax = plot_inference_map(imap)
     save_figure(ax.figure, args.output)
     print(f"wrote {args.output}")

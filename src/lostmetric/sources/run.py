@@ -407,7 +407,10 @@ class Dataset:
             meta["scene"] = head["scene"]
         train = [Run.load(path / n, frames=frames) for n in head["train"]]
         test = [Run.load(path / n, frames=frames) for n in head["test"]]
-        return cls(head["name"], train, test, meta)
+        try:
+            return cls(head["name"], train, test, meta)
+        except InputError as exc:
+            raise InputError(exc.what, src, exc.where) from None
 
 
 def run_names(head: dict[str, Any], source: str | os.PathLike) -> list[str]:
