@@ -159,22 +159,25 @@ def _watch_parent(parent: int) -> None:
             os._exit(1)
 
 
-def _indexed_local(fn, i, task, parent: int):
-    """`_indexed` in a local worker, which exits as soon as its main process ``parent`` dies."""
+def watch_parent(parent: int) -> None:
+    """Worker initializer: exit this worker as soon as its main process ``parent`` dies."""
     global _watchdog
-    if _watchdog is None and os.getppid() == parent and os.getpid() != parent:
+    if _watchdog is None and os.getppid() == parent:
         _watchdog = threading.Thread(target=_watch_parent, args=(parent,), daemon=True)
         _watchdog.start()
-    return i, fn(task)
 
 
 def _iterate_loky(fn, tasks, jobs) -> Iterator[tuple[int, Any]]:
     from joblib import Parallel, delayed, parallel_config
 
-    with parallel_config(backend="loky", idle_worker_timeout=WORKER_IDLE_SECONDS):
+    with parallel_config(
+        backend="loky",
+        idle_worker_timeout=WORKER_IDLE_SECONDS,
+        initializer=watch_parent,
+        initargs=(os.getpid(),),
+    ):
         parallel = Parallel(n_jobs=jobs, return_as="generator_unordered")
-        me = os.getpid()
-        yield from parallel(delayed(_indexed_local)(fn, i, t, me) for i, t in enumerate(tasks))
+        yield from parallel(delayed(_indexed)(fn, i, t) for i, t in enumerate(tasks))
 
 
 def _iterate_dask(fn, tasks, keys, scheduler) -> Iterator[tuple[int, Any]]:
