@@ -256,6 +256,7 @@ SIMPLE = {
     "simulate-out-is-file": (["simulate", "--out", "{d}/f.txt"], "{d}/f.txt"),
     "simulate-gallery-jpg": (["simulate", "--gallery", "{d}/g.jpg"], "{d}/g.jpg"),
     "simulate-scene-missing": (["simulate", "--scene", "{d}/none.json", "--out", "{d}/o"], "none"),
+    "simulate-out-foreign-folder": (["simulate", "--out", "{d}/mine"], "{d}/mine"),
     "simulate-projection-bogus": (["simulate", "--projection", "fisheye"], "--projection"),
     # bench
     "bench-jobs-0": (["bench", "{base}/ds", "--jobs", "0"], "--jobs"),
@@ -814,6 +815,35 @@ def _(d):
     sig = np.zeros((240, 12), np.float32)
     (ds / "test-0" / "signatures.npz").write_bytes(_npz_bytes({"red": sig}))
     return ["bench", str(ds), "--store", str(d / "s.db")], str(ds)
+
+
+@builder("dataset-sectors-mismatch")
+def _(d):
+    ds = copy(d, "ds")
+    sig = np.zeros((240, 7), np.float32)
+    (ds / "test-1" / "signatures.npz").write_bytes(_npz_bytes({"hue": sig, "intensity": sig}))
+    return ["bench", str(ds), "--store", str(d / "s.db")], str(ds / "test-1")
+
+
+@builder("dataset-empty-run")
+def _(d):
+    from lostmetric.sources.run import Run
+
+    ds = copy(d, "ds")
+    shutil.rmtree(ds / "test-2")
+    sigs = {k: np.zeros((0, 12), np.float32) for k in ("hue", "intensity")}
+    Run("test-2", np.zeros(0), np.zeros((0, 3)), signatures=sigs).save(ds / "test-2")
+    return ["bench", str(ds), "--store", str(d / "s.db")], str(ds / "test-2")
+
+
+@builder("laser-run-no-valid-scan")
+def _(d):
+    from lostmetric.sources.run import Run
+
+    scans = np.full((5, 8), np.nan, np.float32)
+    run = Run("laser", np.arange(5.0), np.zeros((5, 3)), scans=scans, kind="laser")
+    run.save(d / "laser")
+    return ["signatures", str(d / "laser"), "-o", str(d / "o")], str(d / "laser")
 
 
 @builder("dataset-search-bad-run-name")

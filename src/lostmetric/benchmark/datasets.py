@@ -99,6 +99,16 @@ def describe(path: str | os.PathLike, spec: str | None = None) -> ResolvedDatase
     common = set.intersection(*(set(r.signatures) for r in ds.runs))
     if not common:
         raise InputError("the runs share no signature type", source=path)
+    for run in ds.runs:
+        if len(run) == 0:
+            raise InputError("the run has no frames", source=path / run.name)
+        for kind in sorted(common):
+            sectors, first = run.signatures[kind].shape[1], ds.train[0].signatures[kind].shape[1]
+            if sectors != first:
+                raise InputError(
+                    f"{kind} signatures have {sectors} sectors, {ds.train[0].name} has {first}",
+                    source=path / run.name,
+                )
     return ResolvedDataset(
         spec=spec or str(path),
         name=ds.name,

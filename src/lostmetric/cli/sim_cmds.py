@@ -89,6 +89,9 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if not args.out:
         raise InputError("give --out DIR for the dataset (or --gallery PNG)")
+    from lostmetric.atomic import check_dir_target
+
+    check_dir_target(args.out, ("dataset.json",))
     minutes = DEFAULT_TEST_MINUTES if args.test_minutes is None else args.test_minutes
     path = make_dataset(
         scene,

@@ -151,8 +151,14 @@ def cmd_signatures(args: argparse.Namespace) -> int:
             if run.scans is None:
                 raise InputError("laser run has no scans", args.run)
             params = run.meta.get("signature_params", {}).get("range", {})
-            max_range = args.max_range or params.get("max_range") or float(np.nanmax(run.scans))
-            sigs = {"range": range_signatures(run.scans, max_range, args.sectors)}
+            ok = run.scans[np.isfinite(run.scans) & (run.scans > 0)]
+            if not ok.size and not (args.max_range or params.get("max_range")):
+                raise InputError("no laser reading is a finite positive range", args.run)
+            max_range = args.max_range or params.get("max_range") or float(ok.max())
+            try:
+                sigs = {"range": range_signatures(run.scans, max_range, args.sectors)}
+            except InputError as exc:
+                raise InputError(exc.what, args.run, exc.where) from None
             out = run.with_signatures(sigs, range={"max_range": max_range, "sectors": args.sectors})
         else:
             if run.frames is None or len(run.frames) == 0:
