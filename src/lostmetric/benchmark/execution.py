@@ -74,7 +74,9 @@ def connect(address: str, timeout: float = 5.0, security=None):
     from distributed import Client
 
     if not address.startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://", "ucx://")):
-        raise InputError(f"scheduler address {address!r} must look like tls://HOST:PORT (or tcp://HOST:PORT)")
+        raise InputError(
+            f"scheduler address {address!r} must look like tls://HOST:PORT (or tcp://HOST:PORT)"
+        )
     security = client_security() if security is None else security
     if address.startswith("tls://") and not security.tls_ca_file:
         raise InputError(
