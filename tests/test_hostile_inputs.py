@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import gzip
 import json
+import os
 import shutil
 import sqlite3
 import sys
@@ -394,6 +395,62 @@ SIMPLE = {
         "{d}/f.txt",
     ),
     "results-format-bogus": (["results", "--format", "xlsx"], "--format"),
+    # sizes that would exhaust memory, processes or time
+    "evaluate-growth-radius-huge": (["evaluate", CSV, "--growth-radius", "1e300"], "path.csv"),
+    "evaluate-robot-area-huge": (["evaluate", CSV, "--robot-area", "1e300"], "path.csv"),
+    "plot-map-growth-radius-huge": (
+        ["plot-map", CSV, "-o", "{d}/m.png", "--growth-radius", "1e300"],
+        "path.csv",
+    ),
+    "evaluate-dev-zero": (["evaluate", "/dev/zero"], "/dev/zero"),
+    "evaluate-map-dev-zero": (["evaluate-map", "/dev/zero"], "/dev/zero"),
+    "starmaze-arms-huge": (["starmaze", "--arms", "1000000000"], "--arms"),
+    "demo-locations-huge": (["demo", "--locations", "100000000"], "--locations"),
+    "signatures-sectors-huge": (
+        ["signatures", "{base}/run", "-o", "{d}/o", "--sectors", "100000000"],
+        "--sectors",
+    ),
+    "bench-jobs-huge": (["bench", "{base}/ds", "--jobs", "100000"], "--jobs"),
+    "bench-seeds-huge": (["bench", "{base}/ds", "--seeds", "100000"], "--seeds"),
+    "bench-n-grid-geom-huge": (
+        ["bench", "{base}/ds", "--n-grid", "geom:2:1000000000:1000000000", "--store", "{d}/s.db"],
+        "--n-grid",
+    ),
+    "bench-n-grid-giant-int": (
+        ["bench", "{base}/ds", "--n-grid", "2,99999999999999999999", "--store", "{d}/s.db"],
+        "--n-grid",
+    ),
+    "bench-n-grid-geom-zero": (
+        ["bench", "{base}/ds", "--n-grid", "geom:0:5:3", "--store", "{d}/s.db"],
+        "--n-grid",
+    ),
+    "search-n-range-inverted": (
+        [
+            "search",
+            "{base}/ds",
+            "--method",
+            "hue/kmeans",
+            "--n-range",
+            "9:2",
+            "--store",
+            "{d}/s.db",
+        ],
+        "--n-range",
+    ),
+    "search-n-range-huge": (
+        ["search", "{base}/ds", "--method", "hue/kmeans", "--n-range", "2:10000000000000"]
+        + ["--store", "{d}/s.db"],
+        "--n-range",
+    ),
+    "search-batch-huge": (
+        ["search", "{base}/ds", "--method", "hue/kmeans", "--batch", "100000"],
+        "--batch",
+    ),
+    "simulate-test-runs-huge": (["simulate", "--out", "{d}/o", "--test-runs", "1000000"], "--test"),
+    "simulate-train-minutes-huge": (
+        ["simulate", "--out", "{d}/o", "--train-minutes", "1e9"],
+        "--train-minutes",
+    ),
     # no command, unknown command
     "no-command": ([], "COMMAND"),
     "unknown-command": (["frobnicate"], "frobnicate"),
@@ -1058,6 +1115,38 @@ def _(d):
     (folder / "poses.csv").unlink()
     (folder / "poses.txt").write_text("".join(f"{0.1 * i} {i} 0 0 0 0 0 0\n" for i in range(4)))
     return ["inspect", str(folder), "--poses", str(folder / "poses.txt")], "poses.txt"
+
+
+@builder("evaluate-fifo")
+def _(d):
+    os.mkfifo(d / "pipe.csv")
+    return ["evaluate", str(d / "pipe.csv")], str(d / "pipe.csv")
+
+
+@builder("evaluate-map-fifo")
+def _(d):
+    os.mkfifo(d / "pipe.json")
+    return ["evaluate-map", str(d / "pipe.json")], str(d / "pipe.json")
+
+
+@builder("carmen-fifo")
+def _(d):
+    os.mkfifo(d / "pipe.log")
+    return ["inspect", str(d / "pipe.log")], str(d / "pipe.log")
+
+
+@builder("folder-poses-fifo")
+def _(d):
+    folder = _folder(d)
+    (folder / "poses.csv").unlink()
+    os.mkfifo(folder / "poses.csv")
+    return ["inspect", str(folder)], str(folder / "poses.csv")
+
+
+@builder("scene-fifo")
+def _(d):
+    os.mkfifo(d / "scene.json")
+    return ["simulate", "--scene", str(d / "scene.json"), "--gallery", str(d / "g.png")], "scene"
 
 
 # ------------------------------------------------------------------------------------ bags

@@ -28,7 +28,7 @@ import numpy as np
 from lostmetric.atomic import atomic_path
 from lostmetric.errors import InputError
 from lostmetric.inference_map import AreaGraph
-from lostmetric.jsonfile import read_json
+from lostmetric.jsonfile import read_json, require_regular_file
 from lostmetric.metric import PIONEER_AREA_M2
 
 PATH_COLUMNS = ("t", "x", "y", "theta", "class")
@@ -71,6 +71,7 @@ def _number(text: str, name: str, source: str, line: int) -> float:
 def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
     """Read a classified path; bad input raises ``InputError`` naming the file and line."""
     source = os.fspath(path)
+    require_regular_file(source)
     try:
         handle = open(source, newline="", encoding="utf-8-sig")
     except OSError as exc:

@@ -371,6 +371,11 @@ def path_geometry(
     radius = robot_radius(robot_area) if growth_radius is None else float(growth_radius)
     if not math.isfinite(radius) or radius <= 0:
         raise InputError(f"growth radius must be a positive number of metres, got {growth_radius}")
+    if radius > MAX_COORDINATE_M:
+        raise InputError(
+            f"growth radius {radius:g} m (from the robot area, or given) exceeds "
+            f"{MAX_COORDINATE_M:g} m"
+        )
     cell = radius / GRID_CELLS_PER_RADIUS if cell_size is None else float(cell_size)
     if not math.isfinite(cell) or cell <= 0:
         raise InputError(f"cell size must be a positive number of metres, got {cell_size}")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -72,6 +73,23 @@ def parse_json(text: str, source: str | os.PathLike | None = None) -> Any:
     return doc
 
 
+def require_regular_file(path: str | os.PathLike) -> Path:
+    """``path`` if it is a regular file; a folder, device, FIFO or socket raises `InputError`
+    (reading ``/dev/zero`` or a FIFO would never end)."""
+    path = Path(path)
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise InputError("file not found", path) from None
+    except OSError as exc:
+        raise InputError(f"cannot read file ({exc.strerror or exc})", path) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError("is a folder, expected a file", path)
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError("not a regular file (a device, FIFO or socket)", path)
+    return path
+
+
 def read_json(path: str | os.PathLike) -> Any:
     """Read and parse a UTF-8 JSON file (a leading byte-order mark is allowed).
 
@@ -81,10 +99,8 @@ def read_json(path: str | os.PathLike) -> Any:
         The file is missing, a folder, unreadable, larger than `MAX_JSON_BYTES`, not UTF-8, or
         not valid JSON.
     """
-    path = Path(path)
+    path = require_regular_file(path)
     try:
-        if path.is_dir():
-            raise InputError("is a folder, expected a JSON file", path)
         size = path.stat().st_size
         if size > MAX_JSON_BYTES:
             raise InputError(

@@ -72,6 +72,13 @@ def geometric_grid(low: int = 2, high: int = 400, count: int = 24) -> list[int]:
         k += 1
 
 
+MAX_N = 10**6
+"""Largest class count in a grid (far above any training set's size)."""
+
+MAX_GRID_VALUES = 1000
+"""Most values in a class-count grid."""
+
+
 def parse_n_grid(text: str) -> list[int]:
     """Parse ``"2,5,10"`` (or ``"geom:LOW:HIGH:COUNT"``) into a sorted list of class counts."""
     text = text.strip()
@@ -80,13 +87,22 @@ def parse_n_grid(text: str) -> list[int]:
             low, high, count = (int(p) for p in text[5:].split(":"))
         except ValueError:
             raise InputError(f"bad --n-grid {text!r}: expected geom:LOW:HIGH:COUNT") from None
-        return geometric_grid(low, high, count)
+        if high > MAX_N or count > MAX_GRID_VALUES:
+            raise InputError(
+                f"bad --n-grid {text!r}: at most {MAX_GRID_VALUES} values up to N={MAX_N}"
+            )
+        try:
+            return geometric_grid(low, high, count)
+        except InputError as exc:
+            raise InputError(f"bad --n-grid {text!r}: {exc.what}") from None
     try:
         values = sorted({int(p) for p in text.split(",") if p.strip()})
     except ValueError:
         raise InputError(f"bad --n-grid {text!r}: expected integers such as 2,5,10") from None
     if not values or values[0] < 1:
         raise InputError(f"bad --n-grid {text!r}: class counts must be integers >= 1")
+    if values[-1] > MAX_N or len(values) > MAX_GRID_VALUES:
+        raise InputError(f"bad --n-grid {text!r}: at most {MAX_GRID_VALUES} values up to N={MAX_N}")
     return values
 
 

@@ -42,7 +42,10 @@ def _add_common(p: argparse.ArgumentParser) -> None:
             help=f"{what} (default: Dask's distributed.comm.tls configuration)",
         )
     p.add_argument(
-        "--jobs", type=options.count, metavar="N", help="local processes (default: all cores)"
+        "--jobs",
+        type=options.count_up_to(options.MAX_JOBS),
+        metavar="N",
+        help="local processes (default: all cores)",
     )
     p.add_argument(
         "--store",
@@ -205,6 +208,10 @@ def cmd_search(args) -> int:
         low, high = (int(v) for v in args.n_range.split(":"))
     except ValueError:
         raise InputError(f"--n-range {args.n_range!r} must be LOW:HIGH") from None
+    from lostmetric.benchmark.config import MAX_N
+
+    if not 1 <= low <= high <= MAX_N:
+        raise InputError(f"--n-range {args.n_range!r} must satisfy 1 <= LOW <= HIGH <= {MAX_N}")
     folder = Path(args.out) if args.out else _store_default().parent
     storage = args.storage or f"sqlite:///{folder / 'optuna.sqlite'}"
     check_storage(storage)
@@ -278,7 +285,7 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--seeds",
-        type=options.count,
+        type=options.count_up_to(options.MAX_SEEDS),
         default=None,
         help="seeds per N for stochastic modules (default 3)",
     )
@@ -316,7 +323,9 @@ def register(subparsers) -> None:
     s.add_argument("--study-name", help="study name (default from dataset and method)")
     s.add_argument("--seed", type=options.seed, default=0, help="sampler seed")
     s.add_argument(
-        "--batch", type=options.count, help="trials evaluated in parallel (default: workers)"
+        "--batch",
+        type=options.count_up_to(options.MAX_JOBS),
+        help="trials evaluated in parallel (default: workers)",
     )
     s.add_argument("--out", type=options.output_dir, metavar="DIR", help="write search.json here")
     s.set_defaults(func=cmd_search)

@@ -379,7 +379,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_evaluate_map)
 
     p = sub.add_parser("starmaze", help="the paper's Starmaze under both questions")
-    p.add_argument("--arms", type=options.count, default=9)
+    p.add_argument("--arms", type=options.count_up_to(options.MAX_ARMS), default=9)
     add_metric_options(p, recorded=False)
     p.set_defaults(func=cmd_starmaze)
 
@@ -407,7 +407,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_plot_map)
 
     p = sub.add_parser("demo", help="evaluate a synthetic classified wander")
-    p.add_argument("--locations", type=options.count, default=3000)
+    p.add_argument(
+        "--locations", type=options.count_up_to(options.MAX_DEMO_LOCATIONS), default=3000
+    )
     p.add_argument("--seed", type=options.seed, default=0)
     p.add_argument(
         "--save", type=options.output_file, metavar="PATH.csv", help="also write the demo path"

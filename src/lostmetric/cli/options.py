@@ -56,6 +56,54 @@ def count(text: str) -> int:
     return value
 
 
+def count_up_to(limit: int):
+    """An integer in [1, ``limit``]: for counts that size memory or processes."""
+
+    def parse(text: str) -> int:
+        value = count(text)
+        if value > limit:
+            raise argparse.ArgumentTypeError(f"must be at most {limit}, got {value}")
+        return value
+
+    parse.__name__ = f"count_up_to_{limit}"
+    return parse
+
+
+def positive_up_to(limit: float):
+    """A finite number in (0, ``limit``]."""
+
+    def parse(text: str) -> float:
+        value = positive(text)
+        if value > limit:
+            raise argparse.ArgumentTypeError(f"must be at most {limit:g}, got {value:g}")
+        return value
+
+    parse.__name__ = f"positive_up_to_{limit:g}"
+    return parse
+
+
+MAX_JOBS = 1024
+"""Local worker processes at most."""
+
+MAX_SEEDS = 1000
+"""Seeds per N at most (the paper uses one run per N; we default to three)."""
+
+MAX_ARMS = 100_000
+"""Starmaze arms at most."""
+
+MAX_DEMO_LOCATIONS = 1_000_000
+"""Locations of the demo wander at most (it is drawn in a Python loop)."""
+
+MAX_SECTORS = 65_536
+"""Sectors per signature at most (the paper uses 128)."""
+
+MAX_RUNS = 1000
+"""Simulated test runs at most."""
+
+MAX_MINUTES = 1440.0
+"""Simulated wander length at most: one day (the paper's training wander is 60 min)."""
+
+
 def count_or_zero(text: str) -> int:
     """An integer >= 0 (0 switches a feature off)."""
     value = _int(text)

@@ -26,18 +26,21 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=options.seed, default=0, help="dataset seed (default 0)")
     p.add_argument(
         "--train-minutes",
-        type=options.positive,
+        type=options.positive_up_to(options.MAX_MINUTES),
         default=60.0,
         help="training wander length in minutes (default 60)",
     )
     p.add_argument(
         "--test-minutes",
-        type=options.positive,
+        type=options.positive_up_to(options.MAX_MINUTES),
         default=None,
         help="length of each test wander in minutes (default 18.75: ~5000 frames)",
     )
     p.add_argument(
-        "--test-runs", type=options.count, default=3, help="number of test wanders (default 3)"
+        "--test-runs",
+        type=options.count_up_to(options.MAX_RUNS),
+        default=3,
+        help="number of test wanders (default 3)",
     )
     p.add_argument("--save-frames", action="store_true", help="also store every frame as PNG")
     p.add_argument(

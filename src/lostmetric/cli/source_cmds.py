@@ -63,7 +63,12 @@ def _add_annulus_options(p: argparse.ArgumentParser) -> None:
         default=(90.0, 130.0),
         help="annulus radii in pixels (default 90,130)",
     )
-    g.add_argument("--sectors", type=options.count, default=128, help="sectors per signature (128)")
+    g.add_argument(
+        "--sectors",
+        type=options.count_up_to(options.MAX_SECTORS),
+        default=128,
+        help="sectors per signature (128)",
+    )
     g.add_argument(
         "--panorama",
         type=options.pair(int, options.count_or_zero),

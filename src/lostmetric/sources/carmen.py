@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from lostmetric.errors import InputError
+from lostmetric.jsonfile import require_regular_file
 from lostmetric.signatures import range_signatures
 from lostmetric.sources.run import Run, check_increasing
 
@@ -85,9 +86,7 @@ def _floats(parts: list[str], path: Path, ln: int, kind: str) -> np.ndarray:
 
 def read_carmen_log(path: str | os.PathLike) -> CarmenLog:
     """Parse a Carmen log; errors name the file and line (bad gzip, malformed FLASER or ODOM)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("file not found", path)
+    path = require_regular_file(path)
     t, ranges, corr, odo, lines, odom_rows = [], [], [], [], [], []
     params: dict[str, str] = {}
     beams = None

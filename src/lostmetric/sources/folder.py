@@ -29,6 +29,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lostmetric.errors import InputError
+from lostmetric.jsonfile import require_regular_file
 from lostmetric.sources.run import Run, check_increasing
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
@@ -144,6 +145,7 @@ def read_poses_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, lis
 
 def read_text(path: Path, what: str) -> str:
     """A UTF-8 text file (a byte-order mark is dropped); unreadable or not UTF-8: `InputError`."""
+    require_regular_file(path)
     try:
         return path.read_text(encoding="utf-8-sig")
     except OSError as exc:
