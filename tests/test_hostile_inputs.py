@@ -362,6 +362,16 @@ SIMPLE = {
         + ["--storage", "sqlite:///{d}/app.db", "--jobs", "1"],
         "{d}/app.db",
     ),
+    "search-storage-under-file": (
+        ["search", "{base}/ds", "--method", "hue/kmeans", "--store", "{d}/s.db"]
+        + ["--storage", "sqlite:///{d}/f.txt/o.db", "--jobs", "1"],
+        "{d}/f.txt",
+    ),
+    "search-storage-folder": (
+        ["search", "{base}/ds", "--method", "hue/kmeans", "--store", "{d}/s.db"]
+        + ["--storage", "sqlite:///{d}/sub.png", "--jobs", "1"],
+        "{d}/sub.png",
+    ),
     "search-storage-junk-url": (
         ["search", "{base}/ds", "--method", "hue/kmeans", "--store", "{d}/s.db"]
         + ["--storage", "nosuchdb://x", "--jobs", "1"],

@@ -292,7 +292,14 @@ def check_optuna_sqlite(path: Path) -> None:
 
     if path.is_dir():
         raise InputError("is a folder, expected an Optuna SQLite file", path)
-    if not path.exists() or path.stat().st_size == 0:
+    if not path.exists():
+        base = path.parent
+        while not base.exists() and base != base.parent:
+            base = base.parent
+        if not base.is_dir():
+            raise InputError(f"cannot create the Optuna storage: {base} is not a folder", path)
+        return
+    if path.stat().st_size == 0:
         return
     try:
         conn = sqlite3.connect(readonly_uri(path), uri=True)
