@@ -404,6 +404,8 @@ SIMPLE = {
         ["results", "--store", "{d}/none.db", "-o", "{d}/f.txt/r.md"],
         "{d}/f.txt",
     ),
+    "results-output-is-the-store": (["results", "--store", "{d}/s.db", "-o", "{d}/s.db"], "s.db"),
+    "signatures-output-is-the-source": (["signatures", "{d}/myrun", "-o", "{d}/myrun"], "myrun"),
     "results-format-bogus": (["results", "--format", "xlsx"], "--format"),
     # sizes that would exhaust memory, processes or time
     "evaluate-growth-radius-huge": (["evaluate", CSV, "--growth-radius", "1e300"], "path.csv"),
@@ -1223,6 +1225,11 @@ def _decoys(d: Path) -> None:
     conn.commit()
     conn.close()
     (d / "empty.db").write_bytes(b"")
+    from lostmetric.benchmark.store import ResultStore
+
+    with ResultStore(d / "s.db"):
+        pass
+    shutil.copytree(BASE / "run", d / "myrun")
 
 
 def test_corpus_is_large_and_broad(base, tmp_path, monkeypatch):

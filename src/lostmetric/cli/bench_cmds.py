@@ -252,6 +252,8 @@ def cmd_results(args) -> int:
     from lostmetric.benchmark.store import ResultStore, export_rows
 
     path = args.store or _store_default()
+    if args.output is not None and Path(args.output).resolve() == Path(path).resolve():
+        raise InputError("-o names the results database itself; choose another file", path)
     with ResultStore(path, readonly=True) as store:
         rows = store.query(dataset=args.dataset, signature=args.signature, module=args.module)
     text = export_rows(rows, args.format)

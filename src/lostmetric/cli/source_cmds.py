@@ -144,6 +144,8 @@ def _progress():
 
 def cmd_signatures(args: argparse.Namespace) -> int:
     """Compute a run's signatures and write a run directory."""
+    if Path(args.output).resolve() == Path(args.run).resolve():
+        raise InputError("-o names the source itself; write the run to another folder", args.run)
     cfg = _config(args)
     with _progress() as bar:
         reading = bar.add_task("reading", total=None)
