@@ -1121,6 +1121,15 @@ def _(d):
     return ["signatures", str(folder), "-o", str(d / "o")], "0001.png"
 
 
+@builder("folder-frames-exceed-memory")
+def _(d):
+    from lostmetric.sources import folder as folder_module
+
+    folder = _folder(d)
+    MONKEY.setattr(folder_module, "memory_limit", lambda: 1000)
+    return ["inspect", str(folder)], str(folder / "frames")
+
+
 @builder("folder-tum-zero-quaternion")
 def _(d):
     folder = _folder(d)

@@ -57,6 +57,14 @@ def decode_image(data: bytes, source: str | os.PathLike, where: str | None = Non
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
+def memory_limit() -> int:
+    """Bytes of frames we decode into memory at most: 80% of the physical memory."""
+    try:
+        return int(0.8 * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return 8 * 2**30
+
+
 def read_frames(files: Sequence[str | os.PathLike], progress=None) -> np.ndarray:
     """Read image files into one uint8 (n, H, W, 3) RGB array.
 
@@ -75,6 +83,14 @@ def read_frames(files: Sequence[str | os.PathLike], progress=None) -> np.ndarray
             raise InputError(f"cannot read image ({exc.strerror})", f, f"frame {i}") from exc
         img = decode_image(data, f, f"frame {i}")
         if frames is None:
+            need = len(files) * img.nbytes
+            if need > memory_limit():
+                raise InputError(
+                    f"{len(files)} frames of {img.shape[1]}x{img.shape[0]} need "
+                    f"{need / 2**30:.1f} GiB, more than {memory_limit() / 2**30:.1f} GiB "
+                    "(80% of this machine's memory)",
+                    Path(f).parent,
+                )
             frames = np.empty((len(files), *img.shape), dtype=np.uint8)
         elif img.shape != frames.shape[1:]:
             raise InputError(
