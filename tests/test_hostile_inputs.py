@@ -208,6 +208,30 @@ SIMPLE = {
         ["signatures", "{base}/folder", "-o", "{d}/o", "--gaussian", "a,b"],
         "--gaussian",
     ),
+    "signatures-median-even": (
+        ["signatures", "{base}/folder", "-o", "{d}/o", "--median", "4"],
+        "--median",
+    ),
+    "signatures-gaussian-even": (
+        ["signatures", "{base}/folder", "-o", "{d}/o", "--gaussian", "4,1"],
+        "--gaussian",
+    ),
+    "signatures-gaussian-sigma-0": (
+        ["signatures", "{base}/folder", "-o", "{d}/o", "--gaussian", "3,0"],
+        "--gaussian",
+    ),
+    "signatures-radii-equal": (
+        ["signatures", "{base}/folder", "-o", "{d}/o", "--radii", "5,5"],
+        "--radii",
+    ),
+    "signatures-panorama-inverted": (
+        ["signatures", "{base}/folder", "-o", "{d}/o", "--panorama", "5,2"],
+        "--panorama",
+    ),
+    "signatures-annulus-outside": (
+        ["signatures", "{base}/folder", "-o", "{d}/o", "--centre", "1e300,1e300"],
+        "folder",
+    ),
     "signatures-median-negative": (
         ["signatures", "{base}/folder", "-o", "{d}/o", "--median", "-1"],
         "--median",

@@ -97,20 +97,35 @@ def _add_annulus_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+_OPTION_OF = {
+    "gaussian": "--gaussian",
+    "median": "--median",
+    "radii": "--radii",
+    "panorama": "--panorama",
+    "sectors": "--sectors",
+    "centre": "--centre",
+    "hue_mean": "--hue-mean",
+}
+
+
 def _config(args: argparse.Namespace) -> SignatureConfig:
     k, sigma = args.gaussian
     if int(k) != k:
         raise InputError(f"--gaussian kernel size must be an integer, got {k}")
-    return SignatureConfig(
-        centre=args.centre,
-        radii=args.radii,
-        sectors=args.sectors,
-        gaussian_ksize=int(k),
-        gaussian_sigma=sigma,
-        median_ksize=args.median,
-        hue_mean=args.hue_mean,
-        panorama_rows=args.panorama,
-    )
+    try:
+        return SignatureConfig(
+            centre=args.centre,
+            radii=args.radii,
+            sectors=args.sectors,
+            gaussian_ksize=int(k),
+            gaussian_sigma=sigma,
+            median_ksize=args.median,
+            hue_mean=args.hue_mean,
+            panorama_rows=args.panorama,
+        )
+    except InputError as exc:
+        option = next((o for f, o in _OPTION_OF.items() if exc.what.startswith(f)), None)
+        raise InputError(f"argument {option}: {exc.what}" if option else exc.what) from None
 
 
 def _read_options(args: argparse.Namespace) -> dict[str, Any]:
