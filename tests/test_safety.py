@@ -333,3 +333,48 @@ def test_signals_stop_the_workers(tmp_path, sig):
     if sig == "SIGTERM":
         assert code == 143
         assert err.strip() == "lostmetric bench: terminated"
+
+
+# --------------------------------------------------------------- every option is validated
+FREE_TEXT = {
+    # names and lists checked by the command against what exists (one-line errors there)
+    "--image-topic",
+    "--odom-topic",
+    "--scene",
+    "--scheduler",
+    "--n-grid",
+    "--methods",
+    "--modules",
+    "--signatures",
+    "--params",
+    "--method",
+    "--n-range",
+    "--storage",
+    "--study-name",
+    "--dataset",
+    "--signature",
+    "--module",
+}
+
+
+def test_every_option_is_validated_where_it_is_parsed():
+    """Options take a validator of lostmetric.cli.options, choices, or are names checked later;
+    never a bare int or float (which would let -1, 0, nan or inf through)."""
+    from lostmetric.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    unchecked = []
+    for command, p in sub.choices.items():
+        for action in p._actions:
+            if not action.option_strings or action.nargs == 0 or action.choices is not None:
+                continue
+            if isinstance(action, argparse._HelpAction):
+                continue
+            module = getattr(action.type, "__module__", None)
+            if module == "lostmetric.cli.options" or action.type is Path:
+                continue
+            if action.type is None and set(action.option_strings) & FREE_TEXT:
+                continue
+            unchecked.append((command, action.option_strings, action.type))
+    assert unchecked == []

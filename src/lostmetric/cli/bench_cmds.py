@@ -56,6 +56,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--criterion",
         action="append",
+        type=options.criterion,
         default=[],
         metavar="NAME=VALUE",
         help="override a Lost Metric criterion (paper section 6.2 values by default)",

@@ -14,7 +14,7 @@ from lostmetric.errors import InputError, InputWarning
 from lostmetric.localisation import MODES, QUESTIONS
 from lostmetric.metric import PIONEER_AREA_M2, LostCriteria, LostMetricResult
 
-_float = options.number
+_float = options.number  # kept for importers; new options use lostmetric.cli.options
 
 
 def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> None:
@@ -44,6 +44,7 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
         "--criterion",
         nargs="+",
         action="extend",
+        type=options.criterion,
         default=[],
         metavar="NAME=VALUE",
         help="override Lost Criteria: omega, lambda, t_w, t_lambda, theta, t_theta",
@@ -393,7 +394,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the paper's illustrative Figure 4 parameters (t_w=1, t_lambda=10)",
     )
     p.add_argument(
-        "--criteria", "--criterion", nargs="+", action="extend", default=[], metavar="NAME=VALUE"
+        "--criteria",
+        "--criterion",
+        nargs="+",
+        action="extend",
+        type=options.criterion,
+        default=[],
+        metavar="NAME=VALUE",
     )
     p.set_defaults(func=cmd_plot_criteria)
 

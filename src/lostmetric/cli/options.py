@@ -144,6 +144,19 @@ def non_negative(text: str) -> float:
     return value
 
 
+def criterion(text: str) -> str:
+    """``NAME=VALUE`` of a Lost Criteria override: a known name and a value it accepts."""
+    from lostmetric.errors import InputError
+    from lostmetric.metric import LostCriteria
+
+    try:
+        LostCriteria().with_overrides([text])
+    except InputError as exc:
+        if "must not exceed" not in exc.what:  # t_w > t_lambda may be fixed by a later override
+            raise argparse.ArgumentTypeError(exc.what) from None
+    return text
+
+
 def pair(kind, check=None):
     """Two values ``A,B`` converted by ``kind`` and each checked by ``check`` (a validator)."""
 
@@ -237,8 +250,3 @@ def figure_file(text: str) -> Path:
 def png_file(text: str) -> Path:
     """A PNG image to write."""
     return _with_suffix(text, (".png",))
-
-
-def csv_file(text: str) -> Path:
-    """A CSV file to write."""
-    return _with_suffix(text, (".csv",), "file")
