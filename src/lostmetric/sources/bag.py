@@ -222,7 +222,7 @@ def read_bag(
     frames = buf[:n_img] if keep.size == n_img else buf[keep]
     yaw = Rotation.from_quat(od[idx, 2:]).as_euler("ZYX")[:, 0]
     return Run(
-        name=name or path.name.removesuffix(".bag"),
+        name=name or path.resolve().name.removesuffix(".bag"),
         t=frame_t_arr[keep],
         odom=np.column_stack([od[idx, 0], od[idx, 1], yaw]),
         frames=frames,

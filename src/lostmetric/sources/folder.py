@@ -337,7 +337,7 @@ def read_folder(
     frames = read_frames(files, progress) if load_frames else None
     source["frame_files"] = [f.name for f in files]
     return Run(
-        name=name or folder.name,
+        name=name or folder.resolve().name,
         t=t,
         odom=odom,
         frames=frames,
