@@ -142,7 +142,7 @@ def test_evaluate_missing_file(capsys, tmp_path):
 
 GOOD = {"id": "a", "class": 1, "size": 1.0}
 BAD_MAPS = {
-    "unparsable": ('{"areas": [', "unparsable JSON"),
+    "unparsable": ('{"areas": [', "not valid JSON"),
     "unknown-edge": (json.dumps({"areas": [GOOD], "edges": [["a", "zz"]]}), "unknown area id"),
     "negative": (json.dumps({"areas": [{**GOOD, "size": -1}]}), "must not be negative"),
     "duplicate": (json.dumps({"areas": [GOOD, GOOD]}), "duplicate area id"),
@@ -169,6 +169,6 @@ def test_bad_criteria_and_options(capsys, demo_csv):
     code, _, err = run(capsys, "evaluate", str(demo_csv), "--criteria", "nonsense=1")
     assert code == 2 and "unknown criterion" in err
     code, _, err = run(capsys, "evaluate", str(demo_csv), "--start-fraction", "0")
-    assert code == 2 and "start fraction" in err
+    assert code == 2 and "--start-fraction" in err and "(0, 1]" in err
     code, _, err = run(capsys, "plot-criteria", "-o", "fig.bmp")
     assert code == 2 and "unsupported figure type" in err

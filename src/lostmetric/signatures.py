@@ -523,9 +523,12 @@ def sign_run(
         What errors name; default the run's source file name.
     """
     cfg = SignatureConfig() if cfg is None else cfg
+    source = source or str(run.meta.get("source", {}).get("path", run.name))
     if run.kind == "laser":
         if run.scans is None:
-            raise InputError(f"laser run {run.name!r} has no scans")
+            raise InputError(f"laser run {run.name!r} has no scans", source)
+        if not (np.isfinite(run.scans) & (run.scans > 0)).any():
+            raise InputError("no laser reading is a finite positive range", source)
         params = run.meta.get("signature_params", {}).get("range", {})
         mr = max_range or params.get("max_range") or DEFAULT_MAX_RANGE
         nr = params.get("no_return")
@@ -533,10 +536,11 @@ def sign_run(
         p = {"max_range": float(mr), "sectors": int(cfg.sectors), "no_return": nr}
         return run.with_signatures(sigs, **{k: p for k in sigs})
     if run.frames is None or len(run.frames) == 0:
-        raise InputError(f"camera run {run.name!r} has no frames to compute signatures from")
+        raise InputError(
+            f"camera run {run.name!r} has no frames to compute signatures from", source
+        )
     parts: list[dict[str, np.ndarray]] = []
     step = 64
-    source = source or str(run.meta.get("source", {}).get("path", run.name))
     for i in range(0, len(run), step):
         parts.append(camera_signatures(run.frames[i : i + step], cfg, source=source))
         if progress is not None:

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from pathlib import Path
 
+from lostmetric.cli import options
 from lostmetric.errors import InputError
 
 
@@ -24,28 +26,49 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         help="essex-lab (default, simulated, cached), sim:SCENE, carmen:NAME, a dataset folder, "
         "or one recording (Carmen log, bag, frame folder, run directory) to split",
     )
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask cluster")
-    p.add_argument("--jobs", type=int, metavar="N", help="local processes (default: all cores)")
+    p.add_argument(
+        "--scheduler",
+        metavar="tls://HOST:PORT",
+        help="run on a Dask cluster (tls:// with the options below; tcp:// is unencrypted)",
+    )
+    for name, what in (
+        ("--tls-ca-file", "certificate authority of the scheduler"),
+        ("--tls-cert", "this client's certificate"),
+        ("--tls-key", "this client's private key"),
+    ):
+        p.add_argument(
+            name,
+            type=options.input_file,
+            metavar="PEM",
+            help=f"{what} (default: Dask's distributed.comm.tls configuration)",
+        )
+    p.add_argument(
+        "--jobs",
+        type=options.count_up_to(options.MAX_JOBS),
+        metavar="N",
+        help="local processes (default: all cores)",
+    )
     p.add_argument(
         "--store",
-        type=Path,
+        type=options.output_file,
         metavar="FILE",
         help="results database (default: $LOSTMETRIC_HOME/results.sqlite)",
     )
     p.add_argument(
         "--criterion",
         action="append",
+        type=options.criterion,
         default=[],
         metavar="NAME=VALUE",
         help="override a Lost Metric criterion (paper section 6.2 values by default)",
     )
     p.add_argument("--question", default="where-was-i", choices=["where-was-i", "where-am-i"])
     p.add_argument("--mode", default="explore", choices=["explore", "recorded"])
-    p.add_argument("--eval-seed", type=int, default=0, help="seed of the start locations")
-    p.add_argument("--sim-seed", type=int, default=0, help="seed of a simulated dataset")
+    p.add_argument("--eval-seed", type=options.seed, default=0, help="seed of the start locations")
+    p.add_argument("--sim-seed", type=options.seed, default=0, help="seed of a simulated dataset")
     p.add_argument(
         "--train-stride",
-        type=int,
+        type=options.count,
         default=1,
         metavar="K",
         help="fit on every K-th training signature (default 1: all of them)",
@@ -58,14 +81,21 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         help="robot: the Pioneer's area unit and radius; spacing: radius 3 median location "
         "spacings, area unit pi R^2 (default: spacing for laser data, robot for camera data)",
     )
-    g.add_argument("--growth-radius", type=float, metavar="M", help="growth radius in metres")
-    g.add_argument("--robot-area", type=float, metavar="M2", help="area unit in square metres")
     g.add_argument(
-        "--start-fraction", type=float, default=0.1, help="share of locations used as starts (0.1)"
+        "--growth-radius", type=options.positive, metavar="M", help="growth radius in metres"
+    )
+    g.add_argument(
+        "--robot-area", type=options.positive, metavar="M2", help="area unit in square metres"
+    )
+    g.add_argument(
+        "--start-fraction",
+        type=options.fraction,
+        default=0.1,
+        help="share of locations used as starts (0.1)",
     )
     g.add_argument(
         "--min-starts",
-        type=int,
+        type=options.count_or_zero,
         default=300,
         help="fewest starts over all test runs; all locations when they hold fewer (300)",
     )
@@ -77,10 +107,33 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     _add_source_options(p, pose=False)
 
 
+@contextlib.contextmanager
+def _cluster(args):
+    """A Dask client for ``--scheduler`` with the TLS options, or ``None`` (local processes)."""
+    if not args.scheduler:
+        yield None
+        return
+    from lostmetric.benchmark.execution import client_security, connect
+
+    security = client_security(args.tls_ca_file, args.tls_cert, args.tls_key)
+    client = connect(args.scheduler, security=security)
+    try:
+        yield client
+    finally:
+        client.close()
+
+
 def _add_split_options(g) -> None:
     g.add_argument("--split", choices=["length", "time", "index"], default="length")
-    g.add_argument("--train-fraction", type=float, default=0.4, help="training share (0.4)")
-    g.add_argument("--test-runs", type=int, default=3, help="test runs the rest is cut into (3)")
+    g.add_argument(
+        "--train-fraction", type=options.fraction, default=0.4, help="training share (0.4)"
+    )
+    g.add_argument(
+        "--test-runs",
+        type=options.count_up_to(options.MAX_RUNS),
+        default=3,
+        help="test runs the rest is cut into (3)",
+    )
 
 
 def _split(args):
@@ -153,6 +206,7 @@ def _params(items: list[str]) -> dict[str, dict]:
 
 def cmd_bench(args) -> int:
     """Run the class-space benchmark and write Table 2, curves and the report."""
+    from lostmetric.atomic import check_dir_target
     from lostmetric.benchmark.classspace import (
         DEFAULT_SEEDS,
         run_benchmark,
@@ -160,9 +214,12 @@ def cmd_bench(args) -> int:
         split_list,
     )
     from lostmetric.benchmark.config import parse_n_grid
-    from lostmetric.benchmark.outputs import write_outputs
-    from lostmetric.benchmark.store import ResultStore
+    from lostmetric.benchmark.outputs import OUTPUT_MARKERS, write_outputs
+    from lostmetric.benchmark.store import ResultStore, check_store
 
+    check_store(args.store or _store_default())
+    if args.out:
+        check_dir_target(args.out, OUTPUT_MARKERS)
     n_grid = parse_n_grid(args.n_grid)
     if args.train_stride < 1:
         raise InputError(f"--train-stride must be >= 1, got {args.train_stride}")
@@ -179,7 +236,7 @@ def cmd_bench(args) -> int:
         methods=split_list(args.methods),
         params=_params(args.params),
     )
-    with ResultStore(args.store or _store_default()) as store:
+    with _cluster(args) as cluster, ResultStore(args.store or _store_default()) as store:
         run = run_benchmark(
             dataset,
             methods,
@@ -187,7 +244,7 @@ def cmd_bench(args) -> int:
             n_grid=n_grid,
             seeds=args.seeds,
             settings=settings,
-            scheduler=args.scheduler,
+            scheduler=cluster,
             n_jobs=args.jobs,
             progress=not args.no_progress and sys.stderr.isatty(),
         )
@@ -224,9 +281,10 @@ def cmd_bench(args) -> int:
 def cmd_search(args) -> int:
     """Optuna search over all of a module's parameters and N."""
     from lostmetric.benchmark.classspace import select_methods
-    from lostmetric.benchmark.search import run_search
-    from lostmetric.benchmark.store import ResultStore
+    from lostmetric.benchmark.search import check_storage, run_search
+    from lostmetric.benchmark.store import ResultStore, check_store
 
+    check_store(args.store or _store_default())
     dataset = _dataset(args)
     settings = _settings(args, dataset)
     (method,) = select_methods(dataset.signatures, methods=[args.method])
@@ -234,13 +292,18 @@ def cmd_search(args) -> int:
         low, high = (int(v) for v in args.n_range.split(":"))
     except ValueError:
         raise InputError(f"--n-range {args.n_range!r} must be LOW:HIGH") from None
+    from lostmetric.benchmark.config import MAX_N
+
+    if not 1 <= low <= high <= MAX_N:
+        raise InputError(f"--n-range {args.n_range!r} must satisfy 1 <= LOW <= HIGH <= {MAX_N}")
     size = dataset.train_size(args.train_stride)
     if size and high >= size:
         high = max(low, size - 1)
         print(f"N range capped at {high}: N at or above the {size} training signatures")
     folder = Path(args.out) if args.out else _store_default().parent
     storage = args.storage or f"sqlite:///{folder / 'optuna.sqlite'}"
-    with ResultStore(args.store or _store_default()) as store:
+    check_storage(storage)
+    with _cluster(args) as cluster, ResultStore(args.store or _store_default()) as store:
         outcome = run_search(
             dataset,
             method,
@@ -254,13 +317,13 @@ def cmd_search(args) -> int:
             study_name=args.study_name,
             seed=args.seed,
             batch=args.batch,
-            scheduler=args.scheduler,
+            scheduler=cluster,
             n_jobs=args.jobs,
             progress=not args.no_progress and sys.stderr.isatty(),
         )
     print(
         f"study {outcome.study_name!r} in {storage}: {outcome.n_trials} trials "
-        f"({outcome.new_trials} new)"
+        f"({outcome.new_trials} new, {outcome.failed_trials} failed)"
     )
     for t in outcome.best:
         print(f"  RMSE={t['rmse']:.4f} classes={t['n_classes']} N={t['n']} params={t['params']}")
@@ -277,9 +340,9 @@ def cmd_results(args) -> int:
     from lostmetric.benchmark.store import ResultStore, export_rows
 
     path = args.store or _store_default()
-    if not Path(path).exists():
-        raise InputError("no results database (run `lostmetric bench` first)", source=path)
-    with ResultStore(path) as store:
+    if args.output is not None and Path(args.output).resolve() == Path(path).resolve():
+        raise InputError("-o names the results database itself; choose another file", path)
+    with ResultStore(path, readonly=True) as store:
         rows = store.query(dataset=args.dataset, signature=args.signature, module=args.module)
     text = export_rows(rows, args.format)
     if args.output:
@@ -301,7 +364,7 @@ def register(subparsers) -> None:
     _add_common(p)
     p.add_argument(
         "--out",
-        type=Path,
+        type=options.output_dir,
         metavar="DIR",
         help="write table2.csv, curves.csv, report.html and figures/ here",
     )
@@ -312,7 +375,7 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--seeds",
-        type=int,
+        type=options.count_up_to(options.MAX_SEEDS),
         default=None,
         help="seeds per N for stochastic modules (default 3)",
     )
@@ -337,7 +400,7 @@ def register(subparsers) -> None:
     )
     _add_common(s)
     s.add_argument("--method", required=True, help="SIGNATURE/MODULE, e.g. intensity/kmeans")
-    s.add_argument("--trials", type=int, default=40, help="total trials in the study")
+    s.add_argument("--trials", type=options.count, default=40, help="total trials in the study")
     s.add_argument("--sampler", choices=["nsga2", "tpe"], default="nsga2")
     s.add_argument(
         "--objectives",
@@ -348,9 +411,13 @@ def register(subparsers) -> None:
     s.add_argument("--n-range", default="2:400", help="range of N, LOW:HIGH")
     s.add_argument("--storage", help="Optuna storage URL (default sqlite in --out or the home)")
     s.add_argument("--study-name", help="study name (default from dataset and method)")
-    s.add_argument("--seed", type=int, default=0, help="sampler seed")
-    s.add_argument("--batch", type=int, help="trials evaluated in parallel (default: workers)")
-    s.add_argument("--out", type=Path, metavar="DIR", help="write search.json here")
+    s.add_argument("--seed", type=options.seed, default=0, help="sampler seed")
+    s.add_argument(
+        "--batch",
+        type=options.count_up_to(options.MAX_JOBS),
+        help="trials evaluated in parallel (default: workers)",
+    )
+    s.add_argument("--out", type=options.output_dir, metavar="DIR", help="write search.json here")
     s.set_defaults(func=cmd_search)
 
     r = subparsers.add_parser("results", help="list or export stored benchmark results")
@@ -361,7 +428,9 @@ def register(subparsers) -> None:
         help="results database (default: $LOSTMETRIC_HOME/results.sqlite)",
     )
     r.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
-    r.add_argument("--output", "-o", type=Path, metavar="FILE", help="write to a file")
+    r.add_argument(
+        "--output", "-o", type=options.output_file, metavar="FILE", help="write to a file"
+    )
     r.add_argument("--dataset", help="only this dataset name")
     r.add_argument("--signature", help="only this signature type")
     r.add_argument("--module", help="only this module")

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from lostmetric.atomic import atomic_path
+from lostmetric.cli import options
 from lostmetric.errors import InputError
 from lostmetric.signatures import SignatureConfig, sign_run
 from lostmetric.sources.detect import open_run, source_kind, source_path
@@ -22,19 +23,6 @@ LONG_RUN_S = 7 * 24 * 3600.0
 """``inspect`` warns about a run longer than a week (seconds): its clock is likely wrong."""
 
 
-def _pair(kind: type):
-    def parse(text: str) -> tuple:
-        parts = text.split(",")
-        try:
-            if len(parts) != 2:
-                raise ValueError
-            return tuple(kind(p) for p in parts)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected two numbers A,B, got {text!r}") from None
-
-    return parse
-
-
 def _add_source_options(p: argparse.ArgumentParser, pose: bool = True) -> None:
     g = p.add_argument_group("reading the source")
     g.add_argument("--image-topic", help="bag: image topic (default: the only one)")
@@ -42,7 +30,7 @@ def _add_source_options(p: argparse.ArgumentParser, pose: bool = True) -> None:
     g.add_argument("--poses", type=Path, help="folder: pose file (default poses.csv / TUM)")
     g.add_argument(
         "--tolerance",
-        type=float,
+        type=options.positive,
         default=None,
         help="bag, TUM folder: largest frame-to-pose time gap in seconds (0.05)",
     )
@@ -55,7 +43,7 @@ def _add_source_options(p: argparse.ArgumentParser, pose: bool = True) -> None:
         )
     g.add_argument(
         "--max-range",
-        type=float,
+        type=options.positive,
         default=None,
         help="laser: maximum range of the signatures in metres (default 30)",
     )
@@ -70,34 +58,39 @@ def _add_annulus_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("sampling (paper section 5)")
     g.add_argument(
         "--centre",
-        type=_pair(float),
+        type=options.pair(float),
         metavar="CX,CY",
         help="annulus centre in pixels (default: frame centre)",
     )
     g.add_argument(
         "--radii",
-        type=_pair(float),
+        type=options.pair(float, options.non_negative),
         metavar="R0,R1",
         default=(90.0, 130.0),
         help="annulus radii in pixels (default 90,130)",
     )
-    g.add_argument("--sectors", type=int, default=128, help="sectors per signature (128)")
+    g.add_argument(
+        "--sectors",
+        type=options.count_up_to(options.MAX_SECTORS),
+        default=128,
+        help="sectors per signature (128)",
+    )
     g.add_argument(
         "--panorama",
-        type=_pair(int),
+        type=options.pair(int, options.count_or_zero),
         metavar="ROW0,ROW1",
         help="equirectangular panorama: column bands over rows [ROW0, ROW1)",
     )
     g.add_argument(
         "--gaussian",
-        type=_pair(float),
+        type=options.pair(float, options.non_negative),
         metavar="K,SIGMA",
         default=(5, 1.0),
         help="Gaussian filter kernel size and sigma in pixels (5,1); K 0 turns it off",
     )
     g.add_argument(
         "--median",
-        type=int,
+        type=options.count_or_zero,
         metavar="K",
         default=3,
         help="median filter kernel size (3); 0 turns it off",
@@ -110,20 +103,35 @@ def _add_annulus_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+_OPTION_OF = {
+    "gaussian": "--gaussian",
+    "median": "--median",
+    "radii": "--radii",
+    "panorama": "--panorama",
+    "sectors": "--sectors",
+    "centre": "--centre",
+    "hue_mean": "--hue-mean",
+}
+
+
 def _config(args: argparse.Namespace) -> SignatureConfig:
     k, sigma = args.gaussian
     if int(k) != k:
         raise InputError(f"--gaussian kernel size must be an integer, got {k}")
-    return SignatureConfig(
-        centre=args.centre,
-        radii=args.radii,
-        sectors=args.sectors,
-        gaussian_ksize=int(k),
-        gaussian_sigma=sigma,
-        median_ksize=args.median,
-        hue_mean=args.hue_mean,
-        panorama_rows=args.panorama,
-    )
+    try:
+        return SignatureConfig(
+            centre=args.centre,
+            radii=args.radii,
+            sectors=args.sectors,
+            gaussian_ksize=int(k),
+            gaussian_sigma=sigma,
+            median_ksize=args.median,
+            hue_mean=args.hue_mean,
+            panorama_rows=args.panorama,
+        )
+    except InputError as exc:
+        option = next((o for f, o in _OPTION_OF.items() if exc.what.startswith(f)), None)
+        raise InputError(f"argument {option}: {exc.what}" if option else exc.what) from None
 
 
 def _read_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -159,6 +167,8 @@ def cmd_signatures(args: argparse.Namespace) -> int:
     """Compute a run's (or every run of a dataset's) signatures and write a run directory."""
     cfg = _config(args)
     path = source_path(args.run)
+    if Path(args.output).resolve() == Path(path).resolve():
+        raise InputError("-o names the source itself; write the run to another folder", path)
     if source_kind(path) == "dataset":
         ds = Dataset.load(path, frames=True)
 
@@ -401,7 +411,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "whose signatures.npz holds one float32 (frames, sectors) array per type.",
     )
     p.add_argument("run", help=SOURCE_HELP)
-    p.add_argument("-o", "--output", type=Path, required=True, help="run directory to write")
+    p.add_argument(
+        "-o", "--output", type=options.output_dir, required=True, help="run directory to write"
+    )
     p.add_argument("--frames", action="store_true", help="also store the frames (PNG)")
     _add_annulus_options(p)
     _add_source_options(p)
@@ -422,7 +434,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     q.add_argument(
         "-o",
         "--output",
-        type=Path,
+        type=options.png_file,
         help="write a PNG of the path and a sample frame with the annulus",
     )
     _add_annulus_options(q)

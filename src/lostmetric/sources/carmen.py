@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from lostmetric.errors import InputError
+from lostmetric.jsonfile import require_regular_file
 from lostmetric.signatures import DEFAULT_MAX_RANGE, laser_signatures
 from lostmetric.sources.run import Run, check_increasing
 
@@ -106,9 +107,7 @@ def _floats(parts: list[str], path: Path, ln: int, kind: str) -> np.ndarray:
 
 def read_carmen_log(path: str | os.PathLike) -> CarmenLog:
     """Parse a Carmen log; errors name the file and line (bad gzip, malformed FLASER or ODOM)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("file not found", path)
+    path = require_regular_file(path)
     t, ranges, corr, odo, lines, odom_rows, odom_lines = [], [], [], [], [], [], []
     params: dict[str, str] = {}
     beams = None
@@ -127,6 +126,10 @@ def read_carmen_log(path: str | os.PathLike) -> CarmenLog:
                         raise InputError(
                             "FLASER line has no range count", path, f"line {ln}"
                         ) from exc
+                    if n < 1:
+                        raise InputError(
+                            f"FLASER line says {n} ranges, expected at least 1", path, f"line {ln}"
+                        )
                     if len(parts) != n + 11:
                         got = len(parts) - 11
                         raise InputError(
@@ -321,6 +324,8 @@ def read_carmen(
             "--pose odometry: this log's FLASER odometry equals its corrected pose, "
             "so the results are those of the corrected pose"
         )
+    if not (np.isfinite(log.ranges) & (log.ranges > 0)).any():
+        raise InputError("no laser reading is a finite positive range", path)
     mr = float(max_range) if max_range is not None else DEFAULT_MAX_RANGE
     no_return = no_return_value(log.ranges)
     sigs = laser_signatures(log.ranges, mr, sectors, no_return=no_return)

@@ -29,6 +29,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lostmetric.errors import InputError
+from lostmetric.jsonfile import require_regular_file
 from lostmetric.sources.run import Run, check_increasing
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
@@ -56,6 +57,14 @@ def decode_image(data: bytes, source: str | os.PathLike, where: str | None = Non
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
+def memory_limit() -> int:
+    """Bytes of frames we decode into memory at most: 80% of the physical memory."""
+    try:
+        return int(0.8 * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return 8 * 2**30
+
+
 def read_frames(files: Sequence[str | os.PathLike], progress=None) -> np.ndarray:
     """Read image files into one uint8 (n, H, W, 3) RGB array.
 
@@ -74,6 +83,14 @@ def read_frames(files: Sequence[str | os.PathLike], progress=None) -> np.ndarray
             raise InputError(f"cannot read image ({exc.strerror})", f, f"frame {i}") from exc
         img = decode_image(data, f, f"frame {i}")
         if frames is None:
+            need = len(files) * img.nbytes
+            if need > memory_limit():
+                raise InputError(
+                    f"{len(files)} frames of {img.shape[1]}x{img.shape[0]} need "
+                    f"{need / 2**30:.1f} GiB, more than {memory_limit() / 2**30:.1f} GiB "
+                    "(80% of this machine's memory)",
+                    Path(f).parent,
+                )
             frames = np.empty((len(files), *img.shape), dtype=np.uint8)
         elif img.shape != frames.shape[1:]:
             raise InputError(
@@ -113,10 +130,7 @@ def read_poses_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, lis
         The ``frame`` column, if present.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read pose file ({exc.strerror})", path) from exc
+    text = read_text(path, "pose file")
     rows = csv.reader(text.splitlines())
     header = [h.strip() for h in next(rows, [])]
     need = ["t", "x", "y", "theta"]
@@ -145,13 +159,21 @@ def read_poses_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, lis
     return t_arr, np.asarray(poses), (names if fcol is not None else None)
 
 
+def read_text(path: Path, what: str) -> str:
+    """A UTF-8 text file (a byte-order mark is dropped); unreadable or not UTF-8: `InputError`."""
+    require_regular_file(path)
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise InputError(f"cannot read {what} ({exc.strerror or exc})", path) from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{what} is not UTF-8 text (byte {exc.start})", path) from None
+
+
 def read_tum(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     """Read a TUM trajectory (``t x y z qx qy qz qw``) as times and planar poses (x, y, yaw)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read trajectory ({exc.strerror})", path) from exc
+    text = read_text(path, "trajectory")
     rows, lines = [], []
     for ln, line in enumerate(text.splitlines(), start=1):
         line = line.strip()
@@ -190,15 +212,16 @@ def _frame_times(folder: Path, files: list[Path]) -> np.ndarray:
     table = folder / "frames.csv"
     if table.exists():
         t_of: dict[str, float] = {}
-        with open(table, newline="", encoding="utf-8") as fh:
-            rows = csv.reader(fh)
-            header = [h.strip() for h in next(rows, [])]
-            if "frame" not in header or "t" not in header:
-                raise InputError("header must name the columns frame,t", table, "line 1")
-            fi, ti = header.index("frame"), header.index("t")
-            for ln, row in enumerate(rows, start=2):
-                if row:
-                    t_of[row[fi].strip()] = _float(row[ti].strip(), table, ln, "t")
+        rows = csv.reader(read_text(table, "frame table").splitlines())
+        header = [h.strip() for h in next(rows, [])]
+        if "frame" not in header or "t" not in header:
+            raise InputError("header must name the columns frame,t", table, "line 1")
+        fi, ti = header.index("frame"), header.index("t")
+        for ln, row in enumerate(rows, start=2):
+            if row:
+                if len(row) <= max(fi, ti):
+                    raise InputError(f"expected {len(header)} fields", table, f"line {ln}")
+                t_of[row[fi].strip()] = _float(row[ti].strip(), table, ln, "t")
         missing = [f.name for f in files if f.name not in t_of]
         if missing:
             raise InputError(f"no timestamp for frame {missing[0]!r}", table)
@@ -314,7 +337,7 @@ def read_folder(
     frames = read_frames(files, progress) if load_frames else None
     source["frame_files"] = [f.name for f in files]
     return Run(
-        name=name or folder.name,
+        name=name or folder.resolve().name,
         t=t,
         odom=odom,
         frames=frames,
