@@ -36,7 +36,7 @@ def end_to_end(dataset: str, extra: list[str], work: Path) -> dict:
 
     store = work / "results.sqlite"
     cached = dataset != "essex-lab" or any(
-        (home() / "datasets").glob("essex-lab-seed0*/dataset.json")
+        (home() / "datasets").glob("essex-lab-v*-seed0*/dataset.json")
     )
     cmd = [
         sys.executable,

@@ -91,7 +91,7 @@ def test_simulated_default_is_made_once_and_cached(monkeypatch, tmp_path):
     first = resolve_dataset()
     second = resolve_dataset("essex-lab")
     assert calls == [("essex-lab", 0, {})]
-    assert first.path == second.path == tmp_path / "datasets" / "essex-lab-seed0"
+    assert first.path == second.path == tmp_path / "datasets" / "essex-lab-v2-seed0"
     assert first.fingerprint == second.fingerprint
     other = resolve_dataset("essex-lab", seed=1)
-    assert other.path.name == "essex-lab-seed1" and len(calls) == 2
+    assert other.path.name == "essex-lab-v2-seed1" and len(calls) == 2

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from lostmetric.cli import main
-from lostmetric.signatures import CAMERA_TYPES, SignatureConfig, camera_signatures
+from lostmetric.signatures import STORED_CAMERA_TYPES, SignatureConfig, camera_signatures
 from lostmetric.sources.run import Run
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -54,7 +54,7 @@ def test_signatures_of_a_folder(tmp_path, capsys):
     )
     assert code == 0 and "wrote" in capsys.readouterr().out
     with np.load(out / "signatures.npz", allow_pickle=False) as z:
-        assert sorted(z.files) == sorted(CAMERA_TYPES)
+        assert sorted(z.files) == sorted(STORED_CAMERA_TYPES)
         cfg = SignatureConfig(
             centre=(50, 40),
             radii=(10, 35),
@@ -64,7 +64,7 @@ def test_signatures_of_a_folder(tmp_path, capsys):
             median_ksize=0,
         )
         expect = camera_signatures(frames, cfg)
-        for key in CAMERA_TYPES:
+        for key in STORED_CAMERA_TYPES:
             assert z[key].dtype == np.float32 and z[key].shape == (5, 32)
             np.testing.assert_array_equal(z[key], expect[key])
     run = Run.load(out)
@@ -139,7 +139,7 @@ def test_inspect_json_of_a_run(tmp_path, capsys):
     assert info["kind"] == "camera" and info["frames"] == 5 and info["topics"] == []
     assert info["duration_s"] == pytest.approx(0.8)
     assert info["path_length_m"] == pytest.approx(4 * 0.5)  # steps of (0.3, 0.4)
-    assert info["signature_types"] == sorted(CAMERA_TYPES)
+    assert info["signature_types"] == sorted(STORED_CAMERA_TYPES)
 
 
 def test_inspect_bag_lists_topics(tmp_path, capsys):
@@ -205,5 +205,5 @@ def test_signatures_of_a_bag_and_of_a_run_directory(tmp_path, ros):
         run = Run.load(tmp_path / out)
         np.testing.assert_allclose(run.odom, poses[::4], atol=1e-9)
         assert run.meta["source"]["reader"] == "bag"
-        for key in CAMERA_TYPES:
+        for key in STORED_CAMERA_TYPES:
             np.testing.assert_array_equal(run.signatures[key], expect[key])

@@ -17,6 +17,7 @@ from lostmetric.errors import InputError
 from lostmetric.signatures import (
     CAMERA_TYPES,
     SIGNATURE_TYPES,
+    STORED_CAMERA_TYPES,
     SignatureConfig,
     align_signatures,
     annulus_mask,
@@ -47,7 +48,7 @@ def naive_signatures(frame: np.ndarray, cfg: SignatureConfig) -> dict[str, np.nd
     r = np.hypot(xs - cx, ys - cy)
     ang = np.degrees(np.arctan2(ys - cy, xs - cx)) % 360.0
     hue, sat, inten = hsi_reference(frame)
-    out = {k: np.zeros(cfg.sectors) for k in CAMERA_TYPES}
+    out = {k: np.zeros(cfg.sectors) for k in STORED_CAMERA_TYPES}
     width = 360.0 / cfg.sectors
     for k in range(cfg.sectors):
         m = (r >= cfg.radii[0]) & (r < cfg.radii[1]) & (ang >= k * width) & (ang < (k + 1) * width)
@@ -55,7 +56,8 @@ def naive_signatures(frame: np.ndarray, cfg: SignatureConfig) -> dict[str, np.nd
             out[name][k] = frame[..., i][m].mean()
         out["saturation"][k] = sat[m].mean()
         out["intensity"][k] = inten[m].mean()
-        out["hue"][k] = circmean(hue[m], high=360.0, low=0.0)
+        out["hue"][k] = hue[m].mean()
+        out["hue-circular"][k] = circmean(hue[m], high=360.0, low=0.0)
     return out
 
 
@@ -95,8 +97,9 @@ def test_matches_naive_reference_on_random_frame():
     cfg = SignatureConfig(centre=(70.3, 61.8), radii=(20, 50), sectors=32, **NOFILTER)
     sig = camera_signatures(frame, cfg)
     ref = naive_signatures(frame, cfg)
-    for key in CAMERA_TYPES:
-        if key == "hue":
+    assert sorted(sig) == sorted(STORED_CAMERA_TYPES)
+    for key in STORED_CAMERA_TYPES:
+        if key == "hue-circular":
             diff = (sig[key][0] - ref[key] + 180.0) % 360.0 - 180.0
             np.testing.assert_allclose(diff, 0.0, atol=1e-3)
         else:
@@ -130,8 +133,11 @@ def test_hue_circular_versus_arithmetic():
     h_rg = hsi_reference(np.array([[red_green]], np.uint8))[0].item()
     assert h_rb == pytest.approx(360 - h_rg)
     base = dict(centre=(29.5, 29.5), radii=(5, 25), sectors=4, **NOFILTER)
-    circ = camera_signatures(frame, SignatureConfig(**base))["hue"]
-    arith = camera_signatures(frame, SignatureConfig(hue_mean="arithmetic", **base))["hue"]
+    default = camera_signatures(frame, SignatureConfig(**base))
+    arith = default["hue"]
+    circ = default["hue-circular"]
+    as_hue = camera_signatures(frame, SignatureConfig(hue_mean="circular", **base))["hue"]
+    np.testing.assert_array_equal(as_hue, circ)
     mask = annulus_mask((60, 60), SignatureConfig(**base))
     hue_px = np.where(np.arange(60)[None, :] % 2 == 0, h_rb, h_rg) * np.ones((60, 1))
     expected = [hue_px[mask == k].mean() for k in range(4)]

@@ -10,7 +10,7 @@ import pytest
 
 from lostmetric.cli import main
 from lostmetric.errors import InputError
-from lostmetric.signatures import CAMERA_TYPES, camera_signatures
+from lostmetric.signatures import STORED_CAMERA_TYPES, camera_signatures
 from lostmetric.sources.run import Dataset
 from lostmetric.sources.sim import FaultConfig, SimConfig, make_dataset
 from lostmetric.sources.sim.faults import FaultInjector
@@ -44,7 +44,7 @@ def test_protocol_shape(tiny):
         n = len(run)
         dropped = run.meta["source"]["dropped_frames"]
         assert n + dropped == periods[run.name]
-        assert set(run.signatures) == set(CAMERA_TYPES)
+        assert set(run.signatures) == set(STORED_CAMERA_TYPES)
         assert all(v.shape == (n, 128) for v in run.signatures.values())
         assert np.all(np.diff(run.t) > 0)
         assert np.all(np.isclose(run.t * 5, np.round(run.t * 5)))  # on the 5 Hz clock
@@ -63,7 +63,7 @@ def test_alignment_reference_is_the_first_training_signature(tiny):
     from lostmetric.signatures import align_signatures
 
     ds = Dataset.load(tiny)
-    for kind in CAMERA_TYPES:
+    for kind in STORED_CAMERA_TYPES:
         ref = ds.train[0].signatures[kind][0]
         for run in ds.runs:
             again, shifts = align_signatures(run.signatures[kind], ref)

@@ -7,10 +7,12 @@ equirectangular panorama). Units of the six camera types:
 - ``red``, ``green``, ``blue``, ``intensity``: pixel value units, [0, 255]; I = (R + G + B) / 3;
 - ``saturation``: [0, 1], S = 1 - 3 min(R, G, B) / (R + G + B) (0 for black);
 - ``hue``: degrees, [0, 360), the HSI hue angle atan2(sqrt(3) (G - B), 2R - G - B).
-  By default a sector's hue is the circular mean (mean of unit vectors, then its angle; grey
-  pixels, whose hue is undefined, contribute nothing; an all-grey sector gets 0). With
-  ``hue_mean="arithmetic"`` it is the paper's plain arithmetic mean of per-pixel angles
-  (grey pixels count as 0 degrees).
+  By default (``hue_mean="arithmetic"``) a sector's hue is the paper's plain arithmetic mean
+  of per-pixel angles (Figure 7; grey pixels count as 0 degrees). With ``hue_mean="circular"``
+  it is the circular mean (mean of unit vectors, then its angle; grey pixels, whose hue is
+  undefined, contribute nothing; an all-grey sector gets 0).
+- ``hue-circular``: always the circular mean, stored beside ``hue`` (not one of the paper's
+  six types) so that both readings can be benchmarked from one dataset.
 
 Sector ``k`` of an annulus covers image angles ``[k, k + 1) * 360 / n`` degrees, measured from
 the +x (column) axis towards +y (down the rows), for pixels whose centre lies at a distance
@@ -30,6 +32,9 @@ import numpy as np
 from lostmetric.errors import InputError
 
 CAMERA_TYPES = ("red", "green", "blue", "hue", "saturation", "intensity")
+"""The paper's six camera signature types."""
+STORED_CAMERA_TYPES = CAMERA_TYPES + ("hue-circular",)
+"""What `camera_signatures` returns: the six types and the circular-mean hue."""
 SIGNATURE_TYPES = CAMERA_TYPES + ("range",)
 HUE_MEANS = ("circular", "arithmetic")
 _SQRT3 = np.float32(np.sqrt(3.0))
@@ -55,7 +60,8 @@ class SignatureConfig:
     median_ksize : int
         Odd median kernel size in pixels; 0 or 1 turns the median filter off.
     hue_mean : {"circular", "arithmetic"}
-        How a sector's hue is averaged (see the module docstring).
+        How the ``hue`` type is averaged (see the module docstring); ``hue-circular`` is
+        always the circular mean.
     panorama_rows : (int, int) or None
         For equirectangular panoramas: the row range [row0, row1) whose column bands are the
         sectors. When set, ``centre`` and ``radii`` are ignored.
@@ -67,7 +73,7 @@ class SignatureConfig:
     gaussian_ksize: int = 5
     gaussian_sigma: float = 1.0
     median_ksize: int = 3
-    hue_mean: str = "circular"
+    hue_mean: str = "arithmetic"
     panorama_rows: tuple[int, int] | None = None
 
     def __post_init__(self) -> None:
@@ -217,10 +223,10 @@ def _filter(crop: np.ndarray, cfg: SignatureConfig) -> np.ndarray:
     return crop
 
 
-def _channels(f: np.ndarray, out: np.ndarray, circular: bool) -> None:
-    """Per-pixel channel values of planar float32 RGB ``f`` (3, N) into ``out`` (6 or 7, N).
+def _channels(f: np.ndarray, out: np.ndarray) -> None:
+    """Per-pixel channel values of planar float32 RGB ``f`` (3, N) into ``out`` (8, N).
 
-    Rows of ``out``: R, G, B, S, I, then cos H, sin H (circular) or H in degrees.
+    Rows of ``out``: R, G, B, S, I, cos H, sin H, H in degrees.
     """
     r, g, b = f
     total, tmp = out[4], out[3]
@@ -234,21 +240,18 @@ def _channels(f: np.ndarray, out: np.ndarray, circular: bool) -> None:
     tmp[total <= 0] = 0.0
     total *= np.float32(1.0 / 3.0)
     out[0:3] = f
-    hx = out[5]
-    hy = out[6] if circular else np.empty_like(r)
+    hx, hy, deg = out[5], out[6], out[7]
     np.multiply(r, 2.0, out=hx)
     hx -= g
     hx -= b
     np.subtract(g, b, out=hy)
     hy *= _SQRT3
-    if circular:
-        norm = np.hypot(hx, hy)
-        np.divide(hx, norm, out=hx, where=norm > 0)
-        np.divide(hy, norm, out=hy, where=norm > 0)
-    else:
-        np.arctan2(hy, hx, out=hx)
-        np.degrees(hx, out=hx)
-        hx[hx < 0] += 360.0
+    np.arctan2(hy, hx, out=deg)
+    np.degrees(deg, out=deg)
+    deg[deg < 0] += 360.0
+    norm = np.hypot(hx, hy)
+    np.divide(hx, norm, out=hx, where=norm > 0)
+    np.divide(hy, norm, out=hy, where=norm > 0)
 
 
 def _check_frames(frames: np.ndarray, source: str | None) -> np.ndarray:
@@ -271,7 +274,7 @@ def camera_signatures(
     source: str | None = None,
     chunk: int = 8,
 ) -> dict[str, np.ndarray]:
-    """Compute the six camera signature types of RGB frames (not aligned).
+    """Compute the six camera signature types and ``hue-circular`` of RGB frames (not aligned).
 
     Parameters
     ----------
@@ -287,7 +290,7 @@ def camera_signatures(
     Returns
     -------
     dict of str to ndarray, float32, shape (n, sectors)
-        One array per type in `CAMERA_TYPES` (units in the module docstring).
+        One array per type in `STORED_CAMERA_TYPES` (units in the module docstring).
     """
     cfg = SignatureConfig() if cfg is None else cfg
     frames = _check_frames(frames, source)
@@ -297,8 +300,7 @@ def camera_signatures(
     except InputError as exc:
         raise InputError(exc.what, source=source, where=exc.where) from exc
     s = cfg.sectors
-    circular = cfg.hue_mean == "circular"
-    n_ch = 7 if circular else 6
+    n_ch = 8
     out = np.empty((n, n_ch, s), dtype=np.float64)
     p = lk.index.size
     chunk = max(1, min(int(chunk), 8))
@@ -312,7 +314,7 @@ def camera_signatures(
             crop = _filter(np.ascontiguousarray(frame[lk.rows, lk.cols]), cfg)
             np.take(crop.reshape(-1, 3), lk.index, axis=0, out=px[j])
         np.copyto(planar[:, : m * p], px[:m].reshape(-1, 3).T)
-        _channels(planar[:, : m * p], vals[:, : m * p], circular)
+        _channels(planar[:, : m * p], vals[:, : m * p])
         # Pixels are ordered by sector: one reduceat sums every (channel, frame, sector) cell.
         sums = np.add.reduceat(vals[:, : m * p].reshape(n_ch, m, p), lk.starts, axis=2)
         out[start : start + m] = sums.transpose(1, 0, 2)
@@ -324,14 +326,11 @@ def camera_signatures(
         "saturation": out[:, 3],
         "intensity": out[:, 4],
     }
-    if circular:
-        hue = np.mod(np.degrees(np.arctan2(out[:, 6], out[:, 5])), 360.0)
-    else:
-        hue = out[:, 5]
-    hue = hue.astype(np.float32)
-    hue[hue >= 360.0] = 0.0
-    res["hue"] = hue
-    return {k: np.ascontiguousarray(res[k], dtype=np.float32) for k in CAMERA_TYPES}
+    circular = np.mod(np.degrees(np.arctan2(out[:, 6], out[:, 5])), 360.0).astype(np.float32)
+    circular[circular >= 360.0] = 0.0
+    res["hue-circular"] = circular
+    res["hue"] = circular if cfg.hue_mean == "circular" else out[:, 7]
+    return {k: np.ascontiguousarray(res[k], dtype=np.float32) for k in STORED_CAMERA_TYPES}
 
 
 def align_signatures(

@@ -23,6 +23,9 @@ from lostmetric.errors import InputError
 
 DEFAULT_DATASET = "essex-lab"
 SIM_SCENES = ("essex-lab",)
+SIM_CACHE_VERSION = 2
+"""Part of a cached simulated dataset's folder name; bumped when the simulated data change
+(2: ``hue`` is the arithmetic mean and ``hue-circular`` is stored beside it)."""
 
 CARMEN_TRAIN_FRACTION = 0.4
 """Carmen logs are single runs: the first 40% of the log (by time) trains the module..."""
@@ -140,7 +143,7 @@ def sim_dataset(scene: str = DEFAULT_DATASET, seed: int = 0, **options) -> Path:
     from lostmetric.sources import sim
 
     suffix = "".join(f"-{k}{v}" for k, v in sorted(options.items()))
-    out = home() / "datasets" / f"{scene}-seed{seed}{suffix}"
+    out = home() / "datasets" / f"{scene}-v{SIM_CACHE_VERSION}-seed{seed}{suffix}"
     if not (out / "dataset.json").is_file():
         sim.make_dataset(scene=scene, out=out, seed=seed, **options)
     return out

@@ -49,6 +49,13 @@ def register(subparsers) -> None:
         help="constant lighting (default, as in the paper) or slowly varying",
     )
     p.add_argument(
+        "--hue-mean",
+        choices=("arithmetic", "circular"),
+        default="arithmetic",
+        help="how the hue type averages a sector: arithmetic (the paper's Figure 7, default) "
+        "or circular; hue-circular is always stored as well",
+    )
+    p.add_argument(
         "--no-faults",
         action="store_true",
         help="no image noise, salt-and-pepper, dropped frames or bands",
@@ -74,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         make_dataset,
     )
 
-    cfg = SimConfig(projection=args.projection, lighting=args.lighting)
+    cfg = SimConfig(projection=args.projection, lighting=args.lighting, hue_mean=args.hue_mean)
     if args.no_faults:
         cfg = replace(cfg, faults=FaultConfig.off())
     scene = load_scene(args.scene)

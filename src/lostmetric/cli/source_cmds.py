@@ -98,9 +98,10 @@ def _add_annulus_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--hue-mean",
-        choices=("circular", "arithmetic"),
-        default="circular",
-        help="how a sector's hue is averaged (circular)",
+        choices=("arithmetic", "circular"),
+        default="arithmetic",
+        help="how the hue type averages a sector: arithmetic (the paper's Figure 7, default) "
+        "or circular; hue-circular is always written as well",
     )
 
 

@@ -320,10 +320,10 @@ class Dataset:
 
     def reference(self) -> dict[str, np.ndarray]:
         """The default alignment reference: the first training signature of each camera type."""
-        from lostmetric.signatures import CAMERA_TYPES
+        from lostmetric.signatures import STORED_CAMERA_TYPES
 
         first = self.train[0]
-        return {k: v[0] for k, v in first.signatures.items() if k in CAMERA_TYPES and len(v)}
+        return {k: v[0] for k, v in first.signatures.items() if k in STORED_CAMERA_TYPES and len(v)}
 
     def align(self, reference: dict[str, np.ndarray] | None = None) -> Dataset:
         """Return a copy whose camera signatures are all aligned to ``reference``.

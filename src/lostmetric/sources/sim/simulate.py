@@ -56,6 +56,9 @@ class SimConfig:
     lighting_amplitude, lighting_period : float
     signature_chunk : int
         Frames collected before their signatures are computed.
+    hue_mean : {"arithmetic", "circular"}
+        How the ``hue`` signature averages a sector (arithmetic: the paper's Figure 7);
+        ``hue-circular`` is stored as well.
     """
 
     frame_rate: float = 5.0
@@ -71,6 +74,7 @@ class SimConfig:
     lighting_amplitude: float = 0.3
     lighting_period: float = 600.0
     signature_chunk: int = 64
+    hue_mean: str = "arithmetic"
 
     def __post_init__(self) -> None:
         if self.projection not in PROJECTIONS:
@@ -102,7 +106,9 @@ class SimConfig:
 
         radii = (90.0, 130.0)
         if self.projection == "annulus":
-            return SignatureConfig(centre=self.mirror.centre, radii=radii, sectors=sectors)
+            return SignatureConfig(
+                centre=self.mirror.centre, radii=radii, sectors=sectors, hue_mean=self.hue_mean
+            )
         e_lo, e_hi = np.degrees(self.mirror.elevation(np.array(radii)))
         p = self.panorama
         rows = (p.e_max - np.array([e_hi, e_lo])) / (p.e_max - p.e_min) * p.height
@@ -110,7 +116,7 @@ class SimConfig:
             int(np.clip(np.floor(rows[0]), 0, p.height - 1)),
             int(np.clip(np.ceil(rows[1]), 1, p.height)),
         )
-        return SignatureConfig(panorama_rows=(r0, r1), sectors=sectors)
+        return SignatureConfig(panorama_rows=(r0, r1), sectors=sectors, hue_mean=self.hue_mean)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable parameters (stored in each run's ``source``)."""
@@ -368,7 +374,7 @@ def simulate_run(
     progress : callable, optional
         Called with the number of frame periods done since the last call.
     """
-    from lostmetric.signatures import CAMERA_TYPES, camera_signatures
+    from lostmetric.signatures import STORED_CAMERA_TYPES, camera_signatures
     from lostmetric.sources.run import Run
 
     cfg = config or SimConfig()
@@ -382,14 +388,14 @@ def simulate_run(
     sig_cfg = cfg.signature_config()
     img = cfg.image
     chunk = np.empty((cfg.signature_chunk, img.height, img.width, 3), dtype=np.uint8)
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in CAMERA_TYPES}
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in STORED_CAMERA_TYPES}
     kept: list[np.ndarray] = []
     state = {"fill": 0, "seen": 0}
 
     def flush() -> None:
         if state["fill"]:
             sig = camera_signatures(chunk[: state["fill"]], sig_cfg)
-            for k in CAMERA_TYPES:
+            for k in STORED_CAMERA_TYPES:
                 parts[k].append(sig[k])
             state["fill"] = 0
 
