@@ -63,7 +63,7 @@ def test_one_class_module_matches_closed_form(dataset):
 
     method = Method("hue", "bench_helpers:PositionOracle")
     with ResultStore(":memory:") as store:
-        run = run_benchmark(dataset, [method], store, n_grid=[1], seeds=1, n_jobs=1)
+        run = run_benchmark(dataset, [method], store, n_grid=[1], seeds=1, n_jobs=1, refine=False)
     (res,) = run.results
     ds = Dataset.load(dataset.path)
     errors = []
@@ -87,7 +87,7 @@ def test_configuration_equals_manual_pipeline(dataset):
     method = Method("intensity", "kmeans")
     settings = Settings()
     with ResultStore(":memory:") as store:
-        run = run_benchmark(dataset, [method], store, n_grid=[6], seeds=1, n_jobs=1)
+        run = run_benchmark(dataset, [method], store, n_grid=[6], seeds=1, n_jobs=1, refine=False)
     (res,) = run.results
     key = Configuration(method, 6, 0).key(dataset.fingerprint, settings)
     assert res.key == key and res.random_state == derive_seed(key)
@@ -188,7 +188,7 @@ def test_select_methods(dataset):
 
 def test_rerun_skips_done_and_resumes_after_interrupt(dataset, tmp_path):
     methods = [Method("hue", "kmeans"), Method("intensity", "leader")]
-    kw = dict(n_grid=[3, 6, 12], seeds=2, n_jobs=1)
+    kw = dict(n_grid=[3, 6, 12], seeds=2, n_jobs=1, refine=False)
     with ResultStore(tmp_path / "full.sqlite") as store:
         full = run_benchmark(dataset, methods, store, **kw)
     assert full.computed == 3 * 2 + 3 and full.skipped == 0
@@ -222,8 +222,8 @@ def test_rerun_skips_done_and_resumes_after_interrupt(dataset, tmp_path):
 def test_local_processes_equal_in_process(dataset):
     methods = [Method("hue", "kmeans"), Method("hue", "fcm")]
     with ResultStore(":memory:") as a, ResultStore(":memory:") as b:
-        one = run_benchmark(dataset, methods, a, n_grid=[4, 9], seeds=2, n_jobs=1)
-        two = run_benchmark(dataset, methods, b, n_grid=[4, 9], seeds=2, n_jobs=2)
+        one = run_benchmark(dataset, methods, a, n_grid=[4, 9], seeds=2, n_jobs=1, refine=False)
+        two = run_benchmark(dataset, methods, b, n_grid=[4, 9], seeds=2, n_jobs=2, refine=False)
     assert [(r.key, r.rmse) for r in one.results] == [(r.key, r.rmse) for r in two.results]
     for r1, r2 in zip(one.results, two.results, strict=True):
         np.testing.assert_array_equal(r1.scores, r2.scores)

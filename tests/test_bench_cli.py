@@ -39,6 +39,7 @@ def test_bench_writes_outputs_and_rerun_skips(data, tmp_path, capsys):
         str(data),
         "--n-grid",
         "3,6",
+        "--no-refine",
         "--seeds",
         "2",
         "--modules",
@@ -76,6 +77,7 @@ def test_results_exports(data, tmp_path, capsys):
                 str(data),
                 "--n-grid",
                 "4",
+                "--no-refine",
                 "--methods",
                 "hue/kmeans",
                 "--seeds",
@@ -186,6 +188,7 @@ def test_killed_bench_process_resumes_with_same_table(data, tmp_path):
     common = [
         "--n-grid",
         "2,3,4,5,6,7,8,9",
+        "--no-refine",
         "--seeds",
         "1",
         "--jobs",

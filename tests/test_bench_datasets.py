@@ -71,7 +71,7 @@ def test_carmen_building_time_split(monkeypatch, tmp_path):
     methods = select_methods(ds.signatures, modules=["kmeans"])
     assert [m.label for m in methods] == ["range/kmeans"]
     with ResultStore(":memory:") as store:
-        run = run_benchmark(ds, methods, store, n_grid=[4, 12], seeds=1, n_jobs=1)
+        run = run_benchmark(ds, methods, store, n_grid=[4, 12], seeds=1, n_jobs=1, refine=False)
     assert 0 <= run.best.rmse <= 1
     with pytest.raises(InputError, match="unknown Carmen building"):
         resolve_dataset("carmen:nosuch")

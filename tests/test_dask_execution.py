@@ -59,7 +59,7 @@ def _same(a, b):
 
 def test_dask_results_equal_local(cluster, dataset):
     methods = [Method("hue", "kmeans"), Method("intensity", "leader")]
-    kw = dict(n_grid=[3, 7, 15], seeds=2)
+    kw = dict(n_grid=[3, 7, 15], seeds=2, refine=False)
     with ResultStore(":memory:") as a, ResultStore(":memory:") as b:
         local = run_benchmark(dataset, methods, a, n_jobs=1, **kw)
         remote = run_benchmark(dataset, methods, b, scheduler=cluster.scheduler_address, **kw)
@@ -71,7 +71,7 @@ def test_run_survives_a_killed_worker(cluster, dataset):
     method = Method("hue", "bench_helpers:SlowKMeans", make_params({"delay": 0.5}))
     grid = [2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
     with ResultStore(":memory:") as ref_store:
-        ref = run_benchmark(dataset, [method], ref_store, n_grid=grid, seeds=1, n_jobs=1)
+        ref = run_benchmark(dataset, [method], ref_store, n_grid=grid, seeds=1, n_jobs=1, refine=False)
     client = distributed.Client(cluster.scheduler_address, set_as_default=False)
     try:
         pids = client.run(os.getpid)
@@ -88,7 +88,7 @@ def test_run_survives_a_killed_worker(cluster, dataset):
 
             store.put = put_and_kill
             run = run_benchmark(
-                dataset, [method], store, n_grid=grid, seeds=1, scheduler=cluster.scheduler_address
+                dataset, [method], store, n_grid=grid, seeds=1, scheduler=cluster.scheduler_address, refine=False
             )
         assert killed
         deadline = time.time() + 60

@@ -26,7 +26,7 @@ def report(tmp_path_factory):
     ds = describe(make_dataset(root / "ds", name=EVIL))
     methods = [Method("hue", "kmeans"), Method("intensity", "leader")]
     with ResultStore(root / "r.sqlite") as store:
-        run = run_benchmark(ds, methods, store, n_grid=[3, 8], seeds=2, n_jobs=1)
+        run = run_benchmark(ds, methods, store, n_grid=[3, 8], seeds=2, n_jobs=1, refine=False)
     paths = write_outputs(run, root / "out")
     return run, paths
 
@@ -59,9 +59,12 @@ def test_report_files_and_columns(report):
     run, paths = report
     out = paths["report"].parent
     header = (out / "table2.csv").read_text().splitlines()[0]
-    assert header == "signature,module,best_n,rmse,ci_low,ci_high,localised_fraction"
+    assert header == (
+        "signature,module,best_n,rmse,ci_low,ci_high,localised_fraction,"
+        "n_used,at_edge,failed,first_failure"
+    )
     curves = (out / "curves.csv").read_text().splitlines()
-    assert curves[0] == "signature,module,n,seed,rmse"
+    assert curves[0] == "signature,module,n,seed,rmse,n_used,stage"
     assert len(curves) - 1 == 2 * 2 + 2  # kmeans: 2 N x 2 seeds, leader: 2 N x 1 seed
     for stem in ("table2", "figure8", "histograms"):
         assert (out / "figures" / f"{stem}.png").read_bytes()[:4] == b"\x89PNG"

@@ -1,10 +1,13 @@
 """The paper's benchmark (section 6, Figure 8, Table 2): a search of the class space per method.
 
-For every method (signature type x perception module), every ``N`` of a grid and every seed, one
-configuration is computed (see :func:`lostmetric.benchmark.evaluate.run_task`) unless the results
-store already holds it. Table 2 then gives, per method, the ``N`` of lowest RMSE (mean over seeds)
-with a bootstrap interval over localisation paths, and compares the best method with the
-runner-up on the same (paired) paths.
+For every method (signature type x perception module), every ``N`` of a coarse grid and every
+seed, one configuration is computed (see :func:`lostmetric.benchmark.evaluate.run_task`) unless
+the results store already holds it. Each method's curve is then refined around its minimum
+(:func:`next_probe`: golden-section steps on the seed-mean RMSE down to single-class resolution,
+and extension of the range while the minimum sits at an end). Table 2 gives, per method, the
+``N`` of lowest RMSE (mean over seeds) with a bootstrap interval over localisation paths, the
+classes the module really used, and its failed configurations, and compares the best method with
+the runner-up on the same (paired) paths.
 """
 
 from __future__ import annotations
@@ -34,8 +37,14 @@ from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_
 from lostmetric.benchmark.store import ConfigResult, ResultStore
 from lostmetric.errors import InputError
 
-DEFAULT_GRID = geometric_grid(2, 400, 20)
-"""The default class-space grid: 20 geometric steps from 2 to 400 classes."""
+DEFAULT_GRID = geometric_grid(2, 400, 12)
+"""The default coarse class-space grid: 12 geometric steps from 2 to 400 classes."""
+
+MIN_REFINE_N = 2
+"""Smallest N the refinement tries (one class makes a map of one area per run)."""
+
+GOLDEN = 0.381966
+"""Golden-section fraction (2 - phi): where a probe goes inside the larger side of a bracket."""
 
 DEFAULT_SEEDS = 3
 """Default seeds per ``N`` for stochastic modules."""
@@ -48,8 +57,12 @@ TABLE2_COLUMNS = (
     "ci_low",
     "ci_high",
     "localised_fraction",
+    "n_used",
+    "at_edge",
+    "failed",
+    "first_failure",
 )
-CURVE_COLUMNS = ("signature", "module", "n", "seed", "rmse")
+CURVE_COLUMNS = ("signature", "module", "n", "seed", "rmse", "n_used", "stage")
 
 
 @dataclass(frozen=True)
@@ -58,33 +71,55 @@ class MethodSummary:
 
     Attributes
     ----------
-    best_n : int
-        Number of classes of the lowest mean RMSE (ties go to the smaller ``N``).
+    best_n : int or None
+        Number of classes of the lowest mean RMSE (ties go to the smaller ``N``); ``None`` when
+        every configuration of the method failed.
     rmse : float
-        That RMSE, mean over seeds.
+        That RMSE, mean over seeds (NaN when all failed).
     ci_low, ci_high : float
         95% bootstrap interval over localisation paths.
     localised_fraction : float
         Fraction of localised paths at ``best_n`` (mean over seeds).
     keys : tuple of str
         Keys of the stored results at ``best_n`` (one per seed).
+    n_used : float
+        Distinct classes the fitted module assigned on the test runs at ``best_n`` (mean over
+        seeds): N is only the most classes a module may make.
+    at_edge : bool
+        ``best_n`` is the smallest or the largest ``N`` computed for the method, so the true
+        minimum may lie outside the searched range.
+    failed : int
+        Configurations of the method that failed.
+    first_failure : str
+        The reason of the first failed configuration (smallest ``N``, then seed), or "".
     """
 
     signature: str
     module: str
-    best_n: int
+    best_n: int | None
     rmse: float
     ci_low: float
     ci_high: float
     localised_fraction: float
     keys: tuple[str, ...]
+    n_used: float = math.nan
+    at_edge: bool = False
+    failed: int = 0
+    first_failure: str = ""
 
     @property
     def label(self) -> str:
         return f"{self.signature}/{self.module}"
 
+    @property
+    def ok(self) -> bool:
+        """Whether any configuration of the method succeeded."""
+        return self.best_n is not None
+
     def row(self) -> dict:
-        return {c: getattr(self, c) for c in TABLE2_COLUMNS}
+        row = {c: getattr(self, c) for c in TABLE2_COLUMNS}
+        row["best_n"] = "" if self.best_n is None else self.best_n
+        return row
 
 
 @dataclass
@@ -103,19 +138,44 @@ class BenchmarkRun:
     skipped: int = 0
     seconds: float = 0.0
     options: dict = field(default_factory=dict)
+    refine: bool = True
+    grid_keys: frozenset = frozenset()
+
+    @property
+    def ranked(self) -> list[MethodSummary]:
+        """The methods with at least one successful configuration, best first."""
+        return [m for m in self.table if m.ok]
 
     @property
     def best(self) -> MethodSummary | None:
-        return self.table[0] if self.table else None
+        ranked = self.ranked
+        return ranked[0] if ranked else None
 
     @property
     def runner_up(self) -> MethodSummary | None:
-        return self.table[1] if len(self.table) > 1 else None
+        ranked = self.ranked
+        return ranked[1] if len(ranked) > 1 else None
+
+    @property
+    def failed(self) -> int:
+        """Failed configurations over all methods."""
+        return sum(m.failed for m in self.table)
 
     def curves(self) -> list[dict]:
-        """Every configuration's RMSE, ordered by method, ``N`` and seed."""
+        """Every configuration's RMSE and classes used, ordered by method, ``N`` and seed.
+
+        ``stage`` is ``grid`` for the coarse grid and ``refine`` for the refinement.
+        """
         rows = [
-            {"signature": r.signature, "module": r.module, "n": r.n, "seed": r.seed, "rmse": r.rmse}
+            {
+                "signature": r.signature,
+                "module": r.module,
+                "n": r.n,
+                "seed": r.seed,
+                "rmse": r.rmse,
+                "n_used": r.n_classes if r.ok else "",
+                "stage": "grid" if r.key in self.grid_keys else "refine",
+            }
             for r in self.results
         ]
         return sorted(rows, key=lambda d: (d["signature"], d["module"], d["n"], d["seed"]))
@@ -203,6 +263,65 @@ def plan(methods: Sequence[Method], n_grid: Sequence[int], seeds: int) -> list[C
     return out
 
 
+def grid_ratio(n_grid: Sequence[int]) -> float:
+    """The step by which the refinement extends a range: the grid's mean geometric step
+    (at least 1.25)."""
+    ns = sorted(set(int(n) for n in n_grid))
+    if len(ns) < 2:
+        return 2.0
+    return max(1.25, (ns[-1] / ns[0]) ** (1.0 / (len(ns) - 1)))
+
+
+def next_probe(
+    means: dict[int, float], tried: set[int], low: int, high: int, ratio: float
+) -> int | None:
+    """The next ``N`` to compute for one method, or ``None`` when its minimum is resolved.
+
+    Parameters
+    ----------
+    means : dict
+        Seed-mean RMSE of every ``N`` with a successful configuration.
+    tried : set of int
+        Every ``N`` computed so far, failed ones included.
+    low, high : int
+        Feasible range of ``N`` (``high``: the number of training signatures).
+    ratio : float
+        Factor by which the range is extended past an end.
+
+    Notes
+    -----
+    Let ``b`` be the ``N`` of lowest mean (ties to the smaller). While ``b`` is the largest
+    ``N`` tried and below ``high``, the probe is ``ceil(b * ratio)`` (capped at ``high``);
+    while it is the smallest and above ``low``, ``floor(b / ratio)``. Otherwise ``b`` is
+    bracketed by its tried neighbours ``a < b < c``; the probe goes into the larger of
+    ``(a, b)`` and ``(b, c)``, at the golden-section fraction 0.382 of it from ``b`` (at least
+    one class away). The search ends when both neighbours are one class from ``b`` (or are
+    failed configurations), so ``b`` is a local minimum at single-class resolution.
+    """
+    if not means:
+        return None
+    best = min(means, key=lambda n: (means[n], n))
+    above = [n for n in tried if n > best]
+    below = [n for n in tried if n < best]
+    if not above and best < high:
+        probe = min(high, max(best + 1, math.ceil(best * ratio)))
+        if probe not in tried:
+            return probe
+    if not below and best > low:
+        probe = max(low, min(best - 1, math.floor(best / ratio)))
+        if probe not in tried:
+            return probe
+    left = best - max(below) if below else 0
+    right = min(above) - best if above else 0
+    if max(left, right) <= 1:
+        return None
+    if right >= left:
+        probe = best + max(1, round(GOLDEN * right))
+    else:
+        probe = best - max(1, round(GOLDEN * left))
+    return None if probe in tried else probe
+
+
 def run_benchmark(
     dataset: ResolvedDataset,
     methods: Sequence[Method],
@@ -214,6 +333,8 @@ def run_benchmark(
     n_jobs: int | None = None,
     progress: bool = False,
     bootstrap_seed: int = 0,
+    refine: bool = True,
+    max_n: int | None = None,
 ) -> BenchmarkRun:
     """Run (or resume) the class-space search and summarise it as Table 2.
 
@@ -224,7 +345,7 @@ def run_benchmark(
     store : ResultStore
         Finished configurations are read from it and new ones written to it as they finish.
     n_grid : sequence of int
-        Numbers of classes to try.
+        Numbers of classes of the coarse grid.
     seeds : int
         Seeds per ``N`` for stochastic modules.
     settings : Settings, optional
@@ -237,17 +358,48 @@ def run_benchmark(
         Show a progress bar.
     bootstrap_seed : int
         Seed of the bootstrap intervals and the paired test.
+    refine : bool
+        Refine each method's curve around its minimum after the grid (:func:`next_probe`),
+        in rounds of one probe per method, every probe with all of the method's seeds.
+    max_n : int, optional
+        Largest ``N`` the refinement may try; default the number of training signatures the
+        modules are fitted on.
     """
     settings = settings or Settings()
     start = time.perf_counter()
-    configs = plan(methods, n_grid, seeds)
-    tasks = [
-        Task.make(dataset.path, dataset.name, dataset.fingerprint, settings, c) for c in configs
-    ]
-    done = store.done_keys(t.key for t in tasks)
-    todo = compute_missing(tasks, store, scheduler, n_jobs, progress)
-    found = store.get_many([t.key for t in tasks])
-    results = [found[t.key] for t in tasks]
+    by_key: dict[str, Task] = {}
+
+    def tasks_of(configs: Sequence[Configuration]) -> list[Task]:
+        return [
+            Task.make(dataset.path, dataset.name, dataset.fingerprint, settings, c)
+            for c in configs
+        ]
+
+    grid_tasks = tasks_of(plan(methods, n_grid, seeds))
+    skipped = len(store.done_keys(t.key for t in grid_tasks))
+    computed = len(compute_missing(grid_tasks, store, scheduler, n_jobs, progress))
+    by_key.update((t.key, t) for t in grid_tasks)
+    found = store.get_many(list(by_key))
+    if refine:
+        high = int(max_n) if max_n is not None else training_size(dataset, settings)
+        ratio = grid_ratio(n_grid)
+        while True:
+            probes = []
+            for method in methods:
+                rows = [found[t.key] for t in by_key.values() if t.config.method == method]
+                n = next_probe(*_curve(rows), low=MIN_REFINE_N, high=high, ratio=ratio)
+                if n is not None:
+                    probes += plan([method], [n], seeds)
+            if not probes:
+                break
+            new = tasks_of(probes)
+            skipped += len(store.done_keys(t.key for t in new))
+            computed += len(
+                compute_missing(new, store, scheduler, n_jobs, progress, "refinement")
+            )
+            by_key.update((t.key, t) for t in new)
+            found.update(store.get_many([t.key for t in new]))
+    results = [found[k] for k in by_key]
     table, comparison = summarise(results, bootstrap_seed)
     return BenchmarkRun(
         dataset=dataset,
@@ -258,10 +410,30 @@ def run_benchmark(
         results=results,
         table=table,
         comparison=comparison,
-        computed=len(todo),
-        skipped=len(done),
+        computed=computed,
+        skipped=skipped,
         seconds=time.perf_counter() - start,
+        refine=refine,
+        grid_keys=frozenset(t.key for t in grid_tasks),
     )
+
+
+def _curve(rows: Sequence[ConfigResult]) -> tuple[dict[int, float], set[int]]:
+    """Seed-mean RMSE per ``N`` of the successful configurations, and every ``N`` tried."""
+    ok: dict[int, list[float]] = defaultdict(list)
+    for r in rows:
+        if r.ok:
+            ok[r.n].append(r.rmse)
+    return {n: float(np.mean(v)) for n, v in ok.items()}, {r.n for r in rows}
+
+
+def training_size(dataset: ResolvedDataset, settings: Settings) -> int:
+    """Training signatures the modules are fitted on (after ``train_stride``)."""
+    from lostmetric.benchmark.evaluate import load_dataset
+
+    ds = load_dataset(dataset.path, dataset.fingerprint)
+    stride = max(1, int(settings.train_stride))
+    return int(sum(len(range(0, len(run.t), stride)) for run in ds.train))
 
 
 def compute_missing(
@@ -304,15 +476,30 @@ def _scores_matrix(rows: Sequence[ConfigResult]) -> np.ndarray | None:
 def summarise(
     results: Sequence[ConfigResult], bootstrap_seed: int = 0
 ) -> tuple[list[MethodSummary], PairedComparison | None]:
-    """Table 2 (sorted best first) and the best-vs-runner-up paired comparison."""
+    """Table 2 (sorted best first, methods that only failed last) and the best-vs-runner-up
+    paired comparison."""
     by_method: dict[tuple[str, str], dict[int, list[ConfigResult]]] = defaultdict(
         lambda: defaultdict(list)
     )
+    failures: dict[tuple[str, str], list[ConfigResult]] = defaultdict(list)
     for r in results:
         if r.ok:
             by_method[(r.signature, r.module)][r.n].append(r)
+        else:
+            failures[(r.signature, r.module)].append(r)
     table, best_scores = [], {}
-    for (sig, mod), by_n in by_method.items():
+    for method in dict.fromkeys([*by_method, *failures]):
+        sig, mod = method
+        failed = sorted(failures.get(method, []), key=lambda r: (r.n, r.seed))
+        extra = {
+            "failed": len(failed),
+            "first_failure": failed[0].error if failed else "",
+        }
+        by_n = by_method.get(method)
+        if not by_n:
+            nan = math.nan
+            table.append(MethodSummary(sig, mod, None, nan, nan, nan, nan, (), **extra))
+            continue
         mean = {n: float(np.mean([r.rmse for r in rows])) for n, rows in by_n.items()}
         best_n = min(mean, key=lambda n: (mean[n], n))
         rows = by_n[best_n]
@@ -321,7 +508,7 @@ def summarise(
             low = high = math.nan
         else:
             low, high = bootstrap_rmse(matrix, seed=bootstrap_seed)
-        best_scores[(sig, mod)] = matrix
+        best_scores[method] = matrix
         table.append(
             MethodSummary(
                 signature=sig,
@@ -332,13 +519,17 @@ def summarise(
                 ci_high=high,
                 localised_fraction=float(np.mean([r.localised_fraction for r in rows])),
                 keys=tuple(r.key for r in sorted(rows, key=lambda r: r.seed)),
+                n_used=round(float(np.mean([r.n_classes for r in rows])), 1),
+                at_edge=best_n in (min(by_n), max(by_n)),
+                **extra,
             )
         )
-    table.sort(key=lambda m: (m.rmse, m.signature, m.module))
+    table.sort(key=lambda m: (not m.ok, m.rmse if m.ok else 0.0, m.signature, m.module))
+    ranked = [m for m in table if m.ok]
     comparison = None
-    if len(table) > 1:
-        a = best_scores[(table[0].signature, table[0].module)]
-        b = best_scores[(table[1].signature, table[1].module)]
+    if len(ranked) > 1:
+        a = best_scores[(ranked[0].signature, ranked[0].module)]
+        b = best_scores[(ranked[1].signature, ranked[1].module)]
         if a is not None and b is not None and a.shape[1] == b.shape[1]:
             comparison = paired_comparison(a, b, seed=bootstrap_seed)
     return table, comparison

@@ -26,6 +26,9 @@ BUILTIN_MODULES = ("leader", "kmeans", "gcs", "fcm")
 DETERMINISTIC_MODULES = frozenset({"leader"})
 """Built-in modules whose result does not depend on the seed: they get one seed only."""
 
+POSES = ("truth", "odometry")
+"""Map pose sources (see :class:`Settings`)."""
+
 PAPER_CRITERIA = {
     "omega": 5.0,
     "lam": 0.5,
@@ -114,6 +117,12 @@ class Settings:
         Fit the modules on every ``train_stride``-th training signature (1: all of them).
         Consecutive frames at 5 Hz are nearly identical, so a stride trades little accuracy
         for a proportionally cheaper fit.
+    pose : {"truth", "odometry"}
+        Which pose of a test run places its classes on the inference map. ``truth`` (default)
+        follows the paper's premise that the odometry "is used directly ... the data is
+        sufficiently accurate": the simulator's drift-free pose (a Carmen log's corrected
+        pose); a run that has only one pose uses it. ``odometry``: the wheel odometry, with
+        its drift.
     """
 
     criteria: dict = field(default_factory=lambda: dict(PAPER_CRITERIA))
@@ -124,6 +133,11 @@ class Settings:
     robot_area: float = 0.0418
     growth_radius: float | None = None
     train_stride: int = 1
+    pose: str = "truth"
+
+    def __post_init__(self) -> None:
+        if self.pose not in POSES:
+            raise InputError(f"pose must be one of {', '.join(POSES)}, got {self.pose!r}")
 
     def to_dict(self) -> dict:
         """Plain-JSON form, used in keys and stored with every result."""

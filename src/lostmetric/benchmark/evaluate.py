@@ -82,34 +82,47 @@ def fit_module(method: Method, n: int, random_state: int, train: list[np.ndarray
     module = make_module(
         method.module, n_classes=n, random_state=random_state, **method.params_dict
     )
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # e.g. FCM centre collapse, at every N
-        module.fit(np.concatenate(train, axis=0))
+    module.fit(np.concatenate(train, axis=0))
     return module
 
 
+def map_pose(run, pose: str) -> tuple[np.ndarray, str]:
+    """The x, y (metres) that place a run's classes on its map, and which pose they are.
+
+    ``pose="truth"`` takes the run's drift-free (or corrected) pose when it has one, else its
+    only pose, the odometry; ``pose="odometry"`` always takes the odometry.
+    """
+    if pose == "truth" and run.truth is not None:
+        return np.asarray(run.truth)[:, :2], "truth"
+    return np.asarray(run.odom)[:, :2], "odometry"
+
+
 def inference_maps(module, runs, signature: str, settings: Settings) -> tuple[list, list]:
-    """Classify each test run and build its inference map from odometry x, y (metres)."""
+    """Classify each test run and build its inference map from its map pose x, y (metres)."""
+    labels = [np.asarray(module.predict(x)) for x in signatures_of(runs, signature)]
+    return build_maps(runs, labels, settings), labels
+
+
+def build_maps(runs, labels: list[np.ndarray], settings: Settings) -> list:
+    """The inference map of each run from its classes and map pose x, y (metres)."""
     from lostmetric.inference_map import build_inference_map
 
-    maps, labels = [], []
-    for run, x in zip(runs, signatures_of(runs, signature), strict=True):
-        lab = np.asarray(module.predict(x))
-        labels.append(lab)
-        xy = np.asarray(run.odom)[:, :2]
-        geometry = _geometry(run, xy, settings.growth_radius, settings.robot_area)
+    maps = []
+    for run, lab in zip(runs, labels, strict=True):
+        xy, used = map_pose(run, settings.pose)
+        geometry = _geometry(run, used, xy, settings.growth_radius, settings.robot_area)
         maps.append(build_inference_map(xy, lab, geometry=geometry))
-    return maps, labels
+    return maps
 
 
 _GEOMETRY_CACHE: dict[tuple, object] = {}
 
 
-def _geometry(run, xy: np.ndarray, growth_radius, robot_area):
+def _geometry(run, pose: str, xy: np.ndarray, growth_radius, robot_area):
     """The class-independent geometry of a test run's map, computed once per process."""
     from lostmetric.inference_map import path_geometry
 
-    key = (id(run), growth_radius, robot_area)
+    key = (id(run), pose, growth_radius, robot_area)
     hit = _GEOMETRY_CACHE.get(key)
     if hit is None or not np.array_equal(hit.xy, xy):
         if len(_GEOMETRY_CACHE) > 32:
@@ -137,13 +150,18 @@ def run_task(task: Task) -> ConfigResult:
     train = [
         x[::stride] for x in signatures_of(dataset.train, cfg.method.signature, task.dataset_path)
     ]
+    test = signatures_of(dataset.test, cfg.method.signature, task.dataset_path)
     t0 = time.perf_counter()
-    try:
-        module = fit_module(cfg.method, cfg.n, random_state, train)
-    except InputError as exc:
-        return _failed(task, random_state, str(exc), time.perf_counter() - start)
-    fit_seconds = time.perf_counter() - t0
-    maps, labels = inference_maps(module, dataset.test, cfg.method.signature, settings)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            module = fit_module(cfg.method, cfg.n, random_state, train)
+            fit_seconds = time.perf_counter() - t0
+            labels = [np.asarray(module.predict(x)) for x in test]
+        except Exception as exc:  # a module's fit or predict: a failed configuration
+            seconds = time.perf_counter() - start
+            return _failed(task, random_state, failure_reason(exc), seconds, _messages(caught))
+    maps = build_maps(dataset.test, labels, settings)
     res = evaluate_maps(
         maps,
         criteria=LostCriteria(**settings.criteria),
@@ -175,10 +193,50 @@ def run_task(task: Task) -> ConfigResult:
         fit_seconds=fit_seconds,
         total_seconds=time.perf_counter() - start,
         created=time.time(),
+        warnings=_messages(caught),
+        fitted=fitted_summary(module),
     )
 
 
-def _failed(task: Task, random_state: int, error: str, seconds: float) -> ConfigResult:
+FITTED_ATTRIBUTES = ("threshold_", "m_", "n_collapsed_", "n_iter_")
+"""Fitted module attributes stored with each result when the module has them."""
+
+
+def fitted_summary(module) -> dict:
+    """What the fitted module chose: its centres (classes produced) and a few attributes."""
+    out: dict = {}
+    centres = getattr(module, "cluster_centers_", None)
+    if centres is not None:
+        out["n_centres"] = int(np.shape(centres)[0])
+    for name in FITTED_ATTRIBUTES:
+        value = getattr(module, name, None)
+        if isinstance(value, int | float | np.integer | np.floating):
+            out[name.rstrip("_")] = value.item() if isinstance(value, np.generic) else value
+    return out
+
+
+def failure_reason(exc: BaseException) -> str:
+    """One line saying why a configuration failed: the error's message, with its type
+    unless it is an :class:`InputError`."""
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    if isinstance(exc, InputError):
+        return text or "invalid input"
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _messages(caught) -> list[str]:
+    """Distinct warning messages, in order, each as ``Category: first line``."""
+    out: list[str] = []
+    for w in caught:
+        line = f"{w.category.__name__}: {str(w.message).strip().splitlines()[0]}"
+        if line not in out:
+            out.append(line)
+    return out
+
+
+def _failed(
+    task: Task, random_state: int, error: str, seconds: float, messages: list[str] | None = None
+) -> ConfigResult:
     cfg = task.config
     nan = float("nan")
     return ConfigResult(
@@ -202,6 +260,7 @@ def _failed(task: Task, random_state: int, error: str, seconds: float) -> Config
         total_seconds=seconds,
         created=time.time(),
         error=error,
+        warnings=list(messages or []),
     )
 
 

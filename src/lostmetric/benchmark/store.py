@@ -48,10 +48,18 @@ CREATE TABLE IF NOT EXISTS results (
     fit_seconds REAL NOT NULL,
     total_seconds REAL NOT NULL,
     created REAL NOT NULL,
-    error TEXT
+    error TEXT,
+    warnings TEXT NOT NULL DEFAULT '[]',
+    fitted TEXT NOT NULL DEFAULT '{}'
 );
 CREATE INDEX IF NOT EXISTS results_method ON results (fingerprint, signature, module);
 """
+
+_ADDED_COLUMNS = {
+    "warnings": "TEXT NOT NULL DEFAULT '[]'",
+    "fitted": "TEXT NOT NULL DEFAULT '{}'",
+}
+"""Columns added after schema 1 was released; older stores gain them when opened."""
 
 EXPORT_COLUMNS = (
     "dataset",
@@ -69,6 +77,8 @@ EXPORT_COLUMNS = (
     "fit_seconds",
     "total_seconds",
     "error",
+    "warnings",
+    "fitted",
     "key",
 )
 
@@ -98,9 +108,14 @@ class ConfigResult:
     fit_seconds, total_seconds : float
         Wall time spent fitting the classifier and in the whole configuration, seconds.
     error : str or None
-        Why the module cannot be built or fitted with these settings (for instance fewer
-        classes than its minimum); such a configuration has NaN metrics and is left out of
-        Table 2, but is stored so that a rerun does not try it again.
+        Why the module could not be built, fitted or could not classify with these settings
+        (for instance fewer classes than its minimum); such a configuration has NaN metrics,
+        is counted as failed in Table 2, and is stored so that a rerun does not try it again.
+    warnings : list of str
+        Distinct warnings raised while fitting and classifying (``Category: message``).
+    fitted : dict
+        What the fitted module chose: ``n_centres`` and, when the module has them,
+        ``threshold`` (Leader), ``m``, ``n_collapsed``, ``n_iter`` (Fuzzy C-Means).
     """
 
     key: str
@@ -126,6 +141,8 @@ class ConfigResult:
     total_seconds: float = 0.0
     created: float = 0.0
     error: str | None = None
+    warnings: list = field(default_factory=list)
+    fitted: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -136,7 +153,38 @@ class ConfigResult:
         """Flat dictionary of the exported columns."""
         out = {c: getattr(self, c) for c in EXPORT_COLUMNS}
         out["params"] = json.dumps(self.params, sort_keys=True)
+        out["warnings"] = "; ".join(self.warnings)
+        out["fitted"] = json.dumps(self.fitted, sort_keys=True)
         return out
+
+
+_COLUMNS = (
+    "key",
+    "dataset",
+    "fingerprint",
+    "settings",
+    "signature",
+    "module",
+    "params",
+    "n",
+    "seed",
+    "random_state",
+    "rmse",
+    "localised_fraction",
+    "mean_steps",
+    "mean_area",
+    "n_areas",
+    "n_classes",
+    "scores",
+    "steps",
+    "areas",
+    "fit_seconds",
+    "total_seconds",
+    "created",
+    "error",
+    "warnings",
+    "fitted",
+)
 
 
 def _null_nan(value: float) -> float | None:
@@ -181,6 +229,11 @@ class ResultStore:
                     (str(SCHEMA_VERSION),),
                 )
             version = self._conn.execute("SELECT value FROM meta WHERE name='schema'").fetchone()
+            have = {r[1] for r in self._conn.execute("PRAGMA table_info(results)")}
+            with self._conn:
+                for name, decl in _ADDED_COLUMNS.items():
+                    if name not in have:
+                        self._conn.execute(f"ALTER TABLE results ADD COLUMN {name} {decl}")
         except sqlite3.DatabaseError as exc:
             raise InputError(f"not a lostmetric results database ({exc})", source=path) from None
         if version is None or int(version[0]) != SCHEMA_VERSION:
@@ -220,8 +273,8 @@ class ResultStore:
         created = result.created or time.time()
         with self._conn:
             self._conn.execute(
-                "INSERT OR IGNORE INTO results VALUES "
-                "(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                f"INSERT OR IGNORE INTO results ({', '.join(_COLUMNS)}) "
+                f"VALUES ({','.join('?' * len(_COLUMNS))})",
                 (
                     result.key,
                     result.dataset,
@@ -246,6 +299,8 @@ class ResultStore:
                     float(result.total_seconds),
                     created,
                     result.error,
+                    json.dumps(list(result.warnings)),
+                    json.dumps(result.fitted, sort_keys=True),
                 ),
             )
 
@@ -288,6 +343,8 @@ class ResultStore:
             d = dict(zip(names, raw, strict=True))
             d["settings"] = json.loads(d["settings"])
             d["params"] = json.loads(d["params"])
+            d["warnings"] = json.loads(d["warnings"])
+            d["fitted"] = json.loads(d["fitted"])
             for name in ("scores", "steps", "areas"):
                 d[name] = _unblob(d[name])
             for name in ("rmse", "localised_fraction", "mean_steps", "mean_area", "n_areas"):

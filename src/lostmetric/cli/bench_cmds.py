@@ -49,6 +49,14 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         metavar="K",
         help="fit on every K-th training signature (default 1: all of them)",
     )
+    p.add_argument(
+        "--pose",
+        default="truth",
+        choices=["truth", "odometry"],
+        help="pose that places the classes on the maps: truth (default; the paper's premise of "
+        "accurate odometry: a simulated run's drift-free pose, a run with one pose uses it) or "
+        "odometry (the wheel odometry, with its drift)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -65,6 +73,7 @@ def _settings(args):
         mode=args.mode,
         eval_seed=args.eval_seed,
         train_stride=args.train_stride,
+        pose=args.pose,
     )
 
 
@@ -126,18 +135,27 @@ def cmd_bench(args) -> int:
             scheduler=args.scheduler,
             n_jobs=args.jobs,
             progress=not args.no_progress and sys.stderr.isatty(),
+            refine=not args.no_refine,
         )
     run.options["scheduler"] = args.scheduler or f"local ({args.jobs or 'all'} processes)"
     run.options["store"] = str(args.store or _store_default())
     print(
         f"{run.computed} configurations computed, {run.skipped} taken from the store "
-        f"({run.seconds:.1f} s)"
+        f"({run.seconds:.1f} s); {run.failed} failed"
     )
     for i, m in enumerate(run.table):
+        fails = f" failed={m.failed} ({m.first_failure})" if m.failed else ""
+        if not m.ok:
+            print(f"  -. {m.label:28s} FAILED: all {m.failed} configurations ({m.first_failure})")
+            continue
         print(
-            f"{i + 1:3d}. {m.label:28s} N={m.best_n:<4d} RMSE={m.rmse:.3f} "
+            f"{i + 1:3d}. {m.label:28s} N={m.best_n:<4d} used={m.n_used:<5g} RMSE={m.rmse:.3f} "
             f"[{m.ci_low:.3f}, {m.ci_high:.3f}] localised={m.localised_fraction:.0%}"
+            f"{' at-edge' if m.at_edge else ''}{fails}"
         )
+    if not run.ranked:
+        reasons = "; ".join(f"{m.label}: {m.first_failure}" for m in run.table[:4])
+        raise InputError(f"no configuration succeeded ({reasons})")
     c = run.comparison
     if c is not None:
         verdict = "beats" if c.significant else "is not shown to beat"
@@ -234,8 +252,15 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--n-grid",
-        default="geom:2:400:20",
-        help="class counts, e.g. 2,5,10, or geom:LOW:HIGH:COUNT (default geom:2:400:20)",
+        default="geom:2:400:12",
+        help="coarse grid of class counts, e.g. 2,5,10, or geom:LOW:HIGH:COUNT "
+        "(default geom:2:400:12)",
+    )
+    p.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="the plain grid: do not refine each method's minimum to single-class resolution "
+        "nor extend the range while the minimum sits at an end",
     )
     p.add_argument(
         "--seeds",

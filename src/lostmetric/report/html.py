@@ -78,7 +78,8 @@ def plot_curves(results: Sequence[ConfigResult], best_label: str | None = None):
         lambda: defaultdict(lambda: defaultdict(list))
     )
     for r in results:
-        by_module[r.module][r.signature][r.n].append(r.rmse)
+        if r.ok:
+            by_module[r.module][r.signature][r.n].append(r.rmse)
     modules = sorted(by_module)
     cols = min(2, max(1, len(modules)))
     rows = math.ceil(len(modules) / cols) if modules else 1
@@ -118,15 +119,14 @@ def plot_table2(table) -> Any:
     mods = list(dict.fromkeys(m.module for m in sorted(table, key=lambda m: m.module)))
     cell = {(m.module, m.signature): m for m in table}
     best = table[0] if table else None
-    text = [
-        [
-            f"N: {cell[(mod, sig)].best_n}\nM: {cell[(mod, sig)].rmse:.3f}"
-            if (mod, sig) in cell
-            else ""
-            for sig in sigs
-        ]
-        for mod in mods
-    ]
+    def cell_text(m) -> str:
+        if m is None:
+            return ""
+        if not m.ok:
+            return "failed"
+        return f"N: {m.best_n} ({m.n_used:g})\nM: {m.rmse:.3f}"
+
+    text = [[cell_text(cell.get((mod, sig))) for sig in sigs] for mod in mods]
     fig, ax = plt.subplots(figsize=(1.4 + 1.3 * max(1, len(sigs)), 0.8 + 0.6 * max(1, len(mods))))
     ax.axis("off")
     if text:
@@ -138,7 +138,7 @@ def plot_table2(table) -> Any:
         if best is not None:
             i, j = mods.index(best.module), sigs.index(best.signature)
             tab[i + 1, j].set_facecolor("#cfe8cf")
-    ax.set_title("Table 2: minimum RMSE per method (N classes, M = RMSE)")
+    ax.set_title("Table 2: minimum RMSE per method (N classes (classes used), M = RMSE)")
     return fig
 
 
@@ -183,18 +183,30 @@ def _lead_figure(name: str, *args, projection: str | None = None, **kwargs):
 
 def _table2_html(run: BenchmarkRun) -> str:
     head = (
-        "<tr><th>rank</th><th>signature</th><th>module</th><th>best N</th><th>RMSE</th>"
-        "<th>95% CI</th><th>localised</th></tr>"
+        "<tr><th>rank</th><th>signature</th><th>module</th><th>best N</th>"
+        "<th>classes used</th><th>RMSE</th><th>95% CI</th><th>localised</th>"
+        "<th>failed</th><th>first failure</th></tr>"
     )
     rows = []
     for i, m in enumerate(run.table):
-        cls = ' class="best"' if i == 0 else ""
+        cls = ' class="best"' if i == 0 and m.ok else ""
+        edge = " (at an end of the range)" if m.at_edge else ""
+        if m.ok:
+            cells = (
+                f"<td class=num>{i + 1}</td><td>{_esc(m.signature)}</td>"
+                f"<td>{_esc(m.module)}</td><td class=num>{m.best_n}{edge}</td>"
+                f"<td class=num>{m.n_used:g}</td><td class=num>{_num(m.rmse)}</td>"
+                f"<td class=num>{_num(m.ci_low)} &ndash; {_num(m.ci_high)}</td>"
+                f"<td class=num>{_num(100 * m.localised_fraction, 1)}%</td>"
+            )
+        else:
+            cells = (
+                f"<td>&ndash;</td><td>{_esc(m.signature)}</td><td>{_esc(m.module)}</td>"
+                "<td colspan=5><b>failed</b>: no configuration succeeded</td>"
+            )
         rows.append(
-            f"<tr{cls}><td class=num>{i + 1}</td><td>{_esc(m.signature)}</td>"
-            f"<td>{_esc(m.module)}</td><td class=num>{m.best_n}</td>"
-            f"<td class=num>{_num(m.rmse)}</td>"
-            f"<td class=num>{_num(m.ci_low)} &ndash; {_num(m.ci_high)}</td>"
-            f"<td class=num>{_num(100 * m.localised_fraction, 1)}%</td></tr>"
+            f"<tr{cls}>{cells}<td class=num>{m.failed}</td>"
+            f"<td>{_esc(m.first_failure)}</td></tr>"
         )
     return f'<table id="table2">{head}{"".join(rows)}</table>'
 
@@ -224,6 +236,23 @@ def _settings_html(settings: dict) -> str:
     return f'<table id="settings">{rows}</table>'
 
 
+def map_pose_sentence(run: BenchmarkRun) -> str:
+    """One sentence naming the pose that placed the classes on the inference maps."""
+    from lostmetric.benchmark.evaluate import load_dataset, map_pose
+
+    ds = load_dataset(run.dataset.path, run.dataset.fingerprint)
+    used = sorted({map_pose(r, run.settings.pose)[1] for r in ds.test})
+    if used == ["truth"]:
+        return (
+            "The maps are built from each test run's drift-free (true or corrected) pose, the "
+            "paper's premise of accurate odometry; --pose odometry builds them from the "
+            "drifting wheel odometry."
+        )
+    if run.settings.pose == "odometry":
+        return "The maps are built from each test run's wheel odometry, drift included."
+    return "The maps are built from the only pose the test runs have, their odometry."
+
+
 def run_settings(run: BenchmarkRun) -> dict:
     """Every setting of a benchmark run, as plain JSON values."""
     import lostmetric
@@ -237,7 +266,11 @@ def run_settings(run: BenchmarkRun) -> dict:
         **{f"setting {k}": v for k, v in run.settings.to_dict().items()},
         "methods": [m.label for m in run.methods],
         "module params": {m.label: m.params_dict for m in run.methods if m.params},
+        "maps built from": map_pose_sentence(run),
         "N grid": run.n_grid,
+        "refinement": "golden-section to single-class resolution, range extended at the ends"
+        if run.refine
+        else "off (plain grid)",
         "seeds (stochastic modules)": run.seeds,
         "configurations": len(run.results),
         "computed this run": run.computed,
@@ -328,10 +361,12 @@ def write_report(
 <body>
 <h1>{_esc(title)}</h1>
 <h2>Table 2</h2>
+<p id="pose">{_esc(map_pose_sentence(run))}</p>
 {_comparison_html(run)}
 {_table2_html(run)}
-<p>Intervals: 95% bootstrap over localisation paths. Files: <code>table2.csv</code>,
-<code>curves.csv</code>.</p>
+<p>Intervals: 95% bootstrap over localisation paths. Classes used: distinct classes the fitted
+module assigned on the test runs (N is the most it may make). {run.failed} configurations
+failed. Files: <code>table2.csv</code>, <code>curves.csv</code>.</p>
 <h2>Figures</h2>
 {"".join(parts)}
 <h2>Settings</h2>
