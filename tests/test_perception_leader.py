@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial.distance import pdist
 from sklearn.exceptions import NotFittedError
 
 from lostmetric.errors import InputError
@@ -14,6 +15,7 @@ from lostmetric.perception.leader import (
     THRESHOLD_COVERAGE,
     THRESHOLD_SUBSAMPLE,
     default_threshold,
+    fixed_threshold,
 )
 
 
@@ -100,7 +102,7 @@ def test_default_threshold_rule():
     t = default_threshold(X, 20)
     assert uncovered(sub, t, 20) <= allowed
     assert uncovered(sub, t * (1 - 1e-3), 20) > allowed
-    assert Leader(n_classes=20).fit(X).threshold_ == t
+    assert Leader(n_classes=20, threshold="coverage").fit(X).threshold_ == t
     assert default_threshold(X[:5], 20) == 0.0
     assert default_threshold(np.ones((50, 3)), 2) == 0.0
 
@@ -114,7 +116,7 @@ def test_default_threshold_ignores_a_few_outliers():
 
 def test_default_threshold_covers_the_data():
     X = np.random.default_rng(2).normal(size=(4000, 16))
-    est = Leader(n_classes=50).fit(X)
+    est = Leader(n_classes=50, threshold="coverage").fit(X)
     assert est.leader_indices_.size == 50
     dist = np.linalg.norm(X[:, None] - est.cluster_centers_[None], axis=2).min(axis=1)
     assert (dist <= est.threshold_).mean() >= THRESHOLD_COVERAGE - 0.03
@@ -144,3 +146,24 @@ def test_predict_errors():
     est = Leader(n_classes=2).fit(np.zeros((4, 3)))
     with pytest.raises(InputError, match="3 features"):
         est.predict(np.zeros((2, 5)))
+
+
+def test_fixed_threshold_is_half_the_median_distance_and_independent_of_n():
+    X = np.random.default_rng(7).normal(size=(3000, 6))
+    sub = X[:: 3000 // THRESHOLD_SUBSAMPLE][:THRESHOLD_SUBSAMPLE]
+    expected = 0.5 * np.median(pdist(sub))
+    ten, fifty = Leader(n_classes=10).fit(X), Leader(n_classes=50).fit(X)
+    assert ten.threshold_ == fifty.threshold_ == pytest.approx(expected, rel=1e-12)
+    assert fixed_threshold(X) == ten.threshold_
+    assert fixed_threshold(X[:1]) == 0.0 and fixed_threshold(np.ones((40, 3))) == 0.0
+
+
+def test_n_only_caps_the_leaders_of_the_fixed_threshold():
+    X = np.random.default_rng(8).normal(size=(2000, 4))
+    free = Leader(n_classes=len(X)).fit(X)
+    k = free.n_leaders_
+    assert 1 < k < len(X) and free.leader_indices_.size == k
+    capped = Leader(n_classes=k // 2).fit(X)
+    assert capped.n_leaders_ == k // 2
+    assert capped.leader_indices_.tolist() == free.leader_indices_[: k // 2].tolist()
+    assert Leader(n_classes=k + 50).fit(X).leader_indices_.tolist() == free.leader_indices_.tolist()

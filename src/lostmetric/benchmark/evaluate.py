@@ -198,7 +198,7 @@ def run_task(task: Task) -> ConfigResult:
     )
 
 
-FITTED_ATTRIBUTES = ("threshold_", "m_", "n_collapsed_", "n_iter_")
+FITTED_ATTRIBUTES = ("threshold_", "n_leaders_", "m_", "n_collapsed_", "n_iter_")
 """Fitted module attributes stored with each result when the module has them."""
 
 

@@ -80,16 +80,14 @@ def suggest_params(module: str, trial) -> dict:
 
 
 def signature_scale(dataset: ResolvedDataset, signature: str, seed: int = 0) -> float:
-    """Median Euclidean distance between random pairs of training signatures (leader scale)."""
+    """Median Euclidean distance between training signatures (leader scale; see
+    :func:`lostmetric.perception.leader.median_distance`). ``seed`` is not used."""
     from lostmetric.benchmark.evaluate import load_dataset, signatures_of
+    from lostmetric.perception.leader import median_distance
 
     ds = load_dataset(dataset.path, dataset.fingerprint)
-    x = np.concatenate(signatures_of(ds.train, signature), axis=0).astype(float)
-    rng = np.random.default_rng(seed)
-    i, j = rng.integers(0, len(x), size=(2, min(4000, len(x))))
-    d = np.linalg.norm(x[i] - x[j], axis=1)
-    d = d[d > 0]
-    return float(np.median(d)) if d.size else 1.0
+    x = np.concatenate(signatures_of(ds.train, signature), axis=0)
+    return median_distance(x) or 1.0
 
 
 @dataclass

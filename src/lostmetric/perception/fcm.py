@@ -28,16 +28,14 @@ def fuzzifier(n_samples: int, n_features: int) -> float:
     Schwaemmle & Jensen (2010, Bioinformatics 26(22):2841, eq. 5) fit the largest m at which
     Fuzzy C-Means still finds structure in random data of that size:
     ``m = 1 + (1418 / N + 22.05) D^-2 + (12.33 / N + 0.243) D^(-0.0406 ln N - 0.1134)``.
-    Larger m makes every centre collapse onto the data mean. For 16,000 signatures of 128
-    sectors m = 1.022; for 2-D data it approaches 2.
+    Larger m makes every centre collapse onto the data mean. The value is capped at Bezdek's
+    customary m = 2, which the formula exceeds for few samples in few dimensions. For 16,000
+    signatures of 128 sectors m = 1.022.
     """
     n = float(max(2, n_samples))
     d = float(max(1, n_features))
-    return float(
-        1.0
-        + (1418.0 / n + 22.05) * d**-2
-        + (12.33 / n + 0.243) * d ** (-0.0406 * np.log(n) - 0.1134)
-    )
+    m = 1.0 + (1418.0 / n + 22.05) * d**-2 + (12.33 / n + 0.243) * d ** (-0.0406 * np.log(n) - 0.1134)
+    return float(min(2.0, m))
 
 
 class CentreCollapseWarning(UserWarning):

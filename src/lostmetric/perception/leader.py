@@ -5,7 +5,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 from sklearn.base import BaseEstimator, ClusterMixin
-from sklearn.metrics import pairwise_distances_argmin, pairwise_distances_argmin_min
+from sklearn.metrics import (
+    pairwise_distances,
+    pairwise_distances_argmin,
+    pairwise_distances_argmin_min,
+)
 
 from lostmetric.perception._validation import (
     check_n_classes,
@@ -14,10 +18,12 @@ from lostmetric.perception._validation import (
     nearest_centre,
 )
 
-#: Samples used by the default threshold rule.
+#: Samples used by the threshold rules.
 THRESHOLD_SUBSAMPLE = 2000
-#: Fraction of those samples the default threshold must cover (see default_threshold).
+#: Fraction of those samples the ``"coverage"`` threshold must cover (see default_threshold).
 THRESHOLD_COVERAGE = 0.9
+#: The default threshold as a fraction of the median distance between signatures.
+THRESHOLD_FRACTION = 0.5
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
@@ -64,8 +70,34 @@ def _uncovered(sub: np.ndarray, threshold: float, n_classes: int) -> int:
     return int((dist > threshold).sum())
 
 
+def _subsample(X: np.ndarray) -> np.ndarray:
+    step = max(1, X.shape[0] // THRESHOLD_SUBSAMPLE)
+    return np.ascontiguousarray(X[::step][:THRESHOLD_SUBSAMPLE])
+
+
+def median_distance(X: np.ndarray) -> float:
+    """Median Euclidean distance between pairs of ``THRESHOLD_SUBSAMPLE`` evenly spaced rows
+    of ``X`` (signature units); 0 for fewer than two rows."""
+    sub = _subsample(np.asarray(X))
+    if sub.shape[0] < 2:
+        return 0.0
+    d = pairwise_distances(sub.astype(np.float64))
+    return float(np.median(d[np.triu_indices(sub.shape[0], 1)]))
+
+
+def fixed_threshold(X: np.ndarray) -> float:
+    """The default leader threshold T (signature units), chosen once from the training data.
+
+    T is ``THRESHOLD_FRACTION`` (one half) of the median distance between two training
+    signatures (:func:`median_distance`): a signature joins a leader that is nearer than half
+    the typical separation of two views of the environment. T does not depend on N, which only
+    caps the number of leaders (the paper fixes every module parameter but N).
+    """
+    return THRESHOLD_FRACTION * median_distance(X)
+
+
 def default_threshold(X: np.ndarray, n_classes: int) -> float:
-    """Data-driven leader threshold T (signature units).
+    """The ``"coverage"`` leader threshold T (signature units), which depends on N.
 
     A leader pass with at most ``n_classes`` leaders is run over ``THRESHOLD_SUBSAMPLE``
     evenly spaced samples, in data order. T is the smallest threshold (by bisection, to 1e-4
@@ -86,8 +118,7 @@ def default_threshold(X: np.ndarray, n_classes: int) -> float:
     n = X.shape[0]
     if n <= n_classes:
         return 0.0
-    step = max(1, n // THRESHOLD_SUBSAMPLE)
-    sub = np.ascontiguousarray(X[::step][:THRESHOLD_SUBSAMPLE])
+    sub = _subsample(X)
     allowed = int((1.0 - THRESHOLD_COVERAGE) * sub.shape[0])
     lo, hi = 0.0, 2.0 * float(np.sqrt(((sub - sub[0]) ** 2).sum(axis=1).max()))
     if hi == 0.0:
@@ -112,9 +143,10 @@ class Leader(ClusterMixin, BaseEstimator):
     ----------
     n_classes : int, default=8
         Most classes (leaders) the module may create: the paper's N.
-    threshold : float or None, default=None
-        Distance threshold T in signature units (Euclidean). None uses
-        :func:`default_threshold`.
+    threshold : float, "coverage" or None, default=None
+        Distance threshold T in signature units (Euclidean). None chooses it once from the
+        training data, independent of N (:func:`fixed_threshold`); ``"coverage"`` is this
+        project's earlier rule, recomputed for every N (:func:`default_threshold`).
     random_state : None
         Accepted for the common module interface; the algorithm is deterministic.
 
@@ -130,6 +162,8 @@ class Leader(ClusterMixin, BaseEstimator):
         data, which always takes the nearest leader.
     threshold_ : float
         The threshold used.
+    n_leaders_ : int
+        Leaders (classes) the pass created, at most ``n_classes``.
     n_features_in_ : int
     """
 
@@ -155,6 +189,8 @@ class Leader(ClusterMixin, BaseEstimator):
         n_classes = check_n_classes(self.n_classes, name)
         X = check_signatures(self, X, reset=True)
         if self.threshold is None:
+            threshold = fixed_threshold(X)
+        elif isinstance(self.threshold, str) and self.threshold == "coverage":
             threshold = default_threshold(X, n_classes)
         else:
             threshold = check_positive(self.threshold, "threshold", name, allow_zero=True)
@@ -166,6 +202,7 @@ class Leader(ClusterMixin, BaseEstimator):
         if stop < X.shape[0]:
             labels[stop:] = pairwise_distances_argmin(X[stop:], centres)
         self.threshold_ = threshold
+        self.n_leaders_ = int(n_leaders)
         self.leader_indices_ = rows
         self.cluster_centers_ = centres
         self.labels_ = labels
