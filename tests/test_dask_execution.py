@@ -71,7 +71,9 @@ def test_run_survives_a_killed_worker(cluster, dataset):
     method = Method("hue", "bench_helpers:SlowKMeans", make_params({"delay": 0.5}))
     grid = [2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
     with ResultStore(":memory:") as ref_store:
-        ref = run_benchmark(dataset, [method], ref_store, n_grid=grid, seeds=1, n_jobs=1, refine=False)
+        ref = run_benchmark(
+            dataset, [method], ref_store, n_grid=grid, seeds=1, n_jobs=1, refine=False
+        )
     client = distributed.Client(cluster.scheduler_address, set_as_default=False)
     try:
         pids = client.run(os.getpid)
@@ -88,7 +90,13 @@ def test_run_survives_a_killed_worker(cluster, dataset):
 
             store.put = put_and_kill
             run = run_benchmark(
-                dataset, [method], store, n_grid=grid, seeds=1, scheduler=cluster.scheduler_address, refine=False
+                dataset,
+                [method],
+                store,
+                n_grid=grid,
+                seeds=1,
+                scheduler=cluster.scheduler_address,
+                refine=False,
             )
         assert killed
         deadline = time.time() + 60

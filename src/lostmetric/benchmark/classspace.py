@@ -37,8 +37,8 @@ from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_
 from lostmetric.benchmark.store import ConfigResult, ResultStore
 from lostmetric.errors import InputError
 
-DEFAULT_GRID = geometric_grid(2, 400, 12)
-"""The default coarse class-space grid: 12 geometric steps from 2 to 400 classes."""
+DEFAULT_GRID = geometric_grid(2, 400, 10)
+"""The default coarse class-space grid: 10 geometric steps from 2 to 400 classes."""
 
 MIN_REFINE_N = 2
 """Smallest N the refinement tries (one class makes a map of one area per run)."""
@@ -371,8 +371,7 @@ def run_benchmark(
 
     def tasks_of(configs: Sequence[Configuration]) -> list[Task]:
         return [
-            Task.make(dataset.path, dataset.name, dataset.fingerprint, settings, c)
-            for c in configs
+            Task.make(dataset.path, dataset.name, dataset.fingerprint, settings, c) for c in configs
         ]
 
     grid_tasks = tasks_of(plan(methods, n_grid, seeds))
@@ -394,9 +393,7 @@ def run_benchmark(
                 break
             new = tasks_of(probes)
             skipped += len(store.done_keys(t.key for t in new))
-            computed += len(
-                compute_missing(new, store, scheduler, n_jobs, progress, "refinement")
-            )
+            computed += len(compute_missing(new, store, scheduler, n_jobs, progress, "refinement"))
             by_key.update((t.key, t) for t in new)
             found.update(store.get_many([t.key for t in new]))
     results = [found[k] for k in by_key]

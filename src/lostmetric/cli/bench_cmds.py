@@ -252,9 +252,9 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--n-grid",
-        default="geom:2:400:12",
+        default="geom:2:400:10",
         help="coarse grid of class counts, e.g. 2,5,10, or geom:LOW:HIGH:COUNT "
-        "(default geom:2:400:12)",
+        "(default geom:2:400:10)",
     )
     p.add_argument(
         "--no-refine",

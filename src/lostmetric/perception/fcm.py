@@ -34,7 +34,11 @@ def fuzzifier(n_samples: int, n_features: int) -> float:
     """
     n = float(max(2, n_samples))
     d = float(max(1, n_features))
-    m = 1.0 + (1418.0 / n + 22.05) * d**-2 + (12.33 / n + 0.243) * d ** (-0.0406 * np.log(n) - 0.1134)
+    m = (
+        1.0
+        + (1418.0 / n + 22.05) * d**-2
+        + (12.33 / n + 0.243) * d ** (-0.0406 * np.log(n) - 0.1134)
+    )
     return float(min(2.0, m))
 
 
@@ -92,8 +96,11 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         customary m = 2 makes most centres collapse onto the data mean.
     tol : float, default=1e-4
         Largest change of any membership at which iteration stops.
-    max_iter : int, default=100
-        Most iterations.
+    max_iter : int, default=30
+        Most iterations. Near m = 1 the memberships are almost hard and, as in Lloyd's
+        k-means, a few samples keep changing class for many iterations while ``J_m`` hardly
+        moves (on the simulated lab, blue signatures, N = 50, m = 1.022: ``J_m`` is within
+        0.2% of its converged value after 30 iterations).
     init : {"k-means++", "random"} or ndarray of shape (n_classes, n_features)
         Start: memberships from k-means++ centres, a random fuzzy partition (uniform numbers
         normalised per sample, as scikit-fuzzy does), or memberships from given centres.
@@ -124,7 +131,7 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         n_classes: int = 8,
         m: float | str = "auto",
         tol: float = 1e-4,
-        max_iter: int = 100,
+        max_iter: int = 30,
         init="k-means++",
         collapse_tol: float = 0.1,
         random_state=None,

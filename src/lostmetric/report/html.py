@@ -119,6 +119,7 @@ def plot_table2(table) -> Any:
     mods = list(dict.fromkeys(m.module for m in sorted(table, key=lambda m: m.module)))
     cell = {(m.module, m.signature): m for m in table}
     best = table[0] if table else None
+
     def cell_text(m) -> str:
         if m is None:
             return ""
@@ -205,8 +206,7 @@ def _table2_html(run: BenchmarkRun) -> str:
                 "<td colspan=5><b>failed</b>: no configuration succeeded</td>"
             )
         rows.append(
-            f"<tr{cls}>{cells}<td class=num>{m.failed}</td>"
-            f"<td>{_esc(m.first_failure)}</td></tr>"
+            f"<tr{cls}>{cells}<td class=num>{m.failed}</td><td>{_esc(m.first_failure)}</td></tr>"
         )
     return f'<table id="table2">{head}{"".join(rows)}</table>'
 
