@@ -69,3 +69,43 @@ class PositionOracle(ClusterMixin, BaseEstimator):
 
     def predict(self, X):
         return np.zeros(len(X), dtype=int)
+
+
+class FragileKMeans(ClusterMixin, BaseEstimator):
+    """k-means that raises in ``fit`` above ``max_ok`` classes and warns below it."""
+
+    def __init__(self, n_classes: int = 8, max_ok: int = 5, random_state=None):
+        self.n_classes = n_classes
+        self.max_ok = max_ok
+        self.random_state = random_state
+
+    def fit(self, X, y=None):
+        import warnings
+
+        if self.n_classes > self.max_ok:
+            raise RuntimeError(f"cannot make {self.n_classes} classes\nsecond line")
+        warnings.warn("fragile fit", UserWarning, stacklevel=2)
+        self.model_ = KMeans(self.n_classes, n_init=1, random_state=self.random_state).fit(X)
+        self.labels_ = self.model_.labels_
+        return self
+
+    def predict(self, X):
+        return self.model_.predict(X)
+
+
+def make_drifting_dataset(path: Path) -> Path:
+    """Like `make_dataset`, but every run has a drift-free ``truth`` and an ``odom`` that
+    drifts away from it (0.4 m over a run)."""
+    from dataclasses import replace
+
+    from lostmetric.sources.run import Dataset
+
+    def drift(run):
+        s = np.linspace(0.0, 1.0, len(run.t))[:, None]
+        odom = run.odom + np.c_[0.4 * s, -0.3 * s, 0.0 * s]
+        return replace(run, truth=run.odom.copy(), odom=odom)
+
+    train = [drift(make_run("train-0", 0, 480))]
+    test = [drift(make_run(f"test-{i}", i + 1)) for i in range(3)]
+    Dataset("drifting", train, test, {}).save(path)
+    return path

@@ -235,6 +235,48 @@ def cmd_results(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    """Kendall's tau between the Table 2 rankings of several ``bench --out`` folders."""
+    from lostmetric.atomic import write_text
+    from lostmetric.benchmark.compare import compare_runs, parse_aliases
+    from lostmetric.benchmark.store import format_table
+
+    if len(args.folders) < 2:
+        raise InputError("give at least two bench --out folders to compare")
+    rankings, pairs = compare_runs(args.folders, parse_aliases(args.alias))
+    rows = [
+        {
+            "a": p["a"],
+            "b": p["b"],
+            "methods": p["methods"],
+            "tau": "" if p["tau"] is None else round(p["tau"], 3),
+            "p_value": "" if p["p_value"] is None else float(f"{p['p_value']:.3g}"),
+            "best_a": p.get("best_a", ""),
+            "best_b": p.get("best_b", ""),
+            "moved_most": ", ".join(
+                f"{m['method']} {m['rank_a']}->{m['rank_b']}" for m in p["moved"]
+            ),
+        }
+        for p in pairs
+    ]
+    columns = ("a", "b", "methods", "tau", "p_value", "best_a", "best_b", "moved_most")
+    if args.json:
+        print(json.dumps(pairs, indent=2))
+    else:
+        sys.stdout.write(format_table(rows, columns, "markdown"))
+    if args.out:
+        from lostmetric.report.compare import plot_rankings
+        from lostmetric.report.html import save_figure
+
+        out = Path(args.out)
+        write_text(out / "compare.csv", format_table(rows, columns, "csv"))
+        write_text(out / "compare.json", json.dumps(pairs, indent=2) + "\n")
+        save_figure(plot_rankings(rankings), out, "compare")
+        if not args.json:
+            print(f"wrote {out / 'compare.csv'}, {out / 'compare.json'}, {out / 'compare.png'}")
+    return 0
+
+
 def register(subparsers) -> None:
     """Add the ``bench``, ``search`` and ``results`` commands."""
     p = subparsers.add_parser(
@@ -304,6 +346,24 @@ def register(subparsers) -> None:
     s.add_argument("--batch", type=int, help="trials evaluated in parallel (default: workers)")
     s.add_argument("--out", type=Path, metavar="DIR", help="write search.json here")
     s.set_defaults(func=cmd_search)
+
+    c = subparsers.add_parser(
+        "compare",
+        help="Kendall's tau between the Table 2 rankings of several bench --out folders",
+        description="Beyond the paper: for each pair of benchmark runs, Kendall's tau between "
+        "their Table 2 rankings (over the methods both have) and the methods that moved most.",
+    )
+    c.add_argument("folders", nargs="+", type=Path, metavar="OUT", help="bench --out folders")
+    c.add_argument(
+        "--alias",
+        action="append",
+        default=[],
+        metavar="SIG=SIG",
+        help="treat a signature type as another, e.g. hue-circular=hue",
+    )
+    c.add_argument("--json", action="store_true", help="print JSON")
+    c.add_argument("--out", type=Path, metavar="DIR", help="write compare.csv, .json, .png here")
+    c.set_defaults(func=cmd_compare)
 
     r = subparsers.add_parser("results", help="list or export stored benchmark results")
     r.add_argument(

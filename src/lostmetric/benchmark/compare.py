@@ -1,0 +1,101 @@
+"""Compare the Table 2 rankings of several benchmark runs (beyond the paper).
+
+Each run is a ``lostmetric bench --out`` folder; its ``table2.csv`` ranks the methods by RMSE.
+For each pair of runs, Kendall's tau (scipy, tau-b) between the RMSEs of the methods both runs
+computed measures how far the ranking, and so the paper's conclusions, depend on the reading.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from lostmetric.errors import InputError
+
+
+@dataclass(frozen=True)
+class Ranking:
+    """One run's Table 2: RMSE and best N per method label (``signature/module``)."""
+
+    name: str
+    rmse: dict[str, float]
+    best_n: dict[str, int]
+
+    def rank(self, labels) -> dict[str, int]:
+        """Rank (1 = best) of each of ``labels`` among themselves, ties by label."""
+        order = sorted(labels, key=lambda k: (self.rmse[k], k))
+        return {k: i + 1 for i, k in enumerate(order)}
+
+
+def parse_aliases(items) -> dict[str, str]:
+    """``["hue-circular=hue"]`` -> ``{"hue-circular": "hue"}`` (signature renames)."""
+    out = {}
+    for item in items or []:
+        a, sep, b = item.partition("=")
+        if not sep or not a.strip() or not b.strip():
+            raise InputError(f"--alias {item!r} must be SIGNATURE=SIGNATURE, e.g. hue-circular=hue")
+        out[a.strip()] = b.strip()
+    return out
+
+
+def read_ranking(folder: str | Path, aliases: dict[str, str] | None = None) -> Ranking:
+    """Read ``folder/table2.csv``; methods that only failed are left out."""
+    folder = Path(folder)
+    path = folder / "table2.csv"
+    if not path.is_file():
+        raise InputError("no table2.csv (not a `lostmetric bench --out` folder)", source=folder)
+    aliases = aliases or {}
+    rmse, best_n = {}, {}
+    with open(path, newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        missing = {"signature", "module", "rmse", "best_n"} - set(reader.fieldnames or [])
+        if missing:
+            raise InputError(f"missing columns {sorted(missing)}", source=path, where="header")
+        for line, row in enumerate(reader, start=2):
+            if not row["best_n"]:
+                continue
+            try:
+                value, n = float(row["rmse"]), int(row["best_n"])
+            except ValueError:
+                raise InputError("rmse or best_n is not a number", path, f"line {line}") from None
+            if not math.isfinite(value):
+                continue
+            label = f"{aliases.get(row['signature'], row['signature'])}/{row['module']}"
+            rmse[label], best_n[label] = value, n
+    return Ranking(folder.name, rmse, best_n)
+
+
+def compare_pair(a: Ranking, b: Ranking, top: int = 3) -> dict:
+    """Kendall's tau between two rankings over their common methods, and who moved most."""
+    from scipy.stats import kendalltau
+
+    common = sorted(set(a.rmse) & set(b.rmse))
+    out = {"a": a.name, "b": b.name, "methods": len(common)}
+    if len(common) < 2:
+        return {**out, "tau": None, "p_value": None, "moved": []}
+    res = kendalltau([a.rmse[k] for k in common], [b.rmse[k] for k in common])
+    ra, rb = a.rank(common), b.rank(common)
+    moved = sorted(common, key=lambda k: (-abs(ra[k] - rb[k]), k))[:top]
+    return {
+        **out,
+        "tau": None if math.isnan(res.statistic) else float(res.statistic),
+        "p_value": None if math.isnan(res.pvalue) else float(res.pvalue),
+        "best_a": min(common, key=lambda k: (a.rmse[k], k)),
+        "best_b": min(common, key=lambda k: (b.rmse[k], k)),
+        "moved": [{"method": k, "rank_a": ra[k], "rank_b": rb[k]} for k in moved],
+    }
+
+
+def compare_runs(folders, aliases: dict[str, str] | None = None) -> tuple[list[Ranking], list]:
+    """Read every folder and compare every pair (in the order given)."""
+    rankings = [read_ranking(f, aliases) for f in folders]
+    names = [r.name for r in rankings]
+    if len(set(names)) != len(names):
+        rankings = [
+            Ranking(str(Path(f)), r.rmse, r.best_n) for f, r in zip(folders, rankings, strict=True)
+        ]
+    pairs = [compare_pair(a, b) for a, b in itertools.combinations(rankings, 2)]
+    return rankings, pairs
