@@ -2,12 +2,17 @@
 
 - end-to-end time of ``lostmetric bench`` (dataset creation included on first use);
 - the fraction of that time not spent fitting classifiers (target <= 30%);
-- the speed-up of a 2-worker over a 1-worker Dask cluster on the same work (target >= 1.8x).
+- the speed-up of a 2-worker over a 1-worker Dask cluster on the same work (target >= 1.8x);
+- with ``--compare-grid``, the wall time of the refined default search next to that of the
+  earlier default, the plain 20-point grid (``--no-refine --n-grid geom:2:400:20``), in the
+  same run (target: refined <= plain).
 
 Usage::
 
     .venv/bin/python benchmarks/bench_benchmark.py            # the full default benchmark
     .venv/bin/python benchmarks/bench_benchmark.py --quick    # a small subset, for a smoke run
+    .venv/bin/python benchmarks/bench_benchmark.py --compare-grid --skip-dask \
+        --bench-args="--signatures intensity --jobs 2"         # refined vs the 20-point grid
 
 ``LOSTMETRIC_HOME`` (or ``--home``) chooses where the dataset is cached; results go to a fresh
 temporary store so nothing is taken from an earlier run.
@@ -25,16 +30,17 @@ import time
 from pathlib import Path
 
 QUICK = ["--n-grid", "4,16,64", "--seeds", "1", "--signatures", "intensity,hue"]
+PLAIN_GRID = ["--no-refine", "--n-grid", "geom:2:400:20"]
 DASK_METHODS = ["intensity/kmeans", "hue/kmeans", "intensity/fcm", "hue/fcm"]
 DASK_GRID = [12, 24, 48, 96, 192]
 
 
-def end_to_end(dataset: str, extra: list[str], work: Path) -> dict:
+def end_to_end(dataset: str, extra: list[str], work: Path, name: str = "results") -> dict:
     from lostmetric.benchmark.datasets import home
     from lostmetric.benchmark.execution import default_jobs
     from lostmetric.benchmark.store import ResultStore
 
-    store = work / "results.sqlite"
+    store = work / f"{name}.sqlite"
     cached = dataset != "essex-lab" or any(
         (home() / "datasets").glob("essex-lab-v*-seed0*/dataset.json")
     )
@@ -47,7 +53,7 @@ def end_to_end(dataset: str, extra: list[str], work: Path) -> dict:
         "--store",
         str(store),
         "--out",
-        str(work / "out"),
+        str(work / f"out-{name}"),
         "--no-progress",
         *extra,
     ]
@@ -98,7 +104,15 @@ def dask_speedup(dataset: str, work: Path) -> dict:
                 client.run(run_task, warm)  # imports and JIT caches, on every worker
                 with ResultStore(work / f"dask{workers}.sqlite") as store:
                     t0 = time.perf_counter()
-                    run_benchmark(ds, methods, store, n_grid=DASK_GRID, seeds=1, scheduler=client)
+                    run_benchmark(
+                        ds,
+                        methods,
+                        store,
+                        n_grid=DASK_GRID,
+                        seeds=1,
+                        scheduler=client,
+                        refine=False,
+                    )
                     times[workers] = time.perf_counter() - t0
     return {
         "t1": times[1],
@@ -116,7 +130,14 @@ def main() -> int:
     p.add_argument("--keep", type=Path, help="keep the results store and outputs in this folder")
     p.add_argument("--skip-e2e", action="store_true")
     p.add_argument("--skip-dask", action="store_true")
+    p.add_argument(
+        "--compare-grid",
+        action="store_true",
+        help="also time the plain 20-point grid (the earlier default) in the same run",
+    )
+    p.add_argument("--bench-args", default="", help="extra options for both bench runs")
     args = p.parse_args()
+    extra = (QUICK if args.quick else []) + args.bench_args.split()
     if args.home:
         os.environ["LOSTMETRIC_HOME"] = args.home
     print(
@@ -129,7 +150,7 @@ def main() -> int:
         if any(work.glob("*.sqlite")):
             p.error(f"{work} already holds results; give an empty folder to --keep")
         if not args.skip_e2e:
-            e = end_to_end(args.dataset, QUICK if args.quick else [], work)
+            e = end_to_end(args.dataset, extra, work)
             print(
                 f"end_to_end_seconds: {e['wall']:.1f} ({e['configs']} configurations, "
                 f"dataset {'cached' if e['cached'] else 'made on first use'}; target "
@@ -139,6 +160,15 @@ def main() -> int:
             print(
                 f"non_fit_fraction: {e['non_fit_fraction']:.3f} of wall x processes "
                 f"({e['non_fit_in_tasks']:.3f} inside the tasks); target <= 0.30"
+            )
+        if args.compare_grid:
+            refined = e if not args.skip_e2e else end_to_end(args.dataset, extra, work)
+            plain = end_to_end(args.dataset, [*extra, *PLAIN_GRID], work, "plain")
+            print(
+                f"refined_search_seconds: {refined['wall']:.1f} ({refined['configs']} "
+                f"configurations); plain_20_point_grid_seconds: {plain['wall']:.1f} "
+                f"({plain['configs']} configurations); ratio {refined['wall'] / plain['wall']:.2f}"
+                f" (target <= 1; load average now {os.getloadavg()[0]:.1f})"
             )
         if not args.skip_dask:
             d = dask_speedup(args.dataset, work)

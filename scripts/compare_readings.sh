@@ -10,11 +10,12 @@ shift
 lm=${LOSTMETRIC:-.venv/bin/lostmetric}
 store="$out/results.sqlite"
 mkdir -p "$out"
-"$lm" bench --store "$store" --out "$out/a-default" --no-progress "$@"
-"$lm" bench --store "$store" --out "$out/b-odometry" --pose odometry --no-progress "$@"
-"$lm" bench --store "$store" --out "$out/c-circular-hue" --no-progress \
-    --signatures red,green,blue,hue-circular,saturation,intensity "$@"
-"$lm" bench --store "$store" --out "$out/d-old-modules" --no-progress \
-    --params 'fcm={"m": 2.0, "max_iter": 100}' --params 'leader={"threshold": "coverage"}' "$@"
+run() { echo "$(date -u +%H:%M:%S) $1"; "$lm" bench --store "$store" --out "$out/$1" \
+    --no-progress "${@:2}"; }
+run a-default "$@"
+run c-circular-hue --signatures red,green,blue,hue-circular,saturation,intensity "$@"
+run d-old-modules --params 'fcm={"m": 2.0, "max_iter": 100}' \
+    --params 'leader={"threshold": "coverage"}' "$@"
+run b-odometry --pose odometry "$@"
 "$lm" compare "$out/a-default" "$out/b-odometry" "$out/c-circular-hue" "$out/d-old-modules" \
     --alias hue-circular=hue --out "$out/compare"
