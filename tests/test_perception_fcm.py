@@ -14,7 +14,7 @@ from sklearn.exceptions import NotFittedError
 
 from lostmetric.errors import InputError
 from lostmetric.perception import CentreCollapseWarning, FuzzyCMeans
-from lostmetric.perception.fcm import memberships
+from lostmetric.perception.fcm import fuzzifier, memberships
 
 skfuzzy = pytest.importorskip("skfuzzy")
 
@@ -125,3 +125,22 @@ def test_predict_errors():
     est = FuzzyCMeans(n_classes=2, random_state=0).fit(np.random.default_rng(0).normal(size=(9, 2)))
     with pytest.raises(InputError, match="2 features"):
         est.predict(np.zeros((1, 3)))
+
+
+def test_default_fuzzifier_follows_schwaemmle_jensen():
+    # eq. 5 of Schwaemmle & Jensen (2010) at N = 16,021, D = 128, evaluated by hand
+    assert fuzzifier(16021, 128) == pytest.approx(1.02223, abs=5e-5)
+    assert fuzzifier(20, 2) == 2.0  # capped at Bezdek's customary m
+    ms = [fuzzifier(5000, d) for d in (8, 16, 32, 64, 128)]
+    assert all(a > b > 1.0 for a, b in zip(ms, ms[1:], strict=False))
+
+
+def test_default_fuzzifier_does_not_collapse_in_128_dimensions():
+    X, _ = make_blobs(n_samples=3000, n_features=128, centers=40, cluster_std=4.0, random_state=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CentreCollapseWarning)
+        est = FuzzyCMeans(n_classes=30, random_state=0).fit(X)
+    assert est.m_ == pytest.approx(fuzzifier(3000, 128)) and est.n_collapsed_ == 0
+    assert np.unique(est.predict(X)).size == 30
+    with pytest.warns(CentreCollapseWarning):
+        FuzzyCMeans(n_classes=30, m=2.0, random_state=0).fit(X)
