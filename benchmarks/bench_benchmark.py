@@ -8,13 +8,18 @@
   process with default threading (and on one thread), once before and once after the benchmark;
   the benchmark's wall time over their mean (target <= 30);
 - the fraction of the benchmark's time not spent fitting classifiers (target <= 15%);
-- unless ``--skip-dask``, the speed-up of a 2-worker over a 1-worker Dask cluster on the same work.
+- unless ``--skip-dask``, the speed-up of a 2-worker over a 1-worker Dask cluster on the same work;
+- with ``--compare-grid``, the wall time of the refined default search next to that of the
+  earlier default, the plain 20-point grid (``--no-refine --n-grid geom:2:400:20``), in the
+  same run (target: refined <= plain).
 
 Usage::
 
     .venv/bin/python benchmarks/bench_benchmark.py                 # everything, from scratch
     .venv/bin/python benchmarks/bench_benchmark.py --home ~/.cache/lostmetric  # cached dataset
     .venv/bin/python benchmarks/bench_benchmark.py --quick         # a small subset, smoke run
+    .venv/bin/python benchmarks/bench_benchmark.py --compare-grid --skip-dask \
+        --bench-args="--signatures intensity --jobs 2"         # refined vs the 20-point grid
 
 Without ``--home`` or ``--skip-dataset`` the dataset is made in a fresh folder inside the work
 folder (the benchmark then uses it); ``--home DIR`` uses the dataset cached under ``DIR`` and
@@ -36,6 +41,7 @@ import time
 from pathlib import Path
 
 QUICK = ["--n-grid", "4,16,64", "--seeds", "1", "--signatures", "intensity,hue"]
+PLAIN_GRID = ["--no-refine", "--n-grid", "geom:2:400:20"]
 DASK_METHODS = ["intensity/kmeans", "hue/kmeans", "intensity/fcm", "hue/fcm"]
 DASK_GRID = [12, 24, 48, 96, 192]
 REFERENCE = """
@@ -43,7 +49,7 @@ import json, sys, time
 import numpy as np
 from sklearn.cluster import KMeans
 from threadpoolctl import threadpool_limits
-from lostmetric.benchmark.classspace import DEFAULT_GRID
+from lostmetric.benchmark.config import geometric_grid
 from lostmetric.benchmark.datasets import resolve_dataset
 from lostmetric.sources.run import Dataset
 ds = Dataset.load(resolve_dataset(sys.argv[1]).path, frames=False)
@@ -51,7 +57,7 @@ X = np.concatenate([np.asarray(r.signatures["blue"], dtype=np.float32) for r in 
 threads = int(sys.argv[2]) or None
 with threadpool_limits(threads):
     t0 = time.perf_counter()
-    for n in DEFAULT_GRID:
+    for n in geometric_grid(2, 400, 20):
         KMeans(n_clusters=n, n_init=1, random_state=0).fit(X)
 print(json.dumps({"seconds": time.perf_counter() - t0, "shape": list(X.shape)}))
 """
@@ -83,11 +89,11 @@ def references(dataset: str) -> dict:
     return {"default": default["seconds"], "one": one["seconds"], "shape": one["shape"]}
 
 
-def end_to_end(dataset: str, extra: list[str], work: Path) -> dict:
+def end_to_end(dataset: str, extra: list[str], work: Path, name: str = "results") -> dict:
     from lostmetric.benchmark.execution import default_jobs
     from lostmetric.benchmark.store import ResultStore
 
-    store = work / "results.sqlite"
+    store = work / f"{name}.sqlite"
     cmd = [
         sys.executable,
         "-m",
@@ -97,7 +103,7 @@ def end_to_end(dataset: str, extra: list[str], work: Path) -> dict:
         "--store",
         str(store),
         "--out",
-        str(work / "out"),
+        str(work / f"out-{name}"),
         "--no-progress",
         *extra,
     ]
@@ -147,7 +153,15 @@ def dask_speedup(dataset: str, work: Path) -> dict:
                 client.run(run_task, warm)  # imports and JIT caches, on every worker
                 with ResultStore(work / f"dask{workers}.sqlite") as store:
                     t0 = time.perf_counter()
-                    run_benchmark(ds, methods, store, n_grid=DASK_GRID, seeds=1, scheduler=client)
+                    run_benchmark(
+                        ds,
+                        methods,
+                        store,
+                        n_grid=DASK_GRID,
+                        seeds=1,
+                        scheduler=client,
+                        refine=False,
+                    )
                     times[workers] = time.perf_counter() - t0
     return {
         "t1": times[1],
@@ -168,7 +182,14 @@ def main() -> int:
     )
     p.add_argument("--skip-e2e", action="store_true")
     p.add_argument("--skip-dask", action="store_true")
+    p.add_argument(
+        "--compare-grid",
+        action="store_true",
+        help="also time the plain 20-point grid (the earlier default) in the same run",
+    )
+    p.add_argument("--bench-args", default="", help="extra options for both bench runs")
     args = p.parse_args()
+    extra = (QUICK if args.quick else []) + args.bench_args.split()
     print(
         f"machine: {platform.platform()}, {os.cpu_count()} cores; "
         f"load average at the start {os.getloadavg()[0]:.2f} (1 min), "
@@ -197,7 +218,7 @@ def main() -> int:
             flush=True,
         )
         if not args.skip_e2e:
-            e = end_to_end(args.dataset, QUICK if args.quick else [], work)
+            e = end_to_end(args.dataset, extra, work)
             ref.append(references(args.dataset))
             print(
                 f"reference_seconds (after): {ref[1]['default']:.2f} default threads, "
@@ -220,6 +241,15 @@ def main() -> int:
             print(
                 f"non_fit_fraction: {e['non_fit_fraction']:.3f} of wall x processes "
                 f"({e['non_fit_in_tasks']:.3f} inside the tasks); target <= 0.15"
+            )
+        if args.compare_grid:
+            refined = e if not args.skip_e2e else end_to_end(args.dataset, extra, work)
+            plain = end_to_end(args.dataset, [*extra, *PLAIN_GRID], work, "plain")
+            print(
+                f"refined_search_seconds: {refined['wall']:.1f} ({refined['configs']} "
+                f"configurations); plain_20_point_grid_seconds: {plain['wall']:.1f} "
+                f"({plain['configs']} configurations); ratio {refined['wall'] / plain['wall']:.2f}"
+                f" (target <= 1; load average now {os.getloadavg()[0]:.1f})"
             )
         if not args.skip_dask:
             d = dask_speedup(args.dataset, work)

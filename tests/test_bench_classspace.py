@@ -64,7 +64,14 @@ def test_one_class_module_matches_closed_form(dataset):
     method = Method("hue", "bench_helpers:PositionOracle")
     with ResultStore(":memory:") as store:
         run = run_benchmark(
-            dataset, [method], store, n_grid=[1], seeds=1, n_jobs=1, settings=Settings(min_starts=0)
+            dataset,
+            [method],
+            store,
+            n_grid=[1],
+            seeds=1,
+            n_jobs=1,
+            settings=Settings(min_starts=0),
+            refine=False,
         )
     (res,) = run.results
     ds = Dataset.load(dataset.path)
@@ -79,6 +86,26 @@ def test_one_class_module_matches_closed_form(dataset):
     assert res.n_classes == 1 and res.localised_fraction == 1.0
 
 
+def test_fit_seed_follows_the_fit_not_the_map_settings():
+    """Readings that only change maps or scoring share fitted modules; the key still differs."""
+    config = Configuration(Method("blue", "kmeans"), 28, 1)
+    base = Settings()
+    readings = [
+        Settings(pose="odometry"),
+        Settings(min_starts=10, map_scale="spacing"),
+        Settings(question="where-am-i", eval_seed=3, start_fraction=0.5),
+    ]
+    for other in readings:
+        assert config.key("fp", other) != config.key("fp", base)
+        assert config.fit_seed("fp", other) == config.fit_seed("fp", base)
+    assert config.fit_seed("fp", Settings(train_stride=2)) != config.fit_seed("fp", base)
+    assert config.fit_seed("other", base) != config.fit_seed("fp", base)
+    assert Configuration(Method("blue", "kmeans"), 28, 2).fit_seed("fp", base) != config.fit_seed(
+        "fp", base
+    )
+    assert 0 <= config.fit_seed("fp", base) < 2**31
+
+
 def test_configuration_equals_manual_pipeline(dataset):
     """The benchmark's RMSE is that of fit -> predict -> map -> evaluate_maps done by hand."""
     from lostmetric.inference_map import build_inference_map
@@ -89,12 +116,13 @@ def test_configuration_equals_manual_pipeline(dataset):
     method = Method("intensity", "kmeans")
     settings = Settings()
     with ResultStore(":memory:") as store:
-        run = run_benchmark(dataset, [method], store, n_grid=[6], seeds=1, n_jobs=1)
+        run = run_benchmark(dataset, [method], store, n_grid=[6], seeds=1, n_jobs=1, refine=False)
     (res,) = run.results
     key = Configuration(method, 6, 0).key(dataset.fingerprint, settings)
-    assert res.key == key and res.random_state == derive_seed(key)
+    seed = Configuration(method, 6, 0).fit_seed(dataset.fingerprint, settings)
+    assert res.key == key and res.random_state == seed
     ds = Dataset.load(dataset.path)
-    module = make_module("kmeans", n_classes=6, random_state=derive_seed(key))
+    module = make_module("kmeans", n_classes=6, random_state=seed)
     module.fit(np.concatenate([r.signatures["intensity"] for r in ds.train]))
     maps = [
         build_inference_map(r.odom[:, :2], module.predict(r.signatures["intensity"]))
@@ -191,7 +219,7 @@ def test_select_methods(dataset):
 
 def test_rerun_skips_done_and_resumes_after_interrupt(dataset, tmp_path):
     methods = [Method("hue", "kmeans"), Method("intensity", "leader")]
-    kw = dict(n_grid=[3, 6, 12], seeds=2, n_jobs=1)
+    kw = dict(n_grid=[3, 6, 12], seeds=2, n_jobs=1, refine=False)
     with ResultStore(tmp_path / "full.sqlite") as store:
         full = run_benchmark(dataset, methods, store, **kw)
     assert full.computed == 3 * 2 + 3 and full.skipped == 0
@@ -225,8 +253,8 @@ def test_rerun_skips_done_and_resumes_after_interrupt(dataset, tmp_path):
 def test_local_processes_equal_in_process(dataset):
     methods = [Method("hue", "kmeans"), Method("hue", "fcm")]
     with ResultStore(":memory:") as a, ResultStore(":memory:") as b:
-        one = run_benchmark(dataset, methods, a, n_grid=[4, 9], seeds=2, n_jobs=1)
-        two = run_benchmark(dataset, methods, b, n_grid=[4, 9], seeds=2, n_jobs=2)
+        one = run_benchmark(dataset, methods, a, n_grid=[4, 9], seeds=2, n_jobs=1, refine=False)
+        two = run_benchmark(dataset, methods, b, n_grid=[4, 9], seeds=2, n_jobs=2, refine=False)
     assert [(r.key, r.rmse) for r in one.results] == [(r.key, r.rmse) for r in two.results]
     for r1, r2 in zip(one.results, two.results, strict=True):
         np.testing.assert_array_equal(r1.scores, r2.scores)

@@ -81,7 +81,9 @@ def test_carmen_building_length_split(monkeypatch, tmp_path):
     methods = select_methods(ds.signatures, modules=["kmeans"])
     assert [m.label for m in methods] == ["range/kmeans", "range-sorted/kmeans"]
     with ResultStore(":memory:") as store:
-        run = run_benchmark(ds, methods, store, n_grid=[4, 12, 500], seeds=1, n_jobs=1)
+        run = run_benchmark(
+            ds, methods, store, n_grid=[4, 12, 500], seeds=1, n_jobs=1, refine=False
+        )
     assert 0 <= run.best.rmse <= 1
     assert len(run.impossible) == 2 and {c.n for c in run.impossible} == {500}
     assert all(m.skipped == 1 for m in run.table)
@@ -131,7 +133,7 @@ def test_simulated_default_is_made_once_and_cached(monkeypatch, tmp_path):
     first = resolve_dataset()
     second = resolve_dataset("essex-lab")
     assert calls == [("essex-lab", 0, {})]
-    assert first.path == second.path == tmp_path / "datasets" / "essex-lab-seed0"
+    assert first.path == second.path == tmp_path / "datasets" / "essex-lab-v2-seed0"
     assert first.fingerprint == second.fingerprint
     other = resolve_dataset("essex-lab", seed=1)
-    assert other.path.name == "essex-lab-seed1" and len(calls) == 2
+    assert other.path.name == "essex-lab-v2-seed1" and len(calls) == 2

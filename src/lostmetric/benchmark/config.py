@@ -26,6 +26,9 @@ BUILTIN_MODULES = ("leader", "kmeans", "gcs", "fcm")
 DETERMINISTIC_MODULES = frozenset({"leader"})
 """Built-in modules whose result does not depend on the seed: they get one seed only."""
 
+POSES = ("truth", "odometry")
+"""Map pose sources (see :class:`Settings`)."""
+
 PAPER_CRITERIA = {
     "omega": 5.0,
     "lam": 0.5,
@@ -136,6 +139,12 @@ class Settings:
         datasets.
     map_scale : {"robot", "spacing"}
         Which reading set ``growth_radius`` and ``robot_area`` (see `scaled_map`).
+    pose : {"truth", "odometry"}
+        Which pose of a test run places its classes on the inference map. ``truth`` (default)
+        follows the paper's premise that the odometry "is used directly ... the data is
+        sufficiently accurate": the simulator's drift-free pose (a Carmen log's corrected
+        pose); a run that has only one pose uses it. ``odometry``: the wheel odometry, with
+        its drift.
     """
 
     criteria: dict = field(default_factory=lambda: dict(PAPER_CRITERIA))
@@ -148,6 +157,11 @@ class Settings:
     train_stride: int = 1
     min_starts: int = 300
     map_scale: str = "robot"
+    pose: str = "truth"
+
+    def __post_init__(self) -> None:
+        if self.pose not in POSES:
+            raise InputError(f"pose must be one of {', '.join(POSES)}, got {self.pose!r}")
 
     def to_dict(self) -> dict:
         """Plain-JSON form, used in keys and stored with every result."""
@@ -231,6 +245,24 @@ class Configuration:
     def key(self, fingerprint: str, settings: Settings) -> str:
         """SHA-256 hex key of (dataset fingerprint, settings, method, params, n, seed)."""
         return config_key(fingerprint, settings, self.method, self.n, self.seed)
+
+    def fit_seed(self, fingerprint: str, settings: Settings) -> int:
+        """The module's ``random_state``: derived from what the fit depends on only.
+
+        The dataset, method, ``n``, seed index and ``train_stride`` enter; the map and scoring
+        settings (pose, map scale, starts, criteria, question, mode) do not, so every reading
+        of one dataset scores the same fitted modules and their differences are the readings'.
+        """
+        payload = {
+            "dataset": fingerprint,
+            "signature": self.method.signature,
+            "module": self.method.module,
+            "params": self.method.params_dict,
+            "n": int(self.n),
+            "seed": int(self.seed),
+            "train_stride": int(settings.train_stride),
+        }
+        return derive_seed(hashlib.sha256(canonical_json(payload).encode()).hexdigest())
 
 
 def config_key(fingerprint: str, settings: Settings, method: Method, n: int, seed: int) -> str:

@@ -26,17 +26,15 @@ def best_inference_map(run: BenchmarkRun):
     best = run.best
     if best is None:
         return None
-    from lostmetric.benchmark.config import derive_seed
-
     method = next(
         m for m in run.methods if (m.signature, m.module) == (best.signature, best.module)
     )
     config = Configuration(Method(method.signature, method.module, method.params), best.best_n, 0)
-    key = config.key(run.dataset.fingerprint, run.settings)
     ds = load_dataset(run.dataset.path, run.dataset.fingerprint)
     stride = max(1, int(run.settings.train_stride))
     train = [x[::stride] for x in signatures_of(ds.train, method.signature)]
-    module = fit_module(method, best.best_n, derive_seed(key), train)
+    seed = config.fit_seed(run.dataset.fingerprint, run.settings)
+    module = fit_module(method, best.best_n, seed, train)
     maps, _ = inference_maps(module, ds.test[:1], method.signature, run.settings)
     return maps[0]
 

@@ -73,6 +73,14 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         metavar="K",
         help="fit on every K-th training signature (default 1: all of them)",
     )
+    p.add_argument(
+        "--pose",
+        default="truth",
+        choices=["truth", "odometry"],
+        help="pose that places the classes on the maps: truth (default; the paper's premise of "
+        "accurate odometry: a simulated run's drift-free pose, a run with one pose uses it) or "
+        "odometry (the wheel odometry, with its drift)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     g = p.add_argument_group("map scale and starts")
     g.add_argument(
@@ -174,6 +182,7 @@ def _settings(args, dataset):
         growth_radius=radius,
         min_starts=args.min_starts,
         map_scale=scale,
+        pose=args.pose,
     )
 
 
@@ -247,12 +256,13 @@ def cmd_bench(args) -> int:
             scheduler=cluster,
             n_jobs=args.jobs,
             progress=not args.no_progress and sys.stderr.isatty(),
+            refine=not args.no_refine,
         )
     run.options["scheduler"] = args.scheduler or f"local ({args.jobs or 'all'} processes)"
     run.options["store"] = str(args.store or _store_default())
     print(
         f"{run.computed} configurations computed, {run.skipped} taken from the store "
-        f"({run.seconds:.1f} s)"
+        f"({run.seconds:.1f} s); {run.failed} failed"
     )
     if run.impossible:
         ns = sorted({c.n for c in run.impossible})
@@ -261,10 +271,18 @@ def cmd_bench(args) -> int:
             f"(N = {', '.join(map(str, ns))})"
         )
     for i, m in enumerate(run.table):
+        fails = f" failed={m.failed} ({m.first_failure})" if m.failed else ""
+        if not m.ok:
+            print(f"  -. {m.label:28s} FAILED: all {m.failed} configurations ({m.first_failure})")
+            continue
         print(
-            f"{i + 1:3d}. {m.label:28s} N={m.best_n:<4d} RMSE={m.rmse:.3f} "
+            f"{i + 1:3d}. {m.label:28s} N={m.best_n:<4d} used={m.n_used:<5g} RMSE={m.rmse:.3f} "
             f"[{m.ci_low:.3f}, {m.ci_high:.3f}] localised={m.localised_fraction:.0%}"
+            f"{' at-edge' if m.at_edge else ''}{fails}"
         )
+    if not run.ranked:
+        reasons = "; ".join(f"{m.label}: {m.first_failure}" for m in run.table[:4])
+        raise InputError(f"no configuration succeeded ({reasons})")
     c = run.comparison
     if c is not None:
         verdict = "beats" if c.significant else "is not shown to beat"
@@ -353,6 +371,48 @@ def cmd_results(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    """Kendall's tau between the Table 2 rankings of several ``bench --out`` folders."""
+    from lostmetric.atomic import write_text
+    from lostmetric.benchmark.compare import compare_runs, parse_aliases
+    from lostmetric.benchmark.store import format_table
+
+    if len(args.folders) < 2:
+        raise InputError("give at least two bench --out folders to compare")
+    rankings, pairs = compare_runs(args.folders, parse_aliases(args.alias))
+    rows = [
+        {
+            "a": p["a"],
+            "b": p["b"],
+            "methods": p["methods"],
+            "tau": "" if p["tau"] is None else round(p["tau"], 3),
+            "p_value": "" if p["p_value"] is None else float(f"{p['p_value']:.3g}"),
+            "best_a": p.get("best_a", ""),
+            "best_b": p.get("best_b", ""),
+            "moved_most": ", ".join(
+                f"{m['method']} {m['rank_a']}->{m['rank_b']}" for m in p["moved"]
+            ),
+        }
+        for p in pairs
+    ]
+    columns = ("a", "b", "methods", "tau", "p_value", "best_a", "best_b", "moved_most")
+    if args.json:
+        print(json.dumps(pairs, indent=2))
+    else:
+        sys.stdout.write(format_table(rows, columns, "markdown"))
+    if args.out:
+        from lostmetric.report.compare import plot_rankings
+        from lostmetric.report.html import save_figure
+
+        out = Path(args.out)
+        write_text(out / "compare.csv", format_table(rows, columns, "csv"))
+        write_text(out / "compare.json", json.dumps(pairs, indent=2) + "\n")
+        save_figure(plot_rankings(rankings), out, "compare")
+        if not args.json:
+            print(f"wrote {out / 'compare.csv'}, {out / 'compare.json'}, {out / 'compare.png'}")
+    return 0
+
+
 def register(subparsers) -> None:
     """Add the ``bench``, ``search`` and ``results`` commands."""
     p = subparsers.add_parser(
@@ -370,8 +430,15 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--n-grid",
-        default="geom:2:400:20",
-        help="class counts, e.g. 2,5,10, or geom:LOW:HIGH:COUNT (default geom:2:400:20)",
+        default="geom:2:400:10",
+        help="coarse grid of class counts, e.g. 2,5,10, or geom:LOW:HIGH:COUNT "
+        "(default geom:2:400:10)",
+    )
+    p.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="the plain grid: do not refine each method's minimum to single-class resolution "
+        "nor extend the range while the minimum sits at an end",
     )
     p.add_argument(
         "--seeds",
@@ -419,6 +486,26 @@ def register(subparsers) -> None:
     )
     s.add_argument("--out", type=options.output_dir, metavar="DIR", help="write search.json here")
     s.set_defaults(func=cmd_search)
+
+    c = subparsers.add_parser(
+        "compare",
+        help="Kendall's tau between the Table 2 rankings of several bench --out folders",
+        description="Beyond the paper: for each pair of benchmark runs, Kendall's tau between "
+        "their Table 2 rankings (over the methods both have) and the methods that moved most.",
+    )
+    c.add_argument("folders", nargs="+", type=Path, metavar="OUT", help="bench --out folders")
+    c.add_argument(
+        "--alias",
+        action="append",
+        default=[],
+        metavar="SIG=SIG",
+        help="treat a signature type as another, e.g. hue-circular=hue",
+    )
+    c.add_argument("--json", action="store_true", help="print JSON")
+    c.add_argument(
+        "--out", type=options.output_dir, metavar="DIR", help="write compare.csv, .json, .png here"
+    )
+    c.set_defaults(func=cmd_compare)
 
     r = subparsers.add_parser("results", help="list or export stored benchmark results")
     r.add_argument(

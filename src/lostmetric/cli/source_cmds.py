@@ -97,9 +97,10 @@ def _add_annulus_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--hue-mean",
-        choices=("circular", "arithmetic"),
-        default="circular",
-        help="how a sector's hue is averaged (circular)",
+        choices=("arithmetic", "circular"),
+        default="arithmetic",
+        help="how the hue type averages a sector: arithmetic (the paper's Figure 7, default) "
+        "or circular; hue-circular is always written as well",
     )
 
 
@@ -135,12 +136,13 @@ def _config(args: argparse.Namespace) -> SignatureConfig:
 
 
 def _read_options(args: argparse.Namespace) -> dict[str, Any]:
+    pose = getattr(args, "pose", None)
     return {
         "image_topic": args.image_topic,
         "odom_topic": args.odom_topic,
         "poses": args.poses,
         "tolerance": args.tolerance,
-        "pose": getattr(args, "pose", None),
+        "pose": None if pose == "truth" else pose,
         "max_range": args.max_range,
         "sectors": args.sectors,
         "strict": args.strict_time or None,

@@ -57,6 +57,9 @@ class SimConfig:
     lighting_amplitude, lighting_period : float
     signature_chunk : int
         Frames collected before their signatures are computed.
+    hue_mean : {"arithmetic", "circular"}
+        How the ``hue`` signature averages a sector (arithmetic: the paper's Figure 7);
+        ``hue-circular`` is stored as well.
     """
 
     frame_rate: float = 5.0
@@ -72,6 +75,7 @@ class SimConfig:
     lighting_amplitude: float = 0.3
     lighting_period: float = 600.0
     signature_chunk: int = 64
+    hue_mean: str = "arithmetic"
 
     def __post_init__(self) -> None:
         if self.projection not in PROJECTIONS:
@@ -103,7 +107,9 @@ class SimConfig:
 
         radii = (90.0, 130.0)
         if self.projection == "annulus":
-            return SignatureConfig(centre=self.mirror.centre, radii=radii, sectors=sectors)
+            return SignatureConfig(
+                centre=self.mirror.centre, radii=radii, sectors=sectors, hue_mean=self.hue_mean
+            )
         e_lo, e_hi = np.degrees(self.mirror.elevation(np.array(radii)))
         p = self.panorama
         rows = (p.e_max - np.array([e_hi, e_lo])) / (p.e_max - p.e_min) * p.height
@@ -111,7 +117,7 @@ class SimConfig:
             int(np.clip(np.floor(rows[0]), 0, p.height - 1)),
             int(np.clip(np.ceil(rows[1]), 1, p.height)),
         )
-        return SignatureConfig(panorama_rows=(r0, r1), sectors=sectors)
+        return SignatureConfig(panorama_rows=(r0, r1), sectors=sectors, hue_mean=self.hue_mean)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable parameters (stored in each run's ``source``)."""
@@ -369,7 +375,7 @@ def simulate_run(
     progress : callable, optional
         Called with the number of frame periods done since the last call.
     """
-    from lostmetric.signatures import CAMERA_TYPES, camera_signatures
+    from lostmetric.signatures import STORED_CAMERA_TYPES, camera_signatures
     from lostmetric.sources.run import Run
 
     cfg = config or SimConfig()
@@ -425,7 +431,7 @@ def simulate_run(
         k: np.concatenate([p[k] for p in parts])
         if parts
         else np.zeros((0, sig_cfg.sectors), np.float32)
-        for k in CAMERA_TYPES
+        for k in STORED_CAMERA_TYPES
     }
     meta = {
         "signature_params": sig_cfg.to_dict(),
