@@ -18,7 +18,6 @@ from lostmetric.benchmark.config import (
     Configuration,
     Method,
     Settings,
-    derive_seed,
 )
 from lostmetric.benchmark.datasets import describe, split_run
 from lostmetric.benchmark.stats import bootstrap_rmse, paired_comparison
