@@ -72,7 +72,8 @@ def chromatic_frame(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
 
 def test_type_names():
     assert CAMERA_TYPES == ("red", "green", "blue", "hue", "saturation", "intensity")
-    assert SIGNATURE_TYPES == CAMERA_TYPES + ("range", "range-sorted")
+    assert STORED_CAMERA_TYPES == CAMERA_TYPES + ("hue-circular",)
+    assert SIGNATURE_TYPES == STORED_CAMERA_TYPES + ("range", "range-sorted")
 
 
 def test_uniform_colour_closed_form():
