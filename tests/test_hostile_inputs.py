@@ -1307,6 +1307,87 @@ def test_hostile_input(name, base, tmp_path, monkeypatch, capsys):
     assert _listing(base) == base_before
 
 
+# ------------------------------------------------- compare, dataset and the map-scale options
+def _table2(d: Path, name: str, data: bytes) -> Path:
+    (d / name).mkdir()
+    (d / name / "table2.csv").write_bytes(data)
+    return d / name
+
+
+_GOOD_TABLE = b"signature,module,best_n,rmse\nred,kmeans,5,0.3\nblue,kmeans,7,0.2\n"
+
+
+@builder("compare-missing-folder")
+def _(d):
+    return ["compare", str(d / "nope"), str(d / "nope2")], str(d / "nope")
+
+
+@builder("compare-folder-without-table")
+def _(d):
+    (d / "empty").mkdir()
+    return ["compare", str(d / "empty"), str(_table2(d, "a", _GOOD_TABLE))], str(d / "empty")
+
+
+@builder("compare-table-not-utf8")
+def _(d):
+    bad = _table2(d, "bad", b"\xff\xfe\x00garbage")
+    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "not UTF-8"
+
+
+@builder("compare-table-missing-columns")
+def _(d):
+    bad = _table2(d, "bad", b"signature,module\nred,kmeans\n")
+    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "missing columns"
+
+
+@builder("compare-table-bad-number")
+def _(d):
+    bad = _table2(d, "bad", b"signature,module,best_n,rmse\nred,kmeans,five,0.3\n")
+    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "line 2"
+
+
+@builder("compare-out-under-a-file")
+def _(d):
+    a = _table2(d, "a", _GOOD_TABLE)
+    (d / "file").write_text("x")
+    return ["compare", str(a), str(a), "--out", str(d / "file" / "x")], str(d / "file")
+
+
+case("compare-one-folder", ["compare", "{d}"], "at least two")
+case("dataset-missing-source", ["dataset", "{d}/nope.log", "--out", "{d}/o"], "nope.log")
+case("dataset-unknown-file", ["dataset", "{{base}}/graph.json", "--out", "{d}/o"], "graph.json")
+case(
+    "dataset-train-fraction-one",
+    ["dataset", "{{base}}/carmen.log", "--out", "{d}/o", "--train-fraction", "1"],
+    "--train-fraction",
+)
+case(
+    "dataset-test-runs-zero",
+    ["dataset", "{{base}}/carmen.log", "--out", "{d}/o", "--test-runs", "0"],
+    "--test-runs",
+)
+case(
+    "dataset-split-unknown",
+    ["dataset", "{{base}}/carmen.log", "--out", "{d}/o", "--split", "fast"],
+    "--split",
+)
+case(
+    "dataset-too-many-parts",
+    ["dataset", "{{base}}/carmen.log", "--out", "{d}/o", "--test-runs", "500"],
+    "carmen.log",
+)
+case("bench-pose-unknown", ["bench", "{{base}}/ds", "--pose", "gps"], "--pose")
+case("bench-min-starts-negative", ["bench", "{{base}}/ds", "--min-starts", "-1"], "--min-starts")
+case(
+    "bench-start-fraction-above-one",
+    ["bench", "{{base}}/ds", "--start-fraction", "1.5"],
+    "--start-fraction",
+)
+case("bench-growth-radius-nan", ["bench", "{{base}}/ds", "--growth-radius", "nan"], "--growth-radius")
+case("bench-robot-area-negative", ["bench", "{{base}}/ds", "--robot-area", "-1"], "--robot-area")
+case("bench-map-scale-unknown", ["bench", "{{base}}/ds", "--map-scale", "huge"], "--map-scale")
+
+
 COMMANDS = {
     "evaluate",
     "evaluate-map",
@@ -1320,4 +1401,6 @@ COMMANDS = {
     "bench",
     "search",
     "results",
+    "compare",
+    "dataset",
 }

@@ -49,22 +49,29 @@ def read_ranking(folder: str | Path, aliases: dict[str, str] | None = None) -> R
         raise InputError("no table2.csv (not a `lostmetric bench --out` folder)", source=folder)
     aliases = aliases or {}
     rmse, best_n = {}, {}
-    with open(path, newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
-        missing = {"signature", "module", "rmse", "best_n"} - set(reader.fieldnames or [])
-        if missing:
-            raise InputError(f"missing columns {sorted(missing)}", source=path, where="header")
-        for line, row in enumerate(reader, start=2):
-            if not row["best_n"]:
-                continue
-            try:
-                value, n = float(row["rmse"]), int(row["best_n"])
-            except ValueError:
-                raise InputError("rmse or best_n is not a number", path, f"line {line}") from None
-            if not math.isfinite(value):
-                continue
-            label = f"{aliases.get(row['signature'], row['signature'])}/{row['module']}"
-            rmse[label], best_n[label] = value, n
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            reader = csv.DictReader(fh)
+            missing = {"signature", "module", "rmse", "best_n"} - set(reader.fieldnames or [])
+            if missing:
+                raise InputError(f"missing columns {sorted(missing)}", source=path, where="header")
+            for line, row in enumerate(reader, start=2):
+                if not row["best_n"]:
+                    continue
+                try:
+                    value, n = float(row["rmse"]), int(row["best_n"])
+                except (TypeError, ValueError):
+                    raise InputError(
+                        "rmse or best_n is not a number", path, f"line {line}"
+                    ) from None
+                if not math.isfinite(value):
+                    continue
+                label = f"{aliases.get(row['signature'], row['signature'])}/{row['module']}"
+                rmse[label], best_n[label] = value, n
+    except UnicodeDecodeError:
+        raise InputError("not UTF-8 text", source=path) from None
+    except csv.Error as exc:
+        raise InputError(f"not a CSV table ({exc})", source=path) from None
     return Ranking(folder.name, rmse, best_n)
 
 

@@ -290,7 +290,8 @@ def split_run(
         if idx.size < MIN_PART:
             raise InputError(
                 f"the recording is too short to split by {by}: part {i} has {idx.size} frames "
-                f"(at least {MIN_PART} needed)"
+                f"(at least {MIN_PART} needed)",
+                source=run.meta.get("source", {}).get("path") or run.name,
             )
         pieces.append(_take(run, idx, "train-0" if i == 0 else f"test-{i - 1}"))
     return pieces[0], pieces[1:]
