@@ -198,6 +198,7 @@ def test_search_budget_marks_exhausted_starts():
     rng = np.random.default_rng(0)
     xy = np.cumsum(rng.normal(0, 0.05, (3000, 2)), axis=0)
     imap = build_inference_map(xy, rng.integers(0, 3, 3000))
-    paths = explore_paths(imap.graph, range(20), "where-was-i", 75, None, max_states=5)
-    assert any(p.exhausted for p in paths)
-    assert all(p.walk is None for p in paths if p.exhausted)
+    for question, bound in [("where-was-i", False), ("where-am-i", True)]:
+        paths = explore_paths(imap.graph, range(20), question, 75, None, 5, bound)
+        assert any(p.exhausted for p in paths)
+        assert all(p.walk is None for p in paths if p.exhausted)

@@ -90,6 +90,134 @@ def _grow(arr, size, fill):
 
 
 @numba.njit(cache=True)
+def _find(idx, lo, hi, value):
+    """Position of ``value`` in the sorted ``idx[lo:hi]``, or -1."""
+    end = hi
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if idx[mid] < value:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo if lo < end and idx[lo] == value else -1
+
+
+@numba.njit(cache=True)
+def _follows(b, h, k, ptr, idx, depth, indptr, indices, codes):
+    """Whether every move from ``b`` has a same-class move from ``h`` that merges with it or
+    whose pair is still in the relation after round ``k - 1``."""
+    for j in range(indptr[b], indptr[b + 1]):
+        b2 = indices[j]
+        c = codes[b2]
+        found = False
+        for jj in range(indptr[h], indptr[h + 1]):
+            h2 = indices[jj]
+            if h2 == b2:
+                found = True
+                break
+            if codes[h2] == c:
+                q = _find(idx, ptr[b2], ptr[b2 + 1], h2)
+                if q >= 0 and (depth[q] == 0 or depth[q] == k):
+                    found = True
+                    break
+        if not found:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def pair_depths(indptr, indices, codes, class_ptr, class_areas):
+    """How many moves from area ``b`` it takes to shake off a hypothesis ``h`` of its class.
+
+    ``d(b, h)`` is the fewest moves of a walk from ``b`` that no walk from ``h`` with the same
+    classes can follow without merging into it; 0 when ``h`` follows every walk of ``b`` (``h``
+    simulates ``b``). Pairs with ``d = 1`` (some neighbour class of ``b`` is not one of ``h``)
+    are not listed. Returns ``(ptr, idx, depth)``: the listed ``h`` of ``b`` are
+    ``idx[ptr[b]:ptr[b + 1]]`` (sorted) with their ``d`` in ``depth``. Computed by rounds of
+    simulation refinement, each round re-checking only the pairs next to those just removed.
+    """
+    n = codes.shape[0]
+    n_classes = class_ptr.shape[0] - 1
+    w = (n_classes + 63) // 64
+    masks = np.zeros((n, w), dtype=np.uint64)
+    for a in range(n):
+        for j in range(indptr[a], indptr[a + 1]):
+            c = codes[indices[j]]
+            masks[a, c // 64] |= np.uint64(1) << np.uint64(c % 64)
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    for fill in range(2):
+        if fill:
+            ptr = np.cumsum(ptr)
+            idx = np.empty(ptr[n], dtype=np.int64)
+            pos = ptr[:-1].copy()
+        for c in range(n_classes):
+            for i in range(class_ptr[c], class_ptr[c + 1]):
+                b = class_areas[i]
+                for j in range(class_ptr[c], class_ptr[c + 1]):
+                    h = class_areas[j]
+                    if h == b:
+                        continue
+                    ok = True
+                    for word in range(w):
+                        if masks[b, word] & ~masks[h, word]:
+                            ok = False
+                            break
+                    if ok:
+                        if fill:
+                            idx[pos[b]] = h
+                            pos[b] += 1
+                        else:
+                            ptr[b + 1] += 1
+    m = idx.shape[0]
+    owner = np.empty(m, dtype=np.int64)
+    for b in range(n):
+        owner[ptr[b] : ptr[b + 1]] = b
+    depth = np.zeros(m, dtype=np.int64)
+    queued = np.zeros(m, dtype=np.int64)
+    work = np.arange(m)
+    k = 2
+    while work.shape[0]:
+        removed = np.empty(work.shape[0], dtype=np.int64)
+        r = 0
+        for p in work:
+            if not _follows(owner[p], idx[p], k, ptr, idx, depth, indptr, indices, codes):
+                depth[p] = k
+                removed[r] = p
+                r += 1
+        k += 1
+        nxt = np.empty(16, dtype=np.int64)
+        t = 0
+        for i in range(r):
+            b2, h2 = owner[removed[i]], idx[removed[i]]
+            for j in range(indptr[b2], indptr[b2 + 1]):
+                b = indices[j]
+                c = codes[b]
+                for jj in range(indptr[h2], indptr[h2 + 1]):
+                    h = indices[jj]
+                    if codes[h] != c or h == b:
+                        continue
+                    q = _find(idx, ptr[b], ptr[b + 1], h)
+                    if q >= 0 and depth[q] == 0 and queued[q] != k:
+                        queued[q] = k
+                        if t == nxt.shape[0]:
+                            nxt = _grow(nxt, 2 * t, 0)
+                        nxt[t] = q
+                        t += 1
+        work = np.sort(nxt[:t])
+    return ptr, idx, depth
+
+
+@numba.njit(cache=True)
+def _bound_exceeds(b, hyp, off, length, limit, ptr, idx, depth):
+    """Whether some hypothesis needs more than ``limit`` further moves from ``b`` to shake off."""
+    for i in range(off, off + length):
+        q = _find(idx, ptr[b], ptr[b + 1], hyp[i])
+        if q >= 0 and (depth[q] == 0 or depth[q] > limit):
+            return True
+    return False
+
+
+@numba.njit(cache=True)
 def explore_one(
     start,
     h0,
@@ -104,8 +232,17 @@ def explore_one(
     use_band,
     mark,
     stamp0,
+    pair_ptr,
+    pair_idx,
+    pair_depth,
+    use_bound,
 ):
     """Search from ``start`` with initial hypotheses ``h0`` (sorted).
+
+    With ``use_bound`` (where-was-i only), a state is dropped when some hypothesis needs more
+    moves to shake off (``pair_depths``) than the step limit leaves, or can never be shaken off.
+    Such a state and all its successors could never localise in time, so the walks found do not
+    change; only fewer states are expanded.
 
     Returns (status, steps, area, walk, stamp): status 1 localised, 0 lost, -1 budget exhausted;
     ``stamp`` is the next free marker stamp for ``mark`` (a scratch array of the area count).
@@ -119,6 +256,10 @@ def explore_one(
         w = np.empty(1, dtype=np.int64)
         w[0] = start
         return 1, 1, sizes[start], w, stamp
+    if use_bound and _bound_exceeds(
+        start, h0, 0, n0, max_steps - 1, pair_ptr, pair_idx, pair_depth
+    ):
+        return 0, 0, 0.0, walk_none, stamp
     n = sizes.shape[0]
     cap = 256
     area = np.empty(cap, dtype=np.int64)
@@ -163,6 +304,10 @@ def explore_one(
                 if question == WHERE_WAS_I and _contains(h2, k, b):
                     continue
                 if best_s >= 0:
+                    continue
+                if use_bound and _bound_exceeds(
+                    b, h2, 0, k, max_steps - steps, pair_ptr, pair_idx, pair_depth
+                ):
                     continue
                 t = head[b]
                 pruned = False
@@ -228,6 +373,10 @@ def explore_many(
     max_states,
     band,
     use_band,
+    pair_ptr,
+    pair_idx,
+    pair_depth,
+    use_bound,
 ):
     """``explore_one`` for each distinct start; initial hypotheses from the class lists.
 
@@ -269,6 +418,10 @@ def explore_many(
             use_band,
             mark,
             stamp,
+            pair_ptr,
+            pair_idx,
+            pair_depth,
+            use_bound,
         )
         status[i], steps[i], area[i] = st, n_steps, y
         end = walk_ptr[i] + walk.shape[0]

@@ -135,6 +135,7 @@ def explore_path(
     max_steps: int = 75,
     band: tuple[float, float, float, float] | None = None,
     max_states: int = MAX_STATES,
+    bound: bool = True,
 ) -> LocalisationPath:
     """The explore-mode localisation path from one start area (compiled search).
 
@@ -151,8 +152,10 @@ def explore_path(
         short walks are ranked by ``f_area`` of their area. Without it the smaller area wins.
     max_states : int
         Search budget: states expanded before the start is declared lost (``exhausted``).
+    bound : bool
+        Drop states that cannot localise within the step limit (see ``explore_paths``).
     """
-    return explore_paths(graph, [start], question, max_steps, band, max_states)[0]
+    return explore_paths(graph, [start], question, max_steps, band, max_states, bound)[0]
 
 
 def explore_paths(
@@ -162,8 +165,14 @@ def explore_paths(
     max_steps: int = 75,
     band: tuple[float, float, float, float] | None = None,
     max_states: int = MAX_STATES,
+    bound: bool = True,
 ) -> list[LocalisationPath]:
-    """Explore-mode paths for many start areas; each distinct start is searched once."""
+    """Explore-mode paths for many start areas; each distinct start is searched once.
+
+    ``bound`` (where-was-i): drop states that cannot localise within the step limit, by the
+    moves each hypothesis needs to be shaken off (``_explore_kernel.pair_depths``). The walks
+    found are the same either way; fewer states are expanded, so fewer starts exhaust the budget.
+    """
     from lostmetric import _explore_kernel as k
 
     _check(question)
@@ -179,6 +188,11 @@ def explore_paths(
     distinct, inverse = np.unique(starts, return_inverse=True)
     order = np.argsort(codes, kind="stable")
     class_ptr = np.searchsorted(codes[order], np.arange(len(graph.class_values) + 1))
+    use_bound = bool(bound and question == "where-was-i" and distinct.size)
+    if use_bound:
+        pairs = k.pair_depths(indptr, indices, codes, class_ptr, order.astype(np.int64))
+    else:
+        pairs = (np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, np.int64))
     status, steps, area, walks, walk_ptr = k.explore_many(
         distinct,
         class_ptr,
@@ -192,6 +206,8 @@ def explore_paths(
         int(max_states),
         band_arr,
         band is not None,
+        *pairs,
+        use_bound,
     )
     found = []
     for i, s in enumerate(distinct.tolist()):

@@ -1,0 +1,79 @@
+"""Localisation at scale: the explore search on large maps with a fixed class count (issue 13).
+
+Run: .venv/bin/python benchmarks/bench_localisation.py
+Recipe: a smooth random walk (heading += N(0, 0.05) rad, a 2.5 cm step per location) from the
+centre of a 40 m x 40 m box, reflected at its walls, ``numpy.random.default_rng(0)``; classes are
+the 50 quantile bins of sin(1.3 x) + cos(0.9 y) + sigma N(0, 1); 2% of locations are starts
+(seed 0); where-was-i, explore mode, default Lost Criteria. Prints the map building and the
+localisation times separately, the areas, ms per path, exhausted starts, the RMSE and the growth
+of ms per path for each doubling of the map.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+from lostmetric.inference_map import build_inference_map
+from lostmetric.metric import LostCriteria, evaluate_maps
+
+SIDE = 40.0
+STEP = 0.025
+TURN = 0.05
+N_CLASSES = 50
+
+
+def recipe(n: int, sigma: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Locations (metres) and classes of the issue's walk with ``n`` locations."""
+    rng = np.random.default_rng(seed)
+    heading = np.cumsum(rng.normal(0.0, TURN, n))
+    raw = SIDE / 2 + np.cumsum(STEP * np.column_stack([np.cos(heading), np.sin(heading)]), axis=0)
+    xy = SIDE - np.abs(np.mod(raw, 2 * SIDE) - SIDE)
+    value = np.sin(1.3 * xy[:, 0]) + np.cos(0.9 * xy[:, 1]) + sigma * rng.normal(0.0, 1.0, n)
+    edges = np.quantile(value, np.linspace(0.0, 1.0, N_CLASSES + 1))
+    return xy, np.clip(np.searchsorted(edges, value, side="right") - 1, 0, N_CLASSES - 1)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sizes", default="32000,64000,128000,256000")
+    ap.add_argument("--sigmas", default="0.3,0")
+    ap.add_argument("--fraction", type=float, default=0.02)
+    args = ap.parse_args()
+    criteria = LostCriteria()
+    xy, labels = recipe(2000, 0.3)
+    evaluate_maps([build_inference_map(xy, labels)], criteria, start_fraction=args.fraction)
+    print(f"load average at start: {os.getloadavg()[0]:.2f}")
+    print(
+        f"{'locations':>9} {'sigma':>5} {'areas':>7} {'map s':>7} {'paths':>6} {'paths s':>8} "
+        f"{'ms/path':>8} {'growth':>6} {'exhausted':>9} {'lost':>6} {'rmse':>6}"
+    )
+    for sigma in [float(s) for s in args.sigmas.split(",")]:
+        previous = None
+        for n in [int(v) for v in args.sizes.split(",")]:
+            xy, labels = recipe(n, sigma)
+            t = time.perf_counter()
+            imap = build_inference_map(xy, labels)
+            t_map = time.perf_counter() - t
+            t = time.perf_counter()
+            result = evaluate_maps([imap], criteria, start_fraction=args.fraction)
+            t_loc = time.perf_counter() - t
+            ms = 1e3 * t_loc / result.n_paths
+            growth = "" if previous is None else f"{ms / previous:.2f}"
+            previous = ms
+            exhausted = sum(p.exhausted for p in result.paths)
+            lost = result.n_paths - int(result.localised.sum())
+            print(
+                f"{n:>9} {sigma:>5} {imap.n_areas:>7} {t_map:>7.2f} {result.n_paths:>6} "
+                f"{t_loc:>8.2f} {ms:>8.2f} {growth:>6} {exhausted:>9} {lost:>6} "
+                f"{result.rmse:>6.3f}",
+                flush=True,
+            )
+    print(f"load average at end: {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
