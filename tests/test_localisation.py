@@ -1,6 +1,8 @@
 """Localisation paths: the Starmaze, hand-built maps, properties, and the compiled search."""
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -132,24 +134,88 @@ def random_graph(seed, n, n_classes, degree=2.5):
     return (rng.integers(0, n_classes, n), rng.uniform(0.05, 3.0, n), edges)
 
 
+def same_paths(new, old):
+    """Identical walks and scores where neither search exhausted; the new exhausts no more."""
+    for f, r in zip(new, old, strict=True):
+        assert not (f.exhausted and not r.exhausted)
+        if f.exhausted or r.exhausted:
+            continue
+        assert (f.walk, f.steps) == (r.walk, r.steps)
+        assert (f.area is None) == (r.area is None)
+        if f.area is not None:
+            assert f.area == pytest.approx(r.area, rel=1e-12)
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     st.integers(0, 100_000),
     st.integers(3, 40),
     st.integers(1, 8),
     st.sampled_from(["where-was-i", "where-am-i"]),
+    st.sampled_from([20, 75]),
 )
-def test_compiled_search_equals_its_reference(seed, n, k, question):
+def test_compiled_search_equals_its_reference(seed, n, k, question, max_steps):
     classes, sizes, edges = random_graph(seed, n, k)
     g = AreaGraph(classes, sizes, edges)
     band = area_band(C)
-    fast = explore_paths(g, range(n), question, 20, band, 5000)
-    for s, f in enumerate(fast):
-        r = explore_path_reference(g, s, question, 20, band, 5000)
-        assert (f.walk, f.steps, f.exhausted) == (r.walk, r.steps, r.exhausted)
-        assert (f.area is None) == (r.area is None)
-        if f.area is not None:
-            assert f.area == pytest.approx(r.area)
+    plain = explore_paths(g, range(n), question, max_steps, band, 2000, bound=False)
+    ref = [explore_path_reference(g, s, question, max_steps, band, 2000) for s in range(n)]
+    for f, r in zip(plain, ref, strict=True):
+        assert f.exhausted == r.exhausted
+    same_paths(plain, ref)
+    same_paths(explore_paths(g, range(n), question, max_steps, band, 2000), ref)
+
+
+def naive_pair_depths(g):
+    """d(b, h) by the definition: the first k at which h can no longer follow every k-move walk
+    of b (moving with it into the same class, or merging into it); 0 if never."""
+    codes, adj = g.codes, g.adjacency
+    rel = {(b, h) for b in range(g.n_areas) for h in range(g.n_areas) if h != b}
+    rel = {(b, h) for b, h in rel if codes[b] == codes[h]}
+    depth, k = {}, 1
+    while True:
+        keep = {
+            (b, h)
+            for b, h in rel
+            if all(
+                any(h2 == b2 or (codes[h2] == codes[b2] and (b2, h2) in rel) for h2 in adj[h])
+                for b2 in adj[b]
+            )
+        }
+        depth.update({pair: k for pair in rel - keep})
+        if keep == rel:
+            return depth | {pair: 0 for pair in rel}
+        rel, k = keep, k + 1
+
+
+def kernel_pair_depths(g):
+    from lostmetric import _explore_kernel as kernel
+
+    order = np.argsort(g.codes, kind="stable")
+    class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
+    ptr, idx, depth = kernel.pair_depths(*g.csr, g.codes, class_ptr, order.astype(np.int64))
+    return {
+        (b, int(idx[q])): int(depth[q]) for b in range(g.n_areas) for q in range(ptr[b], ptr[b + 1])
+    }
+
+
+def test_pair_depths_by_hand():
+    # X(a) - Y(b) - Z(c) and W(a) - V(b): X shakes W off in 2 moves (to Z); W never shakes X
+    g = AreaGraph(["a", "b", "c", "a", "b"], [1, 1, 1, 1, 1], [[0, 1], [1, 2], [3, 4]])
+    assert kernel_pair_depths(g) == {(0, 3): 2, (3, 0): 0, (4, 1): 0}  # (1, 4) has d = 1
+    assert naive_pair_depths(g) == {(0, 3): 2, (3, 0): 0, (4, 1): 0, (1, 4): 1}
+    # the Starmaze arms follow each other for ever: where-was-i is lost there without a search
+    arms = starmaze_graph(4)
+    assert set(kernel_pair_depths(arms).values()) == {0}
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 100_000), st.integers(2, 30), st.integers(1, 5))
+def test_pair_depths_match_their_definition(seed, n, k):
+    g = AreaGraph(*random_graph(seed, n, k, degree=1.5))
+    listed = kernel_pair_depths(g)
+    for pair, d in naive_pair_depths(g).items():
+        assert listed.get(pair, 1) == d
 
 
 @settings(max_examples=40, deadline=None)
@@ -202,3 +268,24 @@ def test_search_budget_marks_exhausted_starts():
         paths = explore_paths(imap.graph, range(20), question, 75, None, 5, bound)
         assert any(p.exhausted for p in paths)
         assert all(p.walk is None for p in paths if p.exhausted)
+
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+
+
+@pytest.mark.parametrize("n, sigma", [(6000, 0.0), (6000, 0.3)])
+def test_bound_keeps_the_walks_on_the_scaling_recipe(n, sigma):
+    # the issue's recipe at a small size: with and without the bound, and against the reference
+    from bench_localisation import recipe
+
+    imap = build_inference_map(*recipe(n, sigma))
+    rng = np.random.default_rng(0)
+    starts = np.unique(imap.location_area[rng.choice(n, 120, replace=False)]).tolist()
+    band, limit = area_band(C), C.max_steps()
+    new = explore_paths(imap.graph, starts, "where-was-i", limit, band)
+    old = explore_paths(imap.graph, starts, "where-was-i", limit, band, bound=False)
+    same_paths(new, old)
+    assert sum(p.walk is not None for p in new) > 20
+    for i in range(0, len(starts), 12):
+        ref = explore_path_reference(imap.graph, starts[i], "where-was-i", limit, band)
+        same_paths([new[i]], [ref])
