@@ -193,17 +193,21 @@ def kernel_pair_depths(g):
 
     order = np.argsort(g.codes, kind="stable")
     class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
-    ptr, idx, depth = kernel.pair_depths(*g.csr, g.codes, class_ptr, order.astype(np.int64))
+    pairs = kernel.pair_depths(*g.csr, g.codes, class_ptr, order.astype(np.int64))
+    n = g.n_areas
     return {
-        (b, int(idx[q])): int(depth[q]) for b in range(g.n_areas) for q in range(ptr[b], ptr[b + 1])
+        (b, h): int(kernel._depth(b, h, *pairs))
+        for b in range(n)
+        for h in range(n)
+        if b != h and g.codes[b] == g.codes[h]
     }
 
 
 def test_pair_depths_by_hand():
     # X(a) - Y(b) - Z(c) and W(a) - V(b): X shakes W off in 2 moves (to Z); W never shakes X
     g = AreaGraph(["a", "b", "c", "a", "b"], [1, 1, 1, 1, 1], [[0, 1], [1, 2], [3, 4]])
-    assert kernel_pair_depths(g) == {(0, 3): 2, (3, 0): 0, (4, 1): 0}  # (1, 4) has d = 1
-    assert naive_pair_depths(g) == {(0, 3): 2, (3, 0): 0, (4, 1): 0, (1, 4): 1}
+    assert kernel_pair_depths(g) == {(0, 3): 2, (3, 0): 0, (4, 1): 0, (1, 4): 1}
+    assert naive_pair_depths(g) == kernel_pair_depths(g)
     # the Starmaze arms follow each other for ever: where-was-i is lost there without a search
     arms = starmaze_graph(4)
     assert set(kernel_pair_depths(arms).values()) == {0}
@@ -213,9 +217,7 @@ def test_pair_depths_by_hand():
 @given(st.integers(0, 100_000), st.integers(2, 30), st.integers(1, 5))
 def test_pair_depths_match_their_definition(seed, n, k):
     g = AreaGraph(*random_graph(seed, n, k, degree=1.5))
-    listed = kernel_pair_depths(g)
-    for pair, d in naive_pair_depths(g).items():
-        assert listed.get(pair, 1) == d
+    assert kernel_pair_depths(g) == naive_pair_depths(g)
 
 
 @settings(max_examples=40, deadline=None)

@@ -192,7 +192,12 @@ def explore_paths(
     if use_bound:
         pairs = k.pair_depths(indptr, indices, codes, class_ptr, order.astype(np.int64))
     else:
-        pairs = (np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, np.int64))
+        pairs = (
+            np.zeros((graph.n_areas, 1), dtype=np.uint64),
+            np.zeros(graph.n_areas + 1, dtype=np.int64),
+            np.zeros(0, dtype=np.int64),
+            np.zeros(0, dtype=np.int64),
+        )
     status, steps, area, walks, walk_ptr = k.explore_many(
         distinct,
         class_ptr,
