@@ -4,9 +4,10 @@ Run: .venv/bin/python benchmarks/bench_localisation.py
 Recipe: a smooth random walk (heading += N(0, 0.05) rad, a 2.5 cm step per location) from the
 centre of a 40 m x 40 m box, reflected at its walls, ``numpy.random.default_rng(0)``; classes are
 the 50 quantile bins of sin(1.3 x) + cos(0.9 y) + sigma N(0, 1); 2% of locations are starts
-(seed 0); where-was-i, explore mode, default Lost Criteria. Prints the map building and the
-localisation times separately, the areas, ms per path, exhausted starts, the RMSE and the growth
-of ms per path for each doubling of the map.
+(seed 0, drawn as ``evaluate_maps`` draws them); where-was-i, explore mode, default Lost Criteria.
+Prints the map building and the localisation times separately, the areas, ms per path, exhausted
+and lost starts, the RMSE and the growth of ms per path for each doubling of the map.
+``--no-bound`` searches without the lower bound, for comparison.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ import time
 import numpy as np
 
 from lostmetric.inference_map import build_inference_map
-from lostmetric.metric import LostCriteria, evaluate_maps
+from lostmetric.localisation import area_band, explore_paths
+from lostmetric.metric import LostCriteria, choose_starts, score_paths
 
 SIDE = 40.0
 STEP = 0.025
@@ -42,10 +44,23 @@ def main() -> None:
     ap.add_argument("--sizes", default="32000,64000,128000,256000")
     ap.add_argument("--sigmas", default="0.3,0")
     ap.add_argument("--fraction", type=float, default=0.02)
+    ap.add_argument("--no-bound", action="store_true", help="search without the lower bound")
     args = ap.parse_args()
     criteria = LostCriteria()
-    xy, labels = recipe(2000, 0.3)
-    evaluate_maps([build_inference_map(xy, labels)], criteria, start_fraction=args.fraction)
+
+    def localise(imap):
+        starts = choose_starts(imap.n_locations, args.fraction, np.random.default_rng(0))
+        paths = explore_paths(
+            imap.graph,
+            imap.location_area[starts].tolist(),
+            "where-was-i",
+            criteria.max_steps(),
+            area_band(criteria),
+            bound=not args.no_bound,
+        )
+        return score_paths(paths, criteria, imap.n_areas)
+
+    localise(build_inference_map(*recipe(2000, 0.3)))  # compile
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
     print(
         f"{'locations':>9} {'sigma':>5} {'areas':>7} {'map s':>7} {'paths':>6} {'paths s':>8} "
@@ -59,7 +74,7 @@ def main() -> None:
             imap = build_inference_map(xy, labels)
             t_map = time.perf_counter() - t
             t = time.perf_counter()
-            result = evaluate_maps([imap], criteria, start_fraction=args.fraction)
+            result = localise(imap)
             t_loc = time.perf_counter() - t
             ms = 1e3 * t_loc / result.n_paths
             growth = "" if previous is None else f"{ms / previous:.2f}"

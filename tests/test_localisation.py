@@ -163,7 +163,8 @@ def test_compiled_search_equals_its_reference(seed, n, k, question, max_steps):
     for f, r in zip(plain, ref, strict=True):
         assert f.exhausted == r.exhausted
     same_paths(plain, ref)
-    same_paths(explore_paths(g, range(n), question, max_steps, band, 2000), ref)
+    for quick in (0, 50):  # the bounded search for every start, or after 50 plain states
+        same_paths(explore_paths(g, range(n), question, max_steps, band, 2000, True, quick), ref)
 
 
 def naive_pair_depths(g):
@@ -284,9 +285,10 @@ def test_bound_keeps_the_walks_on_the_scaling_recipe(n, sigma):
     rng = np.random.default_rng(0)
     starts = np.unique(imap.location_area[rng.choice(n, 120, replace=False)]).tolist()
     band, limit = area_band(C), C.max_steps()
-    new = explore_paths(imap.graph, starts, "where-was-i", limit, band)
+    new = explore_paths(imap.graph, starts, "where-was-i", limit, band, quick_states=0)
     old = explore_paths(imap.graph, starts, "where-was-i", limit, band, bound=False)
     same_paths(new, old)
+    same_paths(explore_paths(imap.graph, starts, "where-was-i", limit, band), old)
     assert sum(p.walk is not None for p in new) > 20
     for i in range(0, len(starts), 12):
         ref = explore_path_reference(imap.graph, starts[i], "where-was-i", limit, band)

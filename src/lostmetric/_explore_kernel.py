@@ -149,22 +149,31 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
         for j in range(indptr[a], indptr[a + 1]):
             c = codes[indices[j]]
             masks[a, c // 64] |= np.uint64(1) << np.uint64(c % 64)
-    # bucket (c, x): the areas of class c with a neighbour of class x, ascending
-    bucket_ptr = np.zeros(n_classes * n_classes + 1, dtype=np.int64)
+    # two steps away: the classes of the neighbours' neighbours (kept by h if d(b, h) > 2)
+    masks2 = np.zeros((n, w), dtype=np.uint64)
     for a in range(n):
-        for x in range(n_classes):
-            if masks[a, x // 64] & (np.uint64(1) << np.uint64(x % 64)):
-                bucket_ptr[codes[a] * n_classes + x + 1] += 1
-    bucket_ptr = np.cumsum(bucket_ptr)
-    bucket = np.empty(bucket_ptr[-1], dtype=np.int64)
-    pos = bucket_ptr[:-1].copy()
-    for i in range(n):
-        a = class_areas[i]
-        for x in range(n_classes):
-            if masks[a, x // 64] & (np.uint64(1) << np.uint64(x % 64)):
-                key = codes[a] * n_classes + x
-                bucket[pos[key]] = a
-                pos[key] += 1
+        for j in range(indptr[a], indptr[a + 1]):
+            masks2[a] |= masks[indices[j]]
+    # bucket (c, x): the areas of class c with class x one (x < n_classes) or two steps away
+    n_keys = 2 * n_classes
+    bucket_ptr = np.zeros(n_classes * n_keys + 1, dtype=np.int64)
+    for fill in range(2):
+        if fill:
+            bucket_ptr = np.cumsum(bucket_ptr)
+            bucket = np.empty(bucket_ptr[-1], dtype=np.int64)
+            pos = bucket_ptr[:-1].copy()
+        for i in range(n):
+            a = class_areas[i]
+            for x in range(n_keys):
+                mk = masks if x < n_classes else masks2
+                y = x % n_classes
+                if mk[a, y // 64] & (np.uint64(1) << np.uint64(y % 64)):
+                    key = codes[a] * n_keys + x
+                    if fill:
+                        bucket[pos[key]] = a
+                        pos[key] += 1
+                    else:
+                        bucket_ptr[key + 1] += 1
     ptr = np.zeros(n + 1, dtype=np.int64)
     idx = np.empty(16, dtype=np.int64)
     m = 0
@@ -172,14 +181,16 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
         c = codes[b]
         lo, hi = class_ptr[c], class_ptr[c + 1]
         cands = class_areas
-        for x in range(n_classes):
-            if masks[b, x // 64] & (np.uint64(1) << np.uint64(x % 64)):
-                key = c * n_classes + x
+        for x in range(n_keys):
+            mk = masks if x < n_classes else masks2
+            y = x % n_classes
+            if mk[b, y // 64] & (np.uint64(1) << np.uint64(y % 64)):
+                key = c * n_keys + x
                 if bucket_ptr[key + 1] - bucket_ptr[key] < hi - lo or cands is class_areas:
                     lo, hi, cands = bucket_ptr[key], bucket_ptr[key + 1], bucket
         for i in range(lo, hi):
             h = cands[i]
-            if h == b or not _covers(masks, h, b):
+            if h == b or not _covers(masks, h, b) or not _covers(masks2, h, b):
                 continue
             if _follows_twice(b, h, masks, indptr, indices, codes):
                 if m == idx.shape[0]:
@@ -536,16 +547,15 @@ def explore_many(
     max_states,
     band,
     use_band,
-    masks,
-    pair_ptr,
-    pair_idx,
-    pair_depth,
     use_bound,
+    quick_states,
 ):
     """``explore_one`` for each distinct start; initial hypotheses from the class lists.
 
     ``class_areas[class_ptr[c]:class_ptr[c + 1]]`` are the areas of class ``c``, sorted.
-    With ``use_bound`` (where-was-i), each start is searched by ``explore_bounded``.
+    With ``use_bound`` (where-was-i), a start whose plain search expands more than
+    ``quick_states`` states is searched again by ``explore_bounded``, with the pair depths
+    computed once, when first needed.
     Returns status, steps, area per start, and the walks concatenated with their offsets.
     """
     m = starts.shape[0]
@@ -559,6 +569,13 @@ def explore_many(
     head = np.full(n, -1, dtype=np.int64)
     tail = np.full(n, -1, dtype=np.int64)
     h2 = np.empty(n, dtype=np.int64)
+    masks = np.zeros((1, 1), dtype=np.uint64)
+    pair_ptr = np.zeros(1, dtype=np.int64)
+    pair_idx = np.zeros(0, dtype=np.int64)
+    pair_depth = np.zeros(0, dtype=np.int64)
+    have_pairs = False
+    bounded = use_bound and question == WHERE_WAS_I
+    quick = min(max_states, quick_states) if bounded else max_states
     stamp = 0
     for i in range(m):
         s = starts[i]
@@ -573,7 +590,35 @@ def explore_many(
                     k += 1
         else:
             h0 = same.copy()
-        if use_bound and question == WHERE_WAS_I:
+        st, n_steps, y, walk, stamp, _, _ = explore_one(
+            s,
+            h0,
+            indptr,
+            indices,
+            codes,
+            sizes,
+            question,
+            max_steps,
+            quick,
+            band,
+            use_band,
+            mark,
+            stamp,
+            head,
+            tail,
+            h2,
+            masks,
+            pair_ptr,
+            pair_idx,
+            pair_depth,
+            False,
+        )
+        if bounded and st < 0 and quick < max_states:
+            if not have_pairs:
+                masks, pair_ptr, pair_idx, pair_depth = pair_depths(
+                    indptr, indices, codes, class_ptr, class_areas
+                )
+                have_pairs = True
             st, n_steps, y, walk, stamp = explore_bounded(
                 s,
                 h0,
@@ -594,30 +639,6 @@ def explore_many(
                 pair_ptr,
                 pair_idx,
                 pair_depth,
-            )
-        else:
-            st, n_steps, y, walk, stamp, _, _ = explore_one(
-                s,
-                h0,
-                indptr,
-                indices,
-                codes,
-                sizes,
-                question,
-                max_steps,
-                max_states,
-                band,
-                use_band,
-                mark,
-                stamp,
-                head,
-                tail,
-                h2,
-                masks,
-                pair_ptr,
-                pair_idx,
-                pair_depth,
-                False,
             )
         status[i], steps[i], area[i] = st, n_steps, y
         end = walk_ptr[i] + walk.shape[0]

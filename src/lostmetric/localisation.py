@@ -40,6 +40,7 @@ from lostmetric.inference_map import AreaGraph, InferenceMap
 QUESTIONS = ("where-was-i", "where-am-i")
 MODES = ("explore", "recorded")
 MAX_STATES = 20_000
+QUICK_STATES = 2_000
 _EMPTY: frozenset[int] = frozenset()
 
 
@@ -166,12 +167,15 @@ def explore_paths(
     band: tuple[float, float, float, float] | None = None,
     max_states: int = MAX_STATES,
     bound: bool = True,
+    quick_states: int = QUICK_STATES,
 ) -> list[LocalisationPath]:
     """Explore-mode paths for many start areas; each distinct start is searched once.
 
-    ``bound`` (where-was-i): drop states that cannot localise within the step limit, by the
-    moves each hypothesis needs to be shaken off (``_explore_kernel.pair_depths``). The walks
-    found are the same either way; fewer states are expanded, so fewer starts exhaust the budget.
+    ``bound`` (where-was-i): a start whose search expands more than ``quick_states`` states is
+    searched again under growing step limits, dropping states that cannot localise within the
+    limit by the moves each hypothesis needs to be shaken off (``_explore_kernel.pair_depths``).
+    The walks found are the same either way; fewer states are expanded, so fewer starts exhaust
+    the budget.
     """
     from lostmetric import _explore_kernel as k
 
@@ -188,16 +192,6 @@ def explore_paths(
     distinct, inverse = np.unique(starts, return_inverse=True)
     order = np.argsort(codes, kind="stable")
     class_ptr = np.searchsorted(codes[order], np.arange(len(graph.class_values) + 1))
-    use_bound = bool(bound and question == "where-was-i" and distinct.size)
-    if use_bound:
-        pairs = k.pair_depths(indptr, indices, codes, class_ptr, order.astype(np.int64))
-    else:
-        pairs = (
-            np.zeros((graph.n_areas, 1), dtype=np.uint64),
-            np.zeros(graph.n_areas + 1, dtype=np.int64),
-            np.zeros(0, dtype=np.int64),
-            np.zeros(0, dtype=np.int64),
-        )
     status, steps, area, walks, walk_ptr = k.explore_many(
         distinct,
         class_ptr,
@@ -211,8 +205,8 @@ def explore_paths(
         int(max_states),
         band_arr,
         band is not None,
-        *pairs,
-        use_bound,
+        bool(bound),
+        int(quick_states),
     )
     found = []
     for i, s in enumerate(distinct.tolist()):
