@@ -490,7 +490,8 @@ def explore_bounded(
     A limit of at least the fewest localising steps finds the same walk as the full search, and
     a smaller one finds none, so the first limit that localises gives the full search's answer.
     Each limit is searched with the whole budget (its states are a subset of the full search's).
-    The limit grows by 1 while the work at least doubles per limit, else by a doubling stride.
+    The limit starts at 1 + the start's largest pair depth (the step limit if that is over half of
+    it) and grows by 1 while the work at least doubles per limit, else by a doubling stride.
     """
     limit = 2
     for i in range(h0.shape[0]):
@@ -498,7 +499,7 @@ def explore_bounded(
         if d == 0:
             return 0, 0, 0.0, np.empty(0, dtype=np.int64), stamp
         limit = max(limit, d + 1)
-    limit = min(limit, max_steps)
+    limit = max_steps if 2 * limit > max_steps else limit
     stride = 1
     previous = 0
     while True:

@@ -40,7 +40,7 @@ from lostmetric.inference_map import AreaGraph, InferenceMap
 QUESTIONS = ("where-was-i", "where-am-i")
 MODES = ("explore", "recorded")
 MAX_STATES = 20_000
-QUICK_STATES = 2_000
+QUICK_STATES = 200
 _EMPTY: frozenset[int] = frozenset()
 
 
