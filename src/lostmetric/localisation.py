@@ -21,7 +21,9 @@ localising walk with the fewest steps; among equally short ones it takes the hig
 state at the same area has a subset of its hypotheses (a subset localises at least as soon); when
 two walks reach the same state at the same step, the one with the better area score so far is
 kept. A search that expands more than ``MAX_STATES`` states gives up and scores the start as lost,
-flagged ``exhausted``. The search is compiled with numba (``_explore_kernel``);
+flagged ``exhausted``. For where-was-i, a start whose search passes ``QUICK_STATES`` states is
+searched again with a lower bound on the moves left (``bound=True``, see ``explore_paths``): the
+same walks, fewer states. The search is compiled with numba (``_explore_kernel``);
 ``explore_path_reference`` is its plain-Python twin and test oracle.
 ``recorded`` mode follows the robot's own onward path instead.
 """
