@@ -7,7 +7,8 @@ the 50 quantile bins of sin(1.3 x) + cos(0.9 y) + sigma N(0, 1); 2% of locations
 (seed 0, drawn as ``evaluate_maps`` draws them); where-was-i, explore mode, default Lost Criteria.
 Prints the map building and the localisation times separately, the areas, ms per path, exhausted
 and lost starts, the RMSE and the growth of ms per path for each doubling of the map.
-``--no-bound`` searches without the lower bound, for comparison.
+``--no-bound`` searches without the lower bound; ``--compare`` runs both and counts the starts
+whose walks differ where neither search exhausted its budget.
 """
 
 from __future__ import annotations
@@ -45,10 +46,13 @@ def main() -> None:
     ap.add_argument("--sigmas", default="0.3,0")
     ap.add_argument("--fraction", type=float, default=0.02)
     ap.add_argument("--no-bound", action="store_true", help="search without the lower bound")
+    ap.add_argument(
+        "--compare", action="store_true", help="also search without the bound; compare the walks"
+    )
     args = ap.parse_args()
     criteria = LostCriteria()
 
-    def localise(imap):
+    def localise(imap, bound=not args.no_bound):
         starts = choose_starts(imap.n_locations, args.fraction, np.random.default_rng(0))
         paths = explore_paths(
             imap.graph,
@@ -56,7 +60,7 @@ def main() -> None:
             "where-was-i",
             criteria.max_steps(),
             area_band(criteria),
-            bound=not args.no_bound,
+            bound=bound,
         )
         return score_paths(paths, criteria, imap.n_areas)
 
@@ -87,6 +91,24 @@ def main() -> None:
                 f"{result.rmse:>6.3f}",
                 flush=True,
             )
+            if args.compare:
+                t = time.perf_counter()
+                plain = localise(imap, bound=False)
+                t_plain = time.perf_counter() - t
+                pairs = [
+                    (p, q)
+                    for p, q in zip(result.paths, plain.paths, strict=True)
+                    if not (p.exhausted or q.exhausted)
+                ]
+                differ = sum(
+                    (p.walk, p.steps, p.area) != (q.walk, q.steps, q.area) for p, q in pairs
+                )
+                print(
+                    f"    without the bound: {t_plain:.2f} s, "
+                    f"{sum(q.exhausted for q in plain.paths)} exhausted; "
+                    f"{differ} of {len(pairs)} walks differ where neither exhausted",
+                    flush=True,
+                )
     print(f"load average at end: {os.getloadavg()[0]:.2f}")
 
 
