@@ -21,7 +21,9 @@ localising walk with the fewest steps; among equally short ones it takes the hig
 state at the same area has a subset of its hypotheses (a subset localises at least as soon); when
 two walks reach the same state at the same step, the one with the better area score so far is
 kept. A search that expands more than ``MAX_STATES`` states gives up and scores the start as lost,
-flagged ``exhausted``. The search is compiled with numba (``_explore_kernel``);
+flagged ``exhausted``. For where-was-i, a start whose search passes ``QUICK_STATES`` states is
+searched again with a lower bound on the moves left (``bound=True``, see ``explore_paths``): the
+same walks, fewer states. The search is compiled with numba (``_explore_kernel``);
 ``explore_path_reference`` is its plain-Python twin and test oracle.
 ``recorded`` mode follows the robot's own onward path instead.
 """
@@ -40,6 +42,7 @@ from lostmetric.inference_map import AreaGraph, InferenceMap
 QUESTIONS = ("where-was-i", "where-am-i")
 MODES = ("explore", "recorded")
 MAX_STATES = 20_000
+QUICK_STATES = 200
 _EMPTY: frozenset[int] = frozenset()
 
 
@@ -135,6 +138,7 @@ def explore_path(
     max_steps: int = 75,
     band: tuple[float, float, float, float] | None = None,
     max_states: int = MAX_STATES,
+    bound: bool = True,
 ) -> LocalisationPath:
     """The explore-mode localisation path from one start area (compiled search).
 
@@ -151,8 +155,10 @@ def explore_path(
         short walks are ranked by ``f_area`` of their area. Without it the smaller area wins.
     max_states : int
         Search budget: states expanded before the start is declared lost (``exhausted``).
+    bound : bool
+        Drop states that cannot localise within the step limit (see ``explore_paths``).
     """
-    return explore_paths(graph, [start], question, max_steps, band, max_states)[0]
+    return explore_paths(graph, [start], question, max_steps, band, max_states, bound)[0]
 
 
 def explore_paths(
@@ -162,8 +168,17 @@ def explore_paths(
     max_steps: int = 75,
     band: tuple[float, float, float, float] | None = None,
     max_states: int = MAX_STATES,
+    bound: bool = True,
+    quick_states: int = QUICK_STATES,
 ) -> list[LocalisationPath]:
-    """Explore-mode paths for many start areas; each distinct start is searched once."""
+    """Explore-mode paths for many start areas; each distinct start is searched once.
+
+    ``bound`` (where-was-i): a start whose search expands more than ``quick_states`` states is
+    searched again under growing step limits, dropping states that cannot localise within the
+    limit by the moves each hypothesis needs to be shaken off (``_explore_kernel.pair_depths``).
+    The walks found are the same either way; fewer states are expanded, so fewer starts exhaust
+    the budget.
+    """
     from lostmetric import _explore_kernel as k
 
     _check(question)
@@ -192,6 +207,8 @@ def explore_paths(
         int(max_states),
         band_arr,
         band is not None,
+        bool(bound),
+        int(quick_states),
     )
     found = []
     for i, s in enumerate(distinct.tolist()):
