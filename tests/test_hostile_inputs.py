@@ -1383,7 +1383,9 @@ case(
     ["bench", "{{base}}/ds", "--start-fraction", "1.5"],
     "--start-fraction",
 )
-case("bench-growth-radius-nan", ["bench", "{{base}}/ds", "--growth-radius", "nan"], "--growth-radius")
+case(
+    "bench-growth-radius-nan", ["bench", "{{base}}/ds", "--growth-radius", "nan"], "--growth-radius"
+)
 case("bench-robot-area-negative", ["bench", "{{base}}/ds", "--robot-area", "-1"], "--robot-area")
 case("bench-map-scale-unknown", ["bench", "{{base}}/ds", "--map-scale", "huge"], "--map-scale")
 
