@@ -240,6 +240,7 @@ def test_a_run_directory_benches_like_any_recording(tmp_path, capsys, monkeypatc
     monkeypatch.setenv("LOSTMETRIC_HOME", str(tmp_path / "home"))
     assert main(["signatures", str(log), "-o", str(tmp_path / "run")]) == 0
     argv = ["bench", str(tmp_path / "run"), "--modules", "leader", "--n-grid", "8", "--jobs", "1"]
+    argv += ["--no-refine"]
     assert main([*argv, "--no-report", "--out", str(tmp_path / "out")]) == 0
     rows = (tmp_path / "out" / "table2.csv").read_text().splitlines()
     assert sorted(r.split(",")[:3] for r in rows[1:]) == [

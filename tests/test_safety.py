@@ -338,6 +338,9 @@ def test_signals_stop_the_workers(tmp_path, sig):
 # --------------------------------------------------------------- every option is validated
 FREE_TEXT = {
     # names and lists checked by the command against what exists (one-line errors there)
+    "--alias",
+    "--train",
+    "--test",
     "--image-topic",
     "--odom-topic",
     "--scene",

@@ -78,8 +78,8 @@ def data(tmp_path_factory):
     return make_dataset(tmp_path_factory.mktemp("tls") / "ds")
 
 
-BENCH = ["--n-grid", "2,4", "--seeds", "1", "--modules", "kmeans", "--signatures", "hue",
-         "--no-report", "--no-progress"]  # fmt: skip
+BENCH = ["--n-grid", "2,4", "--seeds", "1", "--no-refine", "--modules", "kmeans",
+         "--signatures", "hue", "--no-report", "--no-progress"]  # fmt: skip
 
 
 def _tls(pki_entry) -> list[str]:

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from lostmetric.cli import options
 from lostmetric.errors import InputError
 
 
@@ -56,7 +57,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--train", nargs="+", metavar="SOURCE", help="training recordings")
     p.add_argument("--test", nargs="+", metavar="SOURCE", help="test recordings, one run each")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="dataset to write")
-    p.add_argument("--name", help="dataset name (default: the first recording's file name)")
+    p.add_argument(
+        "--name",
+        type=options.plain_name,
+        help="dataset name (default: the first recording's file name)",
+    )
     g = p.add_argument_group("splitting a single recording")
     _add_split_options(g)
     _add_annulus_options(p)

@@ -250,3 +250,14 @@ def figure_file(text: str) -> Path:
 def png_file(text: str) -> Path:
     """A PNG image to write."""
     return _with_suffix(text, (".png",))
+
+
+def plain_name(text: str) -> str:
+    """A dataset or run name: a plain folder name (no separator, not ``.`` or ``..``)."""
+    from lostmetric.errors import InputError
+    from lostmetric.sources.run import check_name
+
+    try:
+        return check_name(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(exc.what.replace("a run name", "a name")) from None

@@ -75,7 +75,7 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--jobs",
-        type=int,
+        type=options.count_up_to(options.MAX_JOBS),
         metavar="N",
         help="runs simulated at once, one process each (default: all cores; same output)",
     )
