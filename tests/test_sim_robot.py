@@ -50,10 +50,10 @@ def test_constant_curvature_odometry_follows_the_exact_arc(curvature, length, n,
     if abs(curvature) < 1e-12:
         want = [length * math.cos(theta0), length * math.sin(theta0)]
     else:
-        want = [
-            (math.sin(th) - math.sin(theta0)) / curvature,
-            -(math.cos(th) - math.cos(theta0)) / curvature,
-        ]
+        # (sin th - sin th0) / k and -(cos th - cos th0) / k without their cancellation at small k
+        chord = 2.0 * math.sin(curvature * length / 2.0) / curvature
+        mid = (th + theta0) / 2.0
+        want = [chord * math.cos(mid), chord * math.sin(mid)]
     assert pose[-1, :2] == pytest.approx(want, abs=1e-9)
     assert pose[-1, 2] == pytest.approx(th)
 
