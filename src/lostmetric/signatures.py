@@ -25,6 +25,7 @@ Laser scans give the ``range`` type (metres, `range_signatures`) and the heading
 from __future__ import annotations
 
 import functools
+import os
 from dataclasses import dataclass
 
 import cv2
@@ -490,9 +491,18 @@ def sorted_range_signatures(
 
 
 def laser_signatures(
-    ranges: np.ndarray, max_range: float, sectors: int = 128, no_return: float | None = None
+    ranges: np.ndarray,
+    max_range: float,
+    sectors: int = 128,
+    no_return: float | None = None,
+    source: str | os.PathLike | None = None,
 ) -> dict[str, np.ndarray]:
-    """Both laser signature types, ``range`` and ``range-sorted`` (see their functions)."""
+    """Both laser signature types, ``range`` and ``range-sorted`` (see their functions).
+
+    Scans with no finite positive reading at all raise `InputError` naming ``source``.
+    """
+    if not (np.isfinite(ranges) & (ranges > 0)).any():
+        raise InputError("no laser reading is a finite positive range", source)
     return {
         "range": range_signatures(ranges, max_range, sectors, no_return),
         "range-sorted": sorted_range_signatures(ranges, max_range, sectors, no_return),
@@ -526,12 +536,10 @@ def sign_run(
     if run.kind == "laser":
         if run.scans is None:
             raise InputError(f"laser run {run.name!r} has no scans", source)
-        if not (np.isfinite(run.scans) & (run.scans > 0)).any():
-            raise InputError("no laser reading is a finite positive range", source)
         params = run.meta.get("signature_params", {}).get("range", {})
         mr = max_range or params.get("max_range") or DEFAULT_MAX_RANGE
         nr = params.get("no_return")
-        sigs = laser_signatures(run.scans, mr, cfg.sectors, no_return=nr)
+        sigs = laser_signatures(run.scans, mr, cfg.sectors, no_return=nr, source=source)
         p = {"max_range": float(mr), "sectors": int(cfg.sectors), "no_return": nr}
         return run.with_signatures(sigs, **{k: p for k in sigs})
     if run.frames is None or len(run.frames) == 0:

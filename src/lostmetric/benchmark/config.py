@@ -45,6 +45,11 @@ def canonical_json(value: Any) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"), default=_json_default)
 
 
+def digest(value: Any) -> str:
+    """Hex SHA-256 of ``value``'s `canonical_json`: keys, seeds and study names are made of it."""
+    return hashlib.sha256(canonical_json(value).encode()).hexdigest()
+
+
 def _json_default(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
@@ -262,7 +267,7 @@ class Configuration:
             "seed": int(self.seed),
             "train_stride": int(settings.train_stride),
         }
-        return derive_seed(hashlib.sha256(canonical_json(payload).encode()).hexdigest())
+        return derive_seed(digest(payload))
 
 
 def config_key(fingerprint: str, settings: Settings, method: Method, n: int, seed: int) -> str:
@@ -276,7 +281,7 @@ def config_key(fingerprint: str, settings: Settings, method: Method, n: int, see
         "n": int(n),
         "seed": int(seed),
     }
-    return hashlib.sha256(canonical_json(payload).encode()).hexdigest()
+    return digest(payload)
 
 
 def derive_seed(key: str) -> int:

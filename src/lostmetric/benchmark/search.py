@@ -10,7 +10,6 @@ stopped and no finished configuration is computed again.
 
 from __future__ import annotations
 
-import hashlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -23,7 +22,7 @@ from lostmetric.benchmark.config import (
     Configuration,
     Method,
     Settings,
-    canonical_json,
+    digest,
     make_params,
 )
 from lostmetric.benchmark.datasets import ResolvedDataset
@@ -194,7 +193,7 @@ def run_search(
     if not 1 <= low <= high:
         raise InputError(f"bad N range {n_range}")
     two = objectives == "rmse,classes"
-    settings_id = hashlib.sha256(canonical_json(settings.to_dict()).encode()).hexdigest()[:8]
+    settings_id = digest(settings.to_dict())[:8]
     name = study_name or (
         f"search-{dataset.fingerprint[:12]}-{settings_id}-{method.signature}-{method.module}-"
         f"{objectives.replace(',', '-')}"

@@ -165,10 +165,6 @@ def _settings(args, dataset):
     from lostmetric.metric import LostCriteria
 
     criteria = LostCriteria().with_overrides(args.criterion)
-    if not 0 < args.start_fraction <= 1:
-        raise InputError(f"--start-fraction must be in (0, 1], got {args.start_fraction}")
-    if args.min_starts < 0:
-        raise InputError(f"--min-starts must be >= 0, got {args.min_starts}")
     scale = args.map_scale or ("spacing" if dataset.kind == "laser" else "robot")
     radius, area = scaled_map(scale, dataset.spacing, args.growth_radius, args.robot_area)
     return Settings(
@@ -230,12 +226,8 @@ def cmd_bench(args) -> int:
     if args.out:
         check_dir_target(args.out, OUTPUT_MARKERS)
     n_grid = parse_n_grid(args.n_grid)
-    if args.train_stride < 1:
-        raise InputError(f"--train-stride must be >= 1, got {args.train_stride}")
     if args.seeds is None:
         args.seeds = DEFAULT_SEEDS
-    if args.seeds < 1:
-        raise InputError(f"--seeds must be >= 1, got {args.seeds}")
     dataset = _dataset(args)
     settings = _settings(args, dataset)
     methods = select_methods(

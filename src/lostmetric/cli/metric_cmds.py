@@ -17,6 +17,19 @@ from lostmetric.metric import PIONEER_AREA_M2, LostCriteria, LostMetricResult
 _float = options.number  # kept for importers; new options use lostmetric.cli.options
 
 
+def _add_criteria(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--criteria",
+        "--criterion",
+        nargs="+",
+        action="extend",
+        type=options.criterion,
+        default=[],
+        metavar="NAME=VALUE",
+        help="override Lost Criteria: omega, lambda, t_w, t_lambda, theta, t_theta",
+    )
+
+
 def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> None:
     """Options shared by the commands that score maps."""
     p.add_argument(
@@ -39,16 +52,7 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
         metavar="M2",
         help="robot footprint in m² (one robot-area unit); default 0.0418",
     )
-    p.add_argument(
-        "--criteria",
-        "--criterion",
-        nargs="+",
-        action="extend",
-        type=options.criterion,
-        default=[],
-        metavar="NAME=VALUE",
-        help="override Lost Criteria: omega, lambda, t_w, t_lambda, theta, t_theta",
-    )
+    _add_criteria(p)
     p.add_argument(
         "--max-steps",
         type=options.count,
@@ -393,15 +397,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="the paper's illustrative Figure 4 parameters (t_w=1, t_lambda=10)",
     )
-    p.add_argument(
-        "--criteria",
-        "--criterion",
-        nargs="+",
-        action="extend",
-        type=options.criterion,
-        default=[],
-        metavar="NAME=VALUE",
-    )
+    _add_criteria(p)
     p.set_defaults(func=cmd_plot_criteria)
 
     p = sub.add_parser("plot-map", help="draw the inference map of a classified path")

@@ -324,11 +324,9 @@ def read_carmen(
             "--pose odometry: this log's FLASER odometry equals its corrected pose, "
             "so the results are those of the corrected pose"
         )
-    if not (np.isfinite(log.ranges) & (log.ranges > 0)).any():
-        raise InputError("no laser reading is a finite positive range", path)
     mr = float(max_range) if max_range is not None else DEFAULT_MAX_RANGE
     no_return = no_return_value(log.ranges)
-    sigs = laser_signatures(log.ranges, mr, sectors, no_return=no_return)
+    sigs = laser_signatures(log.ranges, mr, sectors, no_return=no_return, source=path)
     stem = path.name.removesuffix(".gz").removesuffix(".log")
     nr = None if not np.isfinite(no_return) else no_return
     return Run(
