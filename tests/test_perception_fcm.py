@@ -39,7 +39,15 @@ def test_same_numbers_as_skfuzzy_from_same_start(m, iters):
     assert est.n_iter_ == iters
 
 
-def plain_numpy_fit(X, u, m, tol, max_iter):
+def uncut_memberships(d2, m):
+    """Bezdek's memberships relative to each row's smallest distance, subnormals and all."""
+    r = np.maximum(d2, float(np.finfo(np.float64).eps) ** 2)
+    r = r.min(axis=1, keepdims=True) / r
+    r = r ** (1.0 / (m - 1.0))
+    return r / r.sum(axis=1, keepdims=True)
+
+
+def plain_numpy_fit(X, u, m, tol, max_iter, memberships=memberships):
     """The straightforward NumPy iteration that the compiled loop must reproduce bit for bit."""
     x_sq = np.einsum("ij,ij->i", X, X)
     n_iter = 0
@@ -179,3 +187,20 @@ def test_default_fuzzifier_does_not_collapse_in_128_dimensions():
     assert np.unique(est.predict(X)).size == 30
     with pytest.warns(CentreCollapseWarning):
         FuzzyCMeans(n_classes=30, m=2.0, random_state=0).fit(X)
+
+
+def test_subnormal_memberships_set_to_zero_change_no_number():
+    X, _ = make_blobs(1500, n_features=128, centers=50, cluster_std=4.0, random_state=5)
+    X = X.astype(np.float32)
+    m, c = 1.022, 50
+    centres0, _ = kmeans_plusplus(X, c, random_state=3)
+    x_sq = np.einsum("ij,ij->i", X, X)
+    d2 = _sq_distances(X, x_sq, centres0)
+    u0 = uncut_memberships(d2, m)
+    np.testing.assert_array_equal(memberships(d2, m), u0)
+    est = FuzzyCMeans(n_classes=c, m=m, tol=0.0, max_iter=8, init=centres0).fit(X)
+    centres, u, n_iter, _ = plain_numpy_fit(X, u0, m, 0.0, 8, memberships=uncut_memberships)
+    assert ((u > 0) & (u < np.finfo(np.float32).tiny)).sum() > 1000
+    np.testing.assert_array_equal(est.cluster_centers_, centres)
+    np.testing.assert_array_equal(est.labels_, u.argmax(axis=1))
+    np.testing.assert_array_equal(est.predict(X), u.argmax(axis=1))

@@ -23,6 +23,18 @@ from lostmetric.perception._validation import (
 _EPS2 = float(np.finfo(np.float64).eps) ** 2
 
 
+def _power_cutoff(m: float, dtype) -> float:
+    """Smallest ratio ``r`` whose ``r ** (1 / (m - 1))`` is a normal number of ``dtype``.
+
+    Smaller ratios would give subnormal memberships, which change no sum they enter (each row
+    holds a membership of 1 before normalising) but make ``power`` many times slower; they are
+    set to zero instead. 0 for m = 2, where no power is taken.
+    """
+    if m == 2.0:
+        return 0.0
+    return float(np.finfo(dtype).tiny) ** (m - 1.0)
+
+
 def fuzzifier(n_samples: int, n_features: int) -> float:
     """The default fuzzifier m for ``n_samples`` points in ``n_features`` dimensions.
 
@@ -66,6 +78,7 @@ def memberships(d2: np.ndarray, m: float, *, copy: bool = True) -> np.ndarray:
     np.maximum(u, _EPS2, out=u)
     np.divide(u.min(axis=1, keepdims=True), u, out=u)
     if m != 2.0:
+        u[u < _power_cutoff(m, u.dtype)] = 0.0
         np.power(u, 1.0 / (m - 1.0), out=u)
     u /= u.sum(axis=1, keepdims=True)
     return u
@@ -78,11 +91,12 @@ def _weights(u: np.ndarray, m: float, out: np.ndarray | None = None) -> np.ndarr
 
 
 @numba.njit(cache=True)
-def _relative_inverse(g, x_sq, c_sq, um, eps2, neg2, zero):
+def _relative_inverse(g, x_sq, c_sq, um, eps2, neg2, zero, cutoff):
     """In place: ``g`` (X c^T) -> min_k d_ik^2 / d_ij^2; returns sum um * d^2 (float64).
 
     Element for element the operations, in the dtype of ``g``, of `_sq_distances` followed by
-    the first steps of `memberships` (``eps2``, ``neg2``, ``zero`` are of that dtype).
+    the first steps of `memberships` (``eps2``, ``neg2``, ``zero``, ``cutoff`` are of that
+    dtype; ratios below ``cutoff`` become zero, see `_power_cutoff`).
     """
     n, c = g.shape
     objective = 0.0
@@ -99,7 +113,8 @@ def _relative_inverse(g, x_sq, c_sq, um, eps2, neg2, zero):
             row[j] = v
             low = v if j == 0 else min(low, v)
         for j in range(c):
-            row[j] = low / row[j]
+            r = low / row[j]
+            row[j] = zero if r < cutoff else r
     return objective
 
 
@@ -145,7 +160,7 @@ def _iterate(X, x_sq, u, m, tol, max_iter):
     colsum = um.sum(axis=0)
     g = np.empty_like(u)
     exponent = 1.0 / (m - 1.0)
-    consts = dtype(_EPS2), dtype(-2.0), dtype(0.0)
+    consts = dtype(_EPS2), dtype(-2.0), dtype(0.0), dtype(_power_cutoff(m, X.dtype))
     n_iter, objective = 0, 0.0
     while n_iter < max_iter:
         n_iter += 1
