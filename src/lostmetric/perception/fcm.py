@@ -78,16 +78,33 @@ def memberships(d2: np.ndarray, m: float, *, copy: bool = True) -> np.ndarray:
     np.maximum(u, _EPS2, out=u)
     np.divide(u.min(axis=1, keepdims=True), u, out=u)
     if m != 2.0:
-        u[u < _power_cutoff(m, u.dtype)] = 0.0
-        np.power(u, 1.0 / (m - 1.0), out=u)
+        live = u >= _power_cutoff(m, u.dtype)
+        u[~live] = 0.0
+        _power_where(u, 1.0 / (m - 1.0), live)
     u /= u.sum(axis=1, keepdims=True)
     return u
 
 
-def _weights(u: np.ndarray, m: float, out: np.ndarray | None = None) -> np.ndarray:
+def _power_where(a: np.ndarray, p: float, live: np.ndarray, out: np.ndarray | None = None):
+    """``out = a ** p`` where ``live``, 0 elsewhere (``a`` is 0 there; ``out=None``: in place).
+
+    Near m = 1 only a few per cent of the memberships are non-zero, and ``power`` is the most
+    expensive step; the elements are the same values as those of ``np.power(a, p)``.
+    """
+    out = a if out is None else out
+    values = np.power(a[live], p)
+    if out is not a:
+        out.fill(0.0)
+    out[live] = values
+    return out
+
+
+def _weights(u: np.ndarray, m: float, out: np.ndarray | None = None, live=None) -> np.ndarray:
     if m == 2.0:
         return np.multiply(u, u, out=out)
-    return np.power(u, m, out=out)
+    if live is None:
+        return np.power(u, m, out=out)
+    return _power_where(u, m, live, np.empty_like(u) if out is None else out)
 
 
 @numba.njit(cache=True)
@@ -169,10 +186,11 @@ def _iterate(X, x_sq, u, m, tol, max_iter):
         c_sq = np.einsum("ij,ij->i", centres, centres)
         objective = _relative_inverse(g, x_sq, c_sq, um, *consts)
         if m != 2.0:
-            np.power(g, exponent, out=g)
+            live = g > 0.0
+            _power_where(g, exponent, live)
         change = _normalise(g, g.sum(axis=1), u, um, colsum, m == 2.0)
         if m != 2.0:
-            _weights(u, m, out=um)
+            _weights(u, m, out=um, live=live)
             um.sum(axis=0, out=colsum)
         if change <= tol:
             break
