@@ -8,25 +8,23 @@ chain of parents. States at the same area are chained in insertion order for dom
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
+from lostmetric.criteria import area_score
+
 WHERE_WAS_I = 0
 WHERE_AM_I = 1
+
+_area_score = numba.njit(cache=True)(area_score)
+"""``lostmetric.criteria.area_score`` (equation 2), compiled."""
 
 
 @numba.njit(cache=True)
 def _score(y, band, use_band):
     if not use_band:
         return -y
-    omega, t_w, lam, t_l = band[0], band[1], band[2], band[3]
-    if y < t_w:
-        return math.exp(-omega * (t_w - y))
-    if y > t_l:
-        return math.exp(-lam * (y - t_l))
-    return 1.0
+    return _area_score(y, band[0], band[1], band[2], band[3])
 
 
 @numba.njit(cache=True)

@@ -26,10 +26,10 @@ from typing import Any
 import numpy as np
 
 from lostmetric.atomic import atomic_path
+from lostmetric.criteria import PIONEER_AREA_M2
 from lostmetric.errors import InputError
 from lostmetric.inference_map import AreaGraph
 from lostmetric.jsonfile import read_json, require_regular_file
-from lostmetric.metric import PIONEER_AREA_M2
 
 PATH_COLUMNS = ("t", "x", "y", "theta", "class")
 

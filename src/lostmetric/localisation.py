@@ -30,12 +30,13 @@ same walks, fewer states. The search is compiled with numba (``_explore_kernel``
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from lostmetric import _explore_kernel as k
+from lostmetric.criteria import AreaBand, LostCriteria
 from lostmetric.errors import InputError
 from lostmetric.inference_map import AreaGraph, InferenceMap
 
@@ -110,25 +111,13 @@ def _done(hypotheses: frozenset[int], current: int, question: str) -> bool | Non
     return len(hypotheses) == 1
 
 
-def area_band(criteria: object) -> tuple[float, float, float, float]:
-    """``(omega, t_w, lambda, t_lambda)`` of a ``LostCriteria``: the area tie-break preference."""
-    return (
-        float(criteria.omega),
-        float(criteria.t_w),
-        float(criteria.lam),
-        float(criteria.t_lambda),
-    )
+def area_band(criteria: LostCriteria) -> AreaBand:
+    """The area band of a ``LostCriteria``: the area tie-break preference of the search."""
+    return criteria.band()
 
 
-def _band_score(y: float, band: tuple[float, float, float, float] | None) -> float:
-    if band is None:
-        return -y
-    omega, t_w, lam, t_l = band
-    if y < t_w:
-        return math.exp(-omega * (t_w - y))
-    if y > t_l:
-        return math.exp(-lam * (y - t_l))
-    return 1.0
+def _band_score(y: float, band: AreaBand | None) -> float:
+    return -y if band is None else band.score(y)
 
 
 def explore_path(
@@ -136,7 +125,7 @@ def explore_path(
     start: int,
     question: str = "where-was-i",
     max_steps: int = 75,
-    band: tuple[float, float, float, float] | None = None,
+    band: AreaBand | None = None,
     max_states: int = MAX_STATES,
     bound: bool = True,
 ) -> LocalisationPath:
@@ -150,9 +139,9 @@ def explore_path(
     question : {"where-was-i", "where-am-i"}
     max_steps : int
         Step limit; no localisation within it means the robot is lost.
-    band : tuple of float, optional
-        ``(omega, t_w, lambda, t_lambda)`` of the Lost Criteria (see ``area_band``): equally
-        short walks are ranked by ``f_area`` of their area. Without it the smaller area wins.
+    band : AreaBand, optional
+        The area band of the Lost Criteria (``criteria.band()``): equally short walks are
+        ranked by ``f_area`` of their area. Without it the smaller area wins.
     max_states : int
         Search budget: states expanded before the start is declared lost (``exhausted``).
     bound : bool
@@ -166,7 +155,7 @@ def explore_paths(
     starts: Iterable[int],
     question: str = "where-was-i",
     max_steps: int = 75,
-    band: tuple[float, float, float, float] | None = None,
+    band: AreaBand | None = None,
     max_states: int = MAX_STATES,
     bound: bool = True,
     quick_states: int = QUICK_STATES,
@@ -179,14 +168,12 @@ def explore_paths(
     The walks found are the same either way; fewer states are expanded, so fewer starts exhaust
     the budget.
     """
-    from lostmetric import _explore_kernel as k
-
     _check(question)
     q = k.WHERE_WAS_I if question == "where-was-i" else k.WHERE_AM_I
     indptr, indices = graph.csr
     codes = graph.codes
     sizes = graph.sizes
-    band_arr = np.asarray(band if band is not None else (0.0, 0.0, 0.0, 0.0), dtype=float)
+    band_arr = band.as_array() if band is not None else np.zeros(4)
     starts = np.asarray(list(starts), dtype=np.int64).reshape(-1)
     if starts.size and (starts.min() < 0 or starts.max() >= graph.n_areas):
         bad = starts[(starts < 0) | (starts >= graph.n_areas)][0]
@@ -228,7 +215,7 @@ def explore_path_reference(
     start: int,
     question: str = "where-was-i",
     max_steps: int = 75,
-    band: tuple[float, float, float, float] | None = None,
+    band: AreaBand | None = None,
     max_states: int = MAX_STATES,
 ) -> LocalisationPath:
     """Plain-Python twin of the compiled search, kept as its specification and test oracle."""
@@ -331,7 +318,7 @@ def localisation_paths(
     question: str = "where-was-i",
     mode: str = "explore",
     max_steps: int = 75,
-    band: tuple[float, float, float, float] | None = None,
+    band: AreaBand | None = None,
 ) -> list[LocalisationPath]:
     """Localisation paths from start locations of an inference map.
 
@@ -343,8 +330,8 @@ def localisation_paths(
     question : {"where-was-i", "where-am-i"}
     mode : {"explore", "recorded"}
     max_steps : int
-    band : tuple of float, optional
-        Area tie-break preference (``area_band(criteria)``), explore mode.
+    band : AreaBand, optional
+        Area tie-break preference (``criteria.band()``), explore mode.
     """
     _check(question, mode)
     starts = np.asarray(list(start_locations), dtype=np.int64)

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
 from lostmetric.errors import InputError
 
 SIGNATURE_TYPES = ("red", "green", "blue", "hue", "saturation", "intensity")
@@ -29,15 +30,8 @@ DETERMINISTIC_MODULES = frozenset({"leader"})
 POSES = ("truth", "odometry")
 """Map pose sources (see :class:`Settings`)."""
 
-PAPER_CRITERIA = {
-    "omega": 5.0,
-    "lam": 0.5,
-    "t_w": 0.5,
-    "t_lambda": 1.5,
-    "theta": 0.9,
-    "t_theta": 10.0,
-}
-"""The paper's section 6.2 criteria; areas in robot-area units."""
+PAPER_CRITERIA = asdict(LostCriteria())
+"""The paper's section 6.2 criteria (``LostCriteria``'s defaults); areas in robot-area units."""
 
 
 def canonical_json(value: Any) -> str:
@@ -157,7 +151,7 @@ class Settings:
     mode: str = "explore"
     start_fraction: float = 0.1
     eval_seed: int = 0
-    robot_area: float = 0.0418
+    robot_area: float = PIONEER_AREA_M2
     growth_radius: float | None = None
     train_stride: int = 1
     min_starts: int = 300
@@ -179,8 +173,6 @@ class Settings:
 
 
 MAP_SCALES = ("robot", "spacing")
-PIONEER_AREA_M2 = 0.0418
-"""The paper's robot area unit, square metres (the Pioneer's 418 cm^2)."""
 SPACING_RADII = 3.0
 """Growth radius of the ``spacing`` reading, in median location spacings: the paper's robot
 radius (0.115 m) over the median spacing of the simulated 5 Hz lab (0.0374 m) is 3.07."""

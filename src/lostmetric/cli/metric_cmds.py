@@ -10,9 +10,10 @@ from typing import Any
 import numpy as np
 
 from lostmetric.cli import options
+from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
 from lostmetric.errors import InputError, InputWarning
 from lostmetric.localisation import MODES, QUESTIONS
-from lostmetric.metric import PIONEER_AREA_M2, LostCriteria, LostMetricResult
+from lostmetric.metric import LostMetricResult
 
 _float = options.number  # kept for importers; new options use lostmetric.cli.options
 
@@ -50,7 +51,7 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
         type=options.positive,
         default=PIONEER_AREA_M2,
         metavar="M2",
-        help="robot footprint in m² (one robot-area unit); default 0.0418",
+        help=f"robot footprint in m² (one robot-area unit); default {PIONEER_AREA_M2:g}",
     )
     _add_criteria(p)
     p.add_argument(

@@ -1,0 +1,107 @@
+"""Perception areas as a graph: a class and a size per area, and their neighbour relations."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from lostmetric.errors import InputError
+
+
+def encode_classes(labels: Sequence[Any] | np.ndarray) -> tuple[np.ndarray, list[Any]]:
+    """Integer codes for class labels, in order of first appearance, and the class of each code."""
+    arr = np.asarray(labels)
+    if arr.dtype.kind in "iub":
+        values, first, inverse = np.unique(arr, return_index=True, return_inverse=True)
+        order = np.argsort(first, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        return rank[inverse].astype(np.int64), [v.item() for v in values[order]]
+    index: dict[Any, int] = {}
+    codes = np.fromiter(
+        (index.setdefault(v, len(index)) for v in labels), dtype=np.int64, count=len(labels)
+    )
+    return codes, list(index)
+
+
+class AreaGraph:
+    """Perception areas as a graph: a class and a size per area, and neighbour relations.
+
+    Parameters
+    ----------
+    classes : sequence
+        The perception class of each area (any hashable values).
+    sizes : array_like
+        Area sizes in robot-area units, finite and >= 0.
+    edges : array_like of shape (n_edges, 2)
+        Neighbouring area index pairs; duplicates are merged, direction is ignored.
+    ids : sequence, optional
+        Display identifiers of the areas (default: their indices).
+    """
+
+    def __init__(
+        self,
+        classes: Sequence[Any],
+        sizes: ArrayLike,
+        edges: ArrayLike,
+        ids: Sequence[Any] | None = None,
+    ):
+        self.codes, self.class_values = encode_classes(classes)
+        self.sizes = np.asarray(sizes, dtype=float).reshape(-1)
+        if len(self.sizes) != len(self.codes):
+            raise InputError(f"{len(self.codes)} classes but {len(self.sizes)} sizes")
+        if not np.all(np.isfinite(self.sizes)) or np.any(self.sizes < 0):
+            raise InputError("area sizes must be finite and >= 0")
+        self.ids = list(range(len(self.codes))) if ids is None else list(ids)
+        e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+        n = len(self.codes)
+        if e.size and (e.min() < 0 or e.max() >= n):
+            raise InputError("an edge names an area index out of range")
+        e = np.sort(e[e[:, 0] != e[:, 1]], axis=1)
+        key = np.unique(e[:, 0] * n + e[:, 1])
+        self.edges = np.column_stack([key // n, key % n])
+        both = np.unique(np.concatenate([key, (key % n) * n + key // n]))
+        self._indptr = np.searchsorted(both // n, np.arange(n + 1))
+        self._indices = both % n
+
+    @property
+    def n_areas(self) -> int:
+        return len(self.codes)
+
+    def neighbours(self, area: int) -> np.ndarray:
+        """Indices of the areas neighbouring ``area``."""
+        return self._indices[self._indptr[area] : self._indptr[area + 1]]
+
+    @property
+    def csr(self) -> tuple[np.ndarray, np.ndarray]:
+        """Neighbour lists in compressed sparse row form: ``(indptr, indices)``."""
+        return self._indptr, self._indices
+
+    @cached_property
+    def adjacency(self) -> list[list[int]]:
+        """Neighbour lists of all areas, as Python lists."""
+        return [self.neighbours(a).tolist() for a in range(self.n_areas)]
+
+    @cached_property
+    def neighbours_by_class(self) -> list[dict[int, frozenset[int]]]:
+        """For each area, its neighbours grouped by class code."""
+        codes = self.codes
+        out: list[dict[int, frozenset[int]]] = []
+        for nbrs in self.adjacency:
+            groups: dict[int, set[int]] = {}
+            for b in nbrs:
+                groups.setdefault(int(codes[b]), set()).add(b)
+            out.append({c: frozenset(s) for c, s in groups.items()})
+        return out
+
+    @cached_property
+    def areas_by_class(self) -> dict[int, frozenset[int]]:
+        """The areas of each class code."""
+        groups: dict[int, list[int]] = {}
+        for a, c in enumerate(self.codes.tolist()):
+            groups.setdefault(c, []).append(a)
+        return {c: frozenset(v) for c, v in groups.items()}

@@ -1,0 +1,322 @@
+"""The inference map of a classified path: its Perception Areas, sizes and neighbours.
+
+``path_geometry`` computes each location's region (``exact`` or ``grid`` geometry, see the
+package notes); ``build_inference_map`` merges same-class regions that overlap into areas.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from lostmetric.criteria import PIONEER_AREA_M2
+from lostmetric.errors import InputError
+from lostmetric.inference_map.area_graph import AreaGraph, encode_classes
+from lostmetric.inference_map.exact import _regions_exact
+from lostmetric.inference_map.grid import _regions_grid
+from lostmetric.inference_map.raster import area_outlines, area_raster
+
+GRID_CELLS_PER_RADIUS = 50
+"""Default grid cell side is ``R / 50``: corridor areas within 1% of the exact value."""
+
+MAX_COORDINATE_M = 1e7
+"""Locations beyond ±10,000 km are refused: UTM coordinates fit, and region areas computed at
+that offset agree with those at the origin to 1e-8 m² (``build_inference_map`` centres them)."""
+
+MAX_GRID_CELLS = 10**9
+"""The ``grid`` method refuses a bounding box of more than 10⁹ cells (at the default cell size
+R/50, a building about 70 m × 70 m); use the ``exact`` method, or a larger ``cell_size``."""
+
+
+def robot_radius(robot_area: float = PIONEER_AREA_M2) -> float:
+    """Radius in metres of a disc of ``robot_area`` square metres: the default growth radius."""
+    return math.sqrt(robot_area / math.pi)
+
+
+@dataclass
+class PerceptionArea:
+    """A homogeneous region of one perception class (paper section 2).
+
+    Attributes
+    ----------
+    index : int
+        Index of the area in its map.
+    label : object
+        Its perception class.
+    size : float
+        Its area, in robot-area units.
+    locations : numpy.ndarray
+        Indices of the path locations it holds.
+    """
+
+    index: int
+    label: Any
+    size: float
+    locations: np.ndarray
+
+
+@dataclass
+class InferenceMap:
+    """An Adaptive Perceptual Area Inference Map built from a classified path.
+
+    Attributes
+    ----------
+    xy : numpy.ndarray of shape (n, 2)
+        Locations in path order, metres.
+    codes : numpy.ndarray of shape (n,)
+        Class code of each location (``class_values[code]`` is the class).
+    class_values : list
+    location_area : numpy.ndarray of shape (n,)
+        Index of the Perception Area holding each location.
+    location_size : numpy.ndarray of shape (n,)
+        Area of each location's region, square metres.
+    graph : AreaGraph
+        The areas (sizes in robot-area units) and their neighbour relations.
+    growth_radius : float
+        Metres.
+    robot_area : float
+        Square metres of one robot-area unit.
+    method : str
+    cell_size : float
+        Grid cell side in metres of the ``grid`` method.
+    """
+
+    xy: np.ndarray
+    codes: np.ndarray
+    class_values: list[Any]
+    location_area: np.ndarray
+    location_size: np.ndarray
+    graph: AreaGraph
+    growth_radius: float
+    robot_area: float
+    method: str = "exact"
+    cell_size: float = 0.0
+    _outlines: dict[float, list[list[np.ndarray]]] = field(default_factory=dict, repr=False)
+
+    @property
+    def n_locations(self) -> int:
+        return len(self.xy)
+
+    @property
+    def n_areas(self) -> int:
+        return self.graph.n_areas
+
+    @property
+    def labels(self) -> list[Any]:
+        """The class of each location."""
+        return [self.class_values[c] for c in self.codes.tolist()]
+
+    @cached_property
+    def areas(self) -> list[PerceptionArea]:
+        """The Perception Areas, in index order."""
+        order = np.argsort(self.location_area, kind="stable")
+        bounds = np.searchsorted(self.location_area[order], np.arange(self.n_areas + 1))
+        g = self.graph
+        return [
+            PerceptionArea(
+                a, g.class_values[g.codes[a]], float(g.sizes[a]), order[bounds[a] : bounds[a + 1]]
+            )
+            for a in range(self.n_areas)
+        ]
+
+    def raster(
+        self, cell_size: float | None = None, max_cells: int = 4_000_000
+    ) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+        """The area index of each grid cell (-1 outside every region), for plots.
+
+        Returns
+        -------
+        grid : numpy.ndarray of shape (rows, cols)
+            Row 0 is the smallest y.
+        extent : tuple
+            ``(xmin, xmax, ymin, ymax)`` in metres, as matplotlib's ``imshow`` takes it.
+        """
+        return area_raster(self.xy, self.location_area, self.growth_radius, cell_size, max_cells)
+
+    def outlines(self, cell_size: float | None = None) -> list[list[np.ndarray]]:
+        """Each area's outline: a list of closed polygons (k, 2) in metres, traced on a raster."""
+        key = float(cell_size or 0.0)
+        if key not in self._outlines:
+            self._outlines[key] = area_outlines(*self.raster(cell_size), self.n_areas)
+        return self._outlines[key]
+
+
+def _validate_path(xy: ArrayLike, labels: Sequence[Any] | np.ndarray | None) -> np.ndarray:
+    try:
+        pts = np.asarray(xy, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("locations must be numbers") from None
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise InputError(f"locations must have shape (n, 2), got {pts.shape}")
+    if len(pts) == 0:
+        raise InputError("the path is empty")
+    bad = ~np.isfinite(pts).all(axis=1)
+    if bad.any():
+        raise InputError(f"location {int(np.argmax(bad))} has a NaN or infinite coordinate")
+    far = (np.abs(pts) > MAX_COORDINATE_M).any(axis=1)
+    if far.any():
+        raise InputError(
+            f"location {int(np.argmax(far))} lies beyond ±{MAX_COORDINATE_M:g} m "
+            f"({pts[int(np.argmax(far))].tolist()})"
+        )
+    if labels is not None and len(labels) != len(pts):
+        raise InputError(f"{len(pts)} locations but {len(labels)} class labels")
+    return pts
+
+
+@dataclass(frozen=True)
+class PathGeometry:
+    """The class-independent part of an inference map: each location's region and contacts.
+
+    Computing it is most of the cost of a map; a benchmark that classifies the same run many
+    times computes it once (``path_geometry``) and passes it to ``build_inference_map``.
+
+    Attributes
+    ----------
+    xy : numpy.ndarray of shape (n, 2)
+        Locations, metres.
+    growth_radius : float
+        Metres.
+    robot_area : float
+        Square metres.
+    method : str
+    cell_size : float
+        Metres.
+    sizes_m2 : numpy.ndarray of shape (n,)
+        Region area of each location, square metres.
+    touch, overlap : numpy.ndarray of shape (k, 2)
+        Location pairs whose regions touch, and those that share a boundary of positive length.
+    """
+
+    xy: np.ndarray
+    growth_radius: float
+    robot_area: float
+    method: str
+    cell_size: float
+    sizes_m2: np.ndarray
+    touch: np.ndarray
+    overlap: np.ndarray
+
+
+def path_geometry(
+    xy: ArrayLike,
+    growth_radius: float | None = None,
+    robot_area: float = PIONEER_AREA_M2,
+    method: str = "exact",
+    cell_size: float | None = None,
+) -> PathGeometry:
+    """The regions of a path's locations, before classes are known (see ``build_inference_map``)."""
+    pts = _validate_path(xy, None)
+    if not (isinstance(robot_area, int | float) and math.isfinite(robot_area) and robot_area > 0):
+        raise InputError(f"robot area must be a positive number of square metres, got {robot_area}")
+    radius = robot_radius(robot_area) if growth_radius is None else float(growth_radius)
+    if not math.isfinite(radius) or radius <= 0:
+        raise InputError(f"growth radius must be a positive number of metres, got {growth_radius}")
+    if radius > MAX_COORDINATE_M:
+        raise InputError(
+            f"growth radius {radius:g} m (from the robot area, or given) exceeds "
+            f"{MAX_COORDINATE_M:g} m"
+        )
+    cell = radius / GRID_CELLS_PER_RADIUS if cell_size is None else float(cell_size)
+    if not math.isfinite(cell) or cell <= 0:
+        raise InputError(f"cell size must be a positive number of metres, got {cell_size}")
+    if method == "exact":
+        sizes_m2, touch, overlap = _regions_exact(pts, radius)
+    elif method == "grid":
+        extent = np.ptp(pts, axis=0) + 2 * radius
+        cells = float(np.prod(np.ceil(extent / cell) + 1))
+        if cells > MAX_GRID_CELLS:
+            raise InputError(
+                f"the grid method would need {cells:.3g} cells of {cell:g} m, more than "
+                f"{MAX_GRID_CELLS:.0e}; use the exact method or a larger cell size"
+            )
+        sizes_m2, touch = _regions_grid(pts, radius, cell)
+        overlap = touch
+    else:
+        raise InputError(f"unknown inference-map method {method!r} (use 'exact' or 'grid')")
+    return PathGeometry(pts, radius, float(robot_area), method, cell, sizes_m2, touch, overlap)
+
+
+def build_inference_map(
+    xy: ArrayLike,
+    labels: Sequence[Any] | np.ndarray,
+    growth_radius: float | None = None,
+    robot_area: float = PIONEER_AREA_M2,
+    method: str = "exact",
+    cell_size: float | None = None,
+    geometry: PathGeometry | None = None,
+) -> InferenceMap:
+    """Build the inference map of a classified path.
+
+    Parameters
+    ----------
+    xy : array_like of shape (n, 2)
+        Locations in path order, metres (the robot's odometry).
+    labels : sequence of length n
+        The perception class of each location.
+    growth_radius : float, optional
+        Largest growth of a location, metres; defaults to the robot radius
+        ``sqrt(robot_area / pi)``.
+    robot_area : float
+        The robot's footprint, square metres: one robot-area unit (default the Pioneer's 418 cm²).
+    method : {"exact", "grid"}
+        See the module notes.
+    cell_size : float, optional
+        Grid cell side, metres (default ``growth_radius / 50``).
+    geometry : PathGeometry, optional
+        The precomputed geometry of these locations (``path_geometry``); the geometry options
+        above are then taken from it.
+
+    Returns
+    -------
+    InferenceMap
+    """
+    if geometry is None:
+        geometry = path_geometry(xy, growth_radius, robot_area, method, cell_size)
+    elif not np.array_equal(geometry.xy, xy):
+        raise InputError("the precomputed geometry belongs to other locations")
+    g = geometry
+    n = len(g.xy)
+    if len(labels) != n:
+        raise InputError(f"{n} locations but {len(labels)} class labels")
+    codes, class_values = encode_classes(labels)
+    merge = g.overlap[codes[g.overlap[:, 0]] == codes[g.overlap[:, 1]]]
+    adjacency = coo_matrix((np.ones(len(merge)), (merge[:, 0], merge[:, 1])), shape=(n, n))
+    n_areas, comp = connected_components(adjacency, directed=False)
+    comp = _renumber_by_first(comp)
+    area_codes = np.empty(n_areas, dtype=np.int64)
+    area_codes[comp] = codes
+    area_sizes = np.bincount(comp, weights=g.sizes_m2, minlength=n_areas) / g.robot_area
+    consecutive = np.column_stack([comp[:-1], comp[1:]])
+    pairs = np.concatenate([comp[g.touch], consecutive])
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    graph = AreaGraph([class_values[c] for c in area_codes], area_sizes, pairs)
+    return InferenceMap(
+        g.xy,
+        codes,
+        class_values,
+        comp,
+        g.sizes_m2,
+        graph,
+        g.growth_radius,
+        g.robot_area,
+        g.method,
+        g.cell_size,
+    )
+
+
+def _renumber_by_first(comp: np.ndarray) -> np.ndarray:
+    """Renumber component labels in order of first appearance along the path."""
+    _, first = np.unique(comp, return_index=True)
+    order = np.argsort(first, kind="stable")
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    return rank[comp]
