@@ -197,7 +197,7 @@ def explore_paths(
         bool(bound),
         int(quick_states),
     )
-    found = []
+    found: list[tuple[int, tuple[int, ...] | None, int | None, float | None, bool]] = []
     for i, s in enumerate(distinct.tolist()):
         if status[i] == 1:
             walk = tuple(walks[walk_ptr[i] : walk_ptr[i + 1]].tolist())

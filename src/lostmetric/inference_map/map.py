@@ -130,15 +130,7 @@ class InferenceMap:
     def raster(
         self, cell_size: float | None = None, max_cells: int = 4_000_000
     ) -> tuple[np.ndarray, tuple[float, float, float, float]]:
-        """The area index of each grid cell (-1 outside every region), for plots.
-
-        Returns
-        -------
-        grid : numpy.ndarray of shape (rows, cols)
-            Row 0 is the smallest y.
-        extent : tuple
-            ``(xmin, xmax, ymin, ymax)`` in metres, as matplotlib's ``imshow`` takes it.
-        """
+        """Area index of each grid cell and the extent in metres, for plots (``area_raster``)."""
         return area_raster(self.xy, self.location_area, self.growth_radius, cell_size, max_cells)
 
     def outlines(self, cell_size: float | None = None) -> list[list[np.ndarray]]:
