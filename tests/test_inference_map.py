@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from lostmetric.criteria import PIONEER_AREA_M2
 from lostmetric.errors import InputError
 from lostmetric.inference_map import AreaGraph, build_inference_map, robot_radius
-from lostmetric.metric import PIONEER_AREA_M2
 
 R = robot_radius()
 

@@ -7,8 +7,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from lostmetric.criteria import LostCriteria, f_area, f_lost, f_steps
 from lostmetric.errors import InputError
-from lostmetric.metric import LostCriteria, f_area, f_lost, f_steps, rmse
+from lostmetric.metric import rmse
 
 C = LostCriteria()
 
