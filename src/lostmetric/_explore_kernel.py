@@ -17,7 +17,9 @@ WHERE_WAS_I = 0
 WHERE_AM_I = 1
 
 _area_score = numba.njit(cache=True)(area_score)
-"""``lostmetric.criteria.area_score`` (equation 2), compiled."""
+"""``lostmetric.criteria.area_score`` (equation 2), compiled. numba's cache does not see edits of
+another file: after changing ``area_score``, delete ``__pycache__`` (``tests/test_criteria.py``
+fails on a stale one)."""
 
 
 @numba.njit(cache=True)
