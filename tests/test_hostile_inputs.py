@@ -1147,7 +1147,7 @@ def _(d):
 
 @builder("folder-frames-exceed-memory")
 def _(d):
-    from lostmetric.sources import folder as folder_module
+    from lostmetric.sources import common as folder_module
 
     folder = _folder(d)
     MONKEY.setattr(folder_module, "memory_limit", lambda: 1000)

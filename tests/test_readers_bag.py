@@ -9,7 +9,8 @@ import pytest
 from rosbags.typesys import Stores, get_typestore
 
 from lostmetric.errors import InputError
-from lostmetric.sources.bag import bag_topics, encode_png, is_bag, read_bag
+from lostmetric.sources.bag import bag_topics, is_bag, read_bag
+from lostmetric.sources.common import encode_png
 
 
 def _msgs(store, kind: str):

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from lostmetric.errors import InputError
+from lostmetric.sources.common import match_nearest, read_frames
 from lostmetric.sources.detect import open_run, source_kind
-from lostmetric.sources.folder import match_nearest, read_folder, read_frames
+from lostmetric.sources.folder import read_folder
 
 
 def write_frames(

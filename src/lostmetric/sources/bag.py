@@ -14,13 +14,12 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lostmetric.errors import InputError
-from lostmetric.sources.folder import decode_image, match_nearest
-from lostmetric.sources.run import Run, check_increasing
+from lostmetric.sources.common import check_increasing, decode_image, match_nearest
+from lostmetric.sources.run import Run
 
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
 ODOM_TYPES = ("nav_msgs/msg/Odometry",)
@@ -237,14 +236,6 @@ def read_bag(
             }
         },
     )
-
-
-def encode_png(frame: np.ndarray) -> bytes:
-    """PNG bytes of an RGB frame (for writing CompressedImage messages)."""
-    ok, buf = cv2.imencode(".png", cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
-    if not ok:
-        raise InputError("frame cannot be encoded as PNG")
-    return buf.tobytes()
 
 
 read_run = read_bag  # the name every reader module offers

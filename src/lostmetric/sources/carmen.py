@@ -41,7 +41,8 @@ import numpy as np
 from lostmetric.errors import InputError
 from lostmetric.jsonfile import require_regular_file
 from lostmetric.signatures import DEFAULT_MAX_RANGE, laser_signatures
-from lostmetric.sources.run import Run, check_increasing
+from lostmetric.sources.common import check_increasing
+from lostmetric.sources.run import Run
 
 POSES = ("corrected", "odometry")
 NO_RETURN_SHARE = 1e-3

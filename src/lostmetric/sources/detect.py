@@ -11,25 +11,23 @@ from pathlib import Path
 from typing import Any
 
 from lostmetric.errors import InputError
+from lostmetric.sources.bag import is_bag, read_bag
+from lostmetric.sources.carmen import read_carmen
+from lostmetric.sources.folder import read_folder
+from lostmetric.sources.registry import fetch_carmen
 from lostmetric.sources.run import Run
-
-SOURCE_KINDS = ("run", "folder", "bag", "carmen", "dataset")
 
 
 def source_path(spec: str | os.PathLike) -> Path:
     """The local path of a source: ``carmen:NAME`` is downloaded once, anything else is a path."""
     text = str(spec)
     if text.startswith("carmen:"):
-        from lostmetric.sources.registry import fetch_carmen
-
         return fetch_carmen(text.split(":", 1)[1])
     return Path(text).expanduser()
 
 
 def source_kind(path: str | os.PathLike) -> str:
     """Which reader a path needs: ``run``, ``folder``, ``bag``, ``carmen`` or ``dataset``."""
-    from lostmetric.sources.bag import is_bag
-
     path = source_path(path)
     if not path.exists():
         raise InputError("file not found", path)
@@ -74,17 +72,11 @@ def open_run(path: str | os.PathLike, **options: Any) -> Run:
     if kind == "run":
         return Run.load(path, frames=options.get("frames", True))
     if kind == "bag":
-        from lostmetric.sources.bag import read_bag
-
         keys = ("image_topic", "odom_topic", "tolerance", "name", "progress")
         return read_bag(path, **_pick(options, keys))
     if kind == "folder":
-        from lostmetric.sources.folder import read_folder
-
         keys = ("poses", "tolerance", "name", "progress")
         return read_folder(path, **_pick(options, keys))
-    from lostmetric.sources.carmen import read_carmen
-
     return read_carmen(path, **_pick(options, ("pose", "max_range", "sectors", "strict", "name")))
 
 

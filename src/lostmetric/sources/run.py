@@ -24,12 +24,12 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
 
 from lostmetric.atomic import atomic_dir
 from lostmetric.errors import InputError
 from lostmetric.jsonfile import read_json, require
+from lostmetric.sources.common import check_increasing, encode_png, read_frames
 
 RUN_FORMAT = "lostmetric-run"
 DATASET_FORMAT = "lostmetric-dataset"
@@ -67,22 +67,6 @@ def check_name(name: Any, source: str | os.PathLike | None = None, where: str | 
             where,
         )
     return name
-
-
-def check_increasing(t: np.ndarray, source: str | os.PathLike | None, where) -> None:
-    """Raise `InputError` at the first timestamp (seconds) that does not increase.
-
-    ``where(i)`` names element ``i`` in the message (for example ``lambda i: f"line {i + 2}"``).
-    """
-    t = np.asarray(t)
-    back = np.flatnonzero(np.diff(t) <= 0)
-    if back.size:
-        i = int(back[0]) + 1
-        raise InputError(
-            f"timestamps go backwards or repeat ({t[i]:.6f} s after {t[i - 1]:.6f} s)",
-            source,
-            where(i),
-        )
 
 
 @dataclass
@@ -240,12 +224,8 @@ class Run:
         if self.frames is not None:
             (path / "frames").mkdir()
             for i, frame in enumerate(self.frames):
-                ok, buf = cv2.imencode(".png", cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
-                if not ok:
-                    raise InputError(
-                        "could not encode frame as PNG", source=path, where=f"frame {i}"
-                    )
-                (path / "frames" / f"{i:06d}.png").write_bytes(buf.tobytes())
+                png = encode_png(frame, source=path, where=f"frame {i}")
+                (path / "frames" / f"{i:06d}.png").write_bytes(png)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the run directory atomically (replacing an existing one) and return its path."""
@@ -281,8 +261,6 @@ class Run:
             scans = _read_npz(path / "scans.npz", required=("ranges",))["ranges"]
         frame_arr = None
         if frames and (path / "frames").is_dir():
-            from lostmetric.sources.folder import read_frames
-
             files = sorted((path / "frames").glob("*.png"))
             frame_arr = read_frames(files)
         meta = dict(head.get("meta") or {})

@@ -24,6 +24,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from lostmetric.errors import InputError
+from lostmetric.sources.sim._gl import missing_library_hint
+
 # Each face: name, look axis L, right axis X, up axis Y, in the robot frame (x fwd, y left, z up).
 _FACES = {
     "front": ((1, 0, 0), (0, -1, 0), (0, 0, 1)),
@@ -179,9 +182,6 @@ class CubeCamera:
 
     def __init__(self, model, projection: MirrorModel | Equirectangular, face_size: int = 128):
         import mujoco
-
-        from lostmetric.errors import InputError
-        from lostmetric.sources.sim._gl import missing_library_hint
 
         self.projection = projection
         self.face_size = face_size

@@ -9,6 +9,7 @@ import numpy as np
 
 from lostmetric.atomic import atomic_path
 from lostmetric.sources.sim.scene import Scene, load_scene
+from lostmetric.sources.sim.simulate import LabSimulator, SimConfig
 
 
 def plot_plan(scene: Scene, ax, regions: bool = True, alpha: float = 1.0) -> None:
@@ -73,12 +74,7 @@ def gallery(
         Number of frames shown.
     config : SimConfig, optional
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from lostmetric.sources.sim.simulate import LabSimulator, SimConfig
+    from matplotlib.figure import Figure
 
     sc = load_scene(scene)
     cfg = config or SimConfig()
@@ -89,7 +85,7 @@ def gallery(
     pick = np.linspace(0, len(frames) - 1, n_frames).round().astype(int)
     cols = 3
     rows = int(np.ceil(n_frames / cols))
-    fig = plt.figure(figsize=(4.2 + 2.6 * cols, max(4.2, 2.1 * rows)), dpi=110)
+    fig = Figure(figsize=(4.2 + 2.6 * cols, max(4.2, 2.1 * rows)), dpi=110)
     grid = fig.add_gridspec(rows, cols + 2)
     ax = fig.add_subplot(grid[:, :2])
     plot_plan(sc, ax)
@@ -119,5 +115,4 @@ def gallery(
     fig.tight_layout()
     with atomic_path(out, suffix=".png") as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)
     return Path(out)

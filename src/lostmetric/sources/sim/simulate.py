@@ -14,7 +14,8 @@ import numpy as np
 
 from lostmetric.errors import InputError
 from lostmetric.progress import progress_bar
-from lostmetric.sources.sim.camera import CubeCamera, Equirectangular, MirrorModel
+from lostmetric.sources.run import Dataset, Run
+from lostmetric.sources.sim.camera import CubeCamera, Equirectangular, MirrorModel, faces_needed
 from lostmetric.sources.sim.faults import FaultConfig, FaultInjector
 from lostmetric.sources.sim.mjcf import TIMESTEP, scene_mjcf
 from lostmetric.sources.sim.robot import (
@@ -195,8 +196,6 @@ class LabSimulator:
         cfg = self.config
         faces = ["front", "left", "back", "right"]
         if render:
-            from lostmetric.sources.sim.camera import faces_needed
-
             faces = faces_needed(cfg.image.e_min, cfg.image.e_max)
         self.xml = scene_mjcf(self.scene, self.start, cfg.robot, faces, cfg.face_size)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
@@ -376,7 +375,6 @@ def simulate_run(
         Called with the number of frame periods done since the last call.
     """
     from lostmetric.signatures import STORED_CAMERA_TYPES, camera_signatures
-    from lostmetric.sources.run import Run
 
     cfg = config or SimConfig()
     if not minutes > 0:
@@ -582,8 +580,6 @@ def make_dataset(
     Path
         The dataset directory.
     """
-    from lostmetric.sources.run import Dataset
-
     if test_runs < 0 or int(test_runs) != test_runs:
         raise InputError(f"test runs must be a whole number >= 0, got {test_runs}")
     for what, value in (("training", train_minutes), ("test", test_minutes)):
