@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -113,3 +114,17 @@ def test_report_renders_in_chromium(report, tmp_path):
     assert pixels.std() > 0.05  # not a blank page
     assert (pixels.mean(axis=2) < 0.5).mean() > 0.005  # some dark text and lines
     assert np.isfinite(pixels).all()
+
+
+def test_importing_and_drawing_keeps_the_users_matplotlib_backend(tmp_path):
+    code = (
+        "import matplotlib; matplotlib.use('svg')\n"
+        "import lostmetric.report.figures as f, lostmetric.report.html, lostmetric.sources.sim\n"
+        f"f.save_figure(f.plot_criteria().figure, {str(tmp_path / 'c.png')!r})\n"
+        "print(matplotlib.get_backend())\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip() == "svg"
+    assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"

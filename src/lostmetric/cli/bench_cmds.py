@@ -394,12 +394,12 @@ def cmd_compare(args) -> int:
         sys.stdout.write(format_table(rows, columns, "markdown"))
     if args.out:
         from lostmetric.report.compare import plot_rankings
-        from lostmetric.report.html import save_figure
+        from lostmetric.report.html import save_png_svg
 
         out = Path(args.out)
         write_text(out / "compare.csv", format_table(rows, columns, "csv"))
         write_text(out / "compare.json", json.dumps(pairs, indent=2) + "\n")
-        save_figure(plot_rankings(rankings), out, "compare")
+        save_png_svg(plot_rankings(rankings), out, "compare")
         if not args.json:
             print(f"wrote {out / 'compare.csv'}, {out / 'compare.json'}, {out / 'compare.png'}")
     return 0

@@ -283,12 +283,11 @@ def _summarise_dataset(path: Path) -> dict[str, Any]:
 
 def _figure(run: Run, cfg: SignatureConfig, target: Path) -> None:
     import cv2
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from lostmetric.report.figures import new_figure
 
-    fig, (ax_path, ax_img) = plt.subplots(1, 2, figsize=(11, 5))
+    fig = new_figure(figsize=(11, 5))
+    ax_path, ax_img = fig.subplots(1, 2)
     pose = run.meta.get("source", {}).get("pose")
     label = f"odometry ({pose} pose)" if pose else "odometry"
     ax_path.plot(run.odom[:, 0], run.odom[:, 1], lw=1, label=label)
@@ -345,7 +344,6 @@ def _figure(run: Run, cfg: SignatureConfig, target: Path) -> None:
     fig.tight_layout()
     with atomic_path(target, suffix=".png") as tmp:
         fig.savefig(tmp, dpi=100)
-    plt.close(fig)
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:

@@ -4,18 +4,20 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from matplotlib import colormaps
+
 from lostmetric.benchmark.compare import Ranking
+from lostmetric.report.figures import new_figure
 
 
 def plot_rankings(rankings: Sequence[Ranking]):
     """A bump chart: one line per method through its rank (1 = best) in each run."""
-    import matplotlib.pyplot as plt
-
     common = sorted(set.intersection(*(set(r.rmse) for r in rankings))) if rankings else []
     ranks = [r.rank(common) for r in rankings]
-    fig, ax = plt.subplots(figsize=(2.2 + 1.8 * len(rankings), 0.6 + 0.28 * max(1, len(common))))
+    fig = new_figure(figsize=(2.2 + 1.8 * len(rankings), 0.6 + 0.28 * max(1, len(common))))
+    ax = fig.subplots()
     xs = list(range(len(rankings)))
-    cmap = plt.get_cmap("tab20")
+    cmap = colormaps["tab20"]
     for i, label in enumerate(sorted(common, key=lambda k: ranks[0][k])):
         ys = [rk[label] for rk in ranks]
         ax.plot(xs, ys, marker="o", ms=4, lw=1.4, color=cmap(i % 20))

@@ -1,29 +1,45 @@
-"""Figures of the core: the Lost Metric surface (Figure 4) and inference maps (Figures 2, 9)."""
+"""Figures of the core: the Lost Metric surface (Figure 4) and inference maps (Figures 2, 9).
+
+Figures are made as ``matplotlib.figure.Figure`` objects, not through pyplot, and written by
+`save_figure`: importing this module or drawing a figure never changes matplotlib's backend.
+"""
 
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Sequence
 from typing import Any
 
-import matplotlib
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
-
-from lostmetric.atomic import atomic_path  # noqa: E402
-from lostmetric.errors import InputError  # noqa: E402
-from lostmetric.inference_map import InferenceMap  # noqa: E402
-from lostmetric.metric import LostCriteria, f_lost  # noqa: E402
+from lostmetric.atomic import atomic_path
+from lostmetric.errors import InputError
+from lostmetric.inference_map import InferenceMap
+from lostmetric.metric import LostCriteria, f_lost
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
-def save_figure(fig: Any, path: str | os.PathLike, dpi: int = 150) -> None:
-    """Save a matplotlib figure atomically; the suffix (.png, .svg, .pdf) picks the format."""
+def new_figure(**kwargs: Any) -> Figure:
+    """A figure that belongs to no pyplot window or backend (``Figure(**kwargs)``)."""
+    return Figure(**kwargs)
+
+
+def save_figure(fig: Any, path: str | os.PathLike, dpi: float | None = 150) -> None:
+    """Save a matplotlib figure atomically; the suffix (.png, .svg, .pdf) picks the format.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : path-like
+        File to write.
+    dpi : float, optional
+        Dots per inch; ``None`` keeps the figure's own.
+    """
     suffix = os.path.splitext(os.fspath(path))[1].lower()
     if suffix not in FIGURE_SUFFIXES:
         raise InputError(
@@ -32,12 +48,13 @@ def save_figure(fig: Any, path: str | os.PathLike, dpi: int = 150) -> None:
     with atomic_path(path, suffix=suffix) as tmp:
         fig.savefig(
             tmp,
-            dpi=dpi,
+            dpi="figure" if dpi is None else dpi,
             format=suffix[1:],
             bbox_inches="tight",
             metadata={"Date": None} if suffix == ".svg" else None,
         )
-    plt.close(fig)
+    if "matplotlib.pyplot" in sys.modules:  # a pyplot figure: release its window
+        sys.modules["matplotlib.pyplot"].close(fig)
 
 
 def plot_criteria(
@@ -59,8 +76,7 @@ def plot_criteria(
         Largest area shown, robot-area units (default ``2 t_lambda + 2``).
     """
     if ax is None:
-        fig = plt.figure(figsize=(7, 5))
-        ax = fig.add_subplot(projection="3d")
+        ax = new_figure(figsize=(7, 5)).add_subplot(projection="3d")
     xs = np.linspace(1, max_steps or 3 * criteria.t_theta, 90)
     ys = np.linspace(0, max_area or 2 * criteria.t_lambda + 2, 90)
     gx, gy = np.meshgrid(xs, ys)
@@ -85,10 +101,10 @@ def plot_criteria(
 
 def class_colours(n: int) -> np.ndarray:
     """``n`` distinct RGBA colours for perception classes."""
-    base = plt.get_cmap("tab20")(np.arange(20))
+    base = colormaps["tab20"](np.arange(20))
     if n <= 20:
         return base[:n]
-    hsv = plt.get_cmap("hsv")(np.linspace(0, 1, n, endpoint=False))
+    hsv = colormaps["hsv"](np.linspace(0, 1, n, endpoint=False))
     return np.concatenate([base, hsv[: n - 20]])
 
 
@@ -112,7 +128,7 @@ def plot_inference_map(
     show_path : bool
     """
     if ax is None:
-        _, ax = plt.subplots(figsize=(7, 7))
+        ax = new_figure(figsize=(7, 7)).subplots()
     for poly in plan or ():
         p = np.asarray(poly, dtype=float)
         ax.fill(p[:, 0], p[:, 1], color="0.85", edgecolor="0.4", linewidth=0.8, zorder=0)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 import json
 import math
 import platform
@@ -20,9 +19,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from lostmetric.atomic import atomic_path, write_text
+from lostmetric.atomic import write_text
+from lostmetric.report.figures import new_figure, plot_criteria, plot_inference_map, save_figure
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
     from lostmetric.benchmark.classspace import BenchmarkRun
     from lostmetric.benchmark.store import ConfigResult
 
@@ -45,19 +48,13 @@ def _num(value: float, digits: int = 3) -> str:
     return f"{value:.{digits}f}"
 
 
-def save_figure(fig, out_dir: Path, stem: str) -> bytes:
-    """Write ``fig`` as ``stem.png`` and ``stem.svg`` in ``out_dir``; return the PNG bytes."""
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    png = buf.getvalue()
-    with atomic_path(out_dir / f"{stem}.png") as tmp:
-        tmp.write_bytes(png)
-    with atomic_path(out_dir / f"{stem}.svg") as tmp:
-        fig.savefig(tmp, format="svg", bbox_inches="tight")
-    plt.close(fig)
-    return png
+def save_png_svg(fig: Figure, out_dir: Path, stem: str) -> bytes:
+    """Write ``fig`` as ``stem.png`` (110 dpi) and ``stem.svg`` in ``out_dir``; return the PNG
+    bytes."""
+    png = out_dir / f"{stem}.png"
+    save_figure(fig, png, dpi=110)
+    save_figure(fig, out_dir / f"{stem}.svg", dpi=None)
+    return png.read_bytes()
 
 
 def _figure(png: bytes, caption: str, stem: str) -> str:
@@ -71,7 +68,6 @@ def _figure(png: bytes, caption: str, stem: str) -> str:
 
 def plot_curves(results: Sequence[ConfigResult], best_label: str | None = None):
     """Figure 8: RMSE against ``N`` (log axis), one panel per module, one line per signature."""
-    import matplotlib.pyplot as plt
     from matplotlib.ticker import NullFormatter, ScalarFormatter
 
     by_module: dict[str, dict[str, dict[int, list[float]]]] = defaultdict(
@@ -83,9 +79,8 @@ def plot_curves(results: Sequence[ConfigResult], best_label: str | None = None):
     modules = sorted(by_module)
     cols = min(2, max(1, len(modules)))
     rows = math.ceil(len(modules) / cols) if modules else 1
-    fig, axes = plt.subplots(
-        rows, cols, figsize=(5.5 * cols, 3.6 * rows), squeeze=False, sharey=True
-    )
+    fig = new_figure(figsize=(5.5 * cols, 3.6 * rows))
+    axes = fig.subplots(rows, cols, squeeze=False, sharey=True)
     for ax, module in zip(axes.flat, modules, strict=False):
         for sig, by_n in sorted(by_module[module].items()):
             ns = np.array(sorted(by_n))
@@ -113,8 +108,6 @@ def plot_curves(results: Sequence[ConfigResult], best_label: str | None = None):
 
 def plot_table2(table) -> Any:
     """Table 2 as a figure: modules as rows, signature types as columns, ``N`` and RMSE."""
-    import matplotlib.pyplot as plt
-
     sigs = list(dict.fromkeys(m.signature for m in sorted(table, key=lambda m: m.signature)))
     mods = list(dict.fromkeys(m.module for m in sorted(table, key=lambda m: m.module)))
     cell = {(m.module, m.signature): m for m in table}
@@ -128,7 +121,8 @@ def plot_table2(table) -> Any:
         return f"N: {m.best_n} ({m.n_used:g})\nM: {m.rmse:.3f}"
 
     text = [[cell_text(cell.get((mod, sig))) for sig in sigs] for mod in mods]
-    fig, ax = plt.subplots(figsize=(1.4 + 1.3 * max(1, len(sigs)), 0.8 + 0.6 * max(1, len(mods))))
+    fig = new_figure(figsize=(1.4 + 1.3 * max(1, len(sigs)), 0.8 + 0.6 * max(1, len(mods))))
+    ax = fig.subplots()
     ax.axis("off")
     if text:
         tab = ax.table(
@@ -145,9 +139,8 @@ def plot_table2(table) -> Any:
 
 def plot_histograms(result: ConfigResult):
     """Histograms of localisation steps and areas (robot-area units) of one configuration."""
-    import matplotlib.pyplot as plt
-
-    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.2))
+    fig = new_figure(figsize=(9, 3.2))
+    a, b = fig.subplots(1, 2)
     steps = result.steps[np.isfinite(result.steps)]
     areas = result.areas[np.isfinite(result.areas)]
     lost = int(np.sum(~np.isfinite(result.steps)))
@@ -165,21 +158,9 @@ def plot_histograms(result: ConfigResult):
     return fig
 
 
-def _lead_figure(name: str, *args, projection: str | None = None, **kwargs):
-    """Call ``lostmetric.report.figures.NAME`` on a new axes; ``None`` if it is unavailable."""
-    import matplotlib.pyplot as plt
-
-    try:
-        from lostmetric.report import figures
-    except ImportError:
-        return None
-    fn = getattr(figures, name, None)
-    if fn is None:
-        return None
-    fig = plt.figure(figsize=(7, 5.5))
-    ax = fig.add_subplot(projection=projection)
-    fn(*args, ax=ax, **kwargs)
-    return fig
+def _report_axes(projection: str | None = None) -> Axes:
+    """A new 7 x 5.5 inch figure's axes for Figures 4 and 9."""
+    return new_figure(figsize=(7, 5.5)).add_subplot(projection=projection)
 
 
 def _table2_html(run: BenchmarkRun) -> str:
@@ -324,44 +305,42 @@ def write_report(
     by_key = {r.key: r for r in run.results}
     parts.append(
         _figure(
-            save_figure(plot_table2(run.table), figdir, "table2"),
+            save_png_svg(plot_table2(run.table), figdir, "table2"),
             "Table 2: minimum RMSE per method",
             "table2",
         )
     )
     parts.append(
         _figure(
-            save_figure(plot_curves(run.results, best.label if best else None), figdir, "figure8"),
+            save_png_svg(plot_curves(run.results, best.label if best else None), figdir, "figure8"),
             "Figure 8: RMSE against the number of classes N for every method",
             "figure8",
         )
     )
     if imap is not None and best is not None:
-        fig = _lead_figure("plot_inference_map", imap, plan=plan)
-        if fig is not None:
-            caption = (
-                f"Figure 9: inference map of {best.label}, N = {best.best_n} "
-                f"(first test run{', over the scene plan' if plan is not None else ''})"
-            )
-            parts.append(_figure(save_figure(fig, figdir, "figure9"), caption, "figure9"))
+        ax = plot_inference_map(imap, ax=_report_axes(), plan=plan)
+        caption = (
+            f"Figure 9: inference map of {best.label}, N = {best.best_n} "
+            f"(first test run{', over the scene plan' if plan is not None else ''})"
+        )
+        parts.append(_figure(save_png_svg(ax.figure, figdir, "figure9"), caption, "figure9"))
     if criteria is None:
         from lostmetric.metric import LostCriteria
 
         criteria = LostCriteria(**run.settings.criteria)
-    fig = _lead_figure("plot_criteria", criteria, projection="3d")
-    if fig is not None:
-        parts.append(
-            _figure(
-                save_figure(fig, figdir, "figure4"),
-                "Figure 4: the Lost Metric function of the criteria",
-                "figure4",
-            )
+    ax = plot_criteria(criteria, ax=_report_axes(projection="3d"))
+    parts.append(
+        _figure(
+            save_png_svg(ax.figure, figdir, "figure4"),
+            "Figure 4: the Lost Metric function of the criteria",
+            "figure4",
         )
+    )
     if best is not None and best.keys:
         fig = plot_histograms(by_key[best.keys[0]])
         parts.append(
             _figure(
-                save_figure(fig, figdir, "histograms"),
+                save_png_svg(fig, figdir, "histograms"),
                 f"Localisation steps and areas of {best.label}",
                 "histograms",
             )
