@@ -87,8 +87,8 @@ def test_carmen_building_length_split(monkeypatch, tmp_path):
     assert 0 <= run.best.rmse <= 1
     assert len(run.impossible) == 2 and {c.n for c in run.impossible} == {500}
     assert all(m.skipped == 1 for m in run.table)
-    from lostmetric.benchmark.outputs import write_outputs
     from lostmetric.report.html import _skipped_html
+    from lostmetric.report.outputs import write_outputs
 
     write_outputs(run, tmp_path / "out", report=False)
     rows = (tmp_path / "out" / "table2.csv").read_text().splitlines()

@@ -14,8 +14,8 @@ from bench_helpers import make_dataset
 from lostmetric.benchmark.classspace import run_benchmark
 from lostmetric.benchmark.config import Method
 from lostmetric.benchmark.datasets import describe
-from lostmetric.benchmark.outputs import write_outputs
 from lostmetric.benchmark.store import ResultStore
+from lostmetric.report.outputs import write_outputs
 
 EVIL = "lab <script>console.error('xss')</script> & \"co\" <img src=x onerror=alert(1)>"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -128,3 +128,28 @@ def test_importing_and_drawing_keeps_the_users_matplotlib_backend(tmp_path):
     ).stdout
     assert out.strip() == "svg"
     assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_figure9_map_comes_from_the_fitted_labels_without_refitting(report, monkeypatch):
+    from lostmetric.benchmark import evaluate
+    from lostmetric.report import outputs
+
+    run, _ = report
+    best = run.best
+    result = next(r for r in run.results if r.key == best.keys[0])
+    method = next(m for m in run.methods if m.label == best.label)
+    ds = evaluate.load_dataset(run.dataset.path, run.dataset.fingerprint)
+    stride = max(1, run.settings.train_stride)
+    train = [x[::stride] for x in evaluate.signatures_of(ds.train, method.signature)]
+    module = evaluate.fit_module(method, best.best_n, result.random_state, train)
+    expected = module.predict(evaluate.signatures_of(ds.test[:1], method.signature)[0])
+    np.testing.assert_array_equal(result.map_labels, expected)
+
+    def no_fit(*args, **kwargs):
+        raise AssertionError("refitted")
+
+    monkeypatch.setattr(evaluate, "fit_module", no_fit)
+    imap = outputs.best_inference_map(run)
+    again = evaluate.build_maps(ds.test[:1], [expected], run.settings)[0]
+    assert imap.n_areas == again.n_areas
+    np.testing.assert_array_equal(imap.labels, again.labels)

@@ -21,8 +21,9 @@ from lostmetric.benchmark.config import (
     make_params,
     parse_n_grid,
 )
-from lostmetric.benchmark.store import ConfigResult, ResultStore, export_rows, latex_escape
+from lostmetric.benchmark.store import ConfigResult, ResultStore
 from lostmetric.errors import InputError
+from lostmetric.report.tables import export_rows, latex_escape
 
 
 def _result(key: str, n: int = 5, seed: int = 0, rmse: float = 0.5, mean_steps=2.0) -> ConfigResult:
@@ -150,3 +151,30 @@ def test_not_a_database(tmp_path):
     bad.write_bytes(b"this is not sqlite at all" * 100)
     with pytest.raises(InputError, match="bad.sqlite"):
         ResultStore(bad)
+
+
+def test_the_table_columns_are_the_result_fields():
+    from dataclasses import fields
+
+    from lostmetric.benchmark import store
+
+    assert tuple(store._COLUMNS) == tuple(f.name for f in fields(ConfigResult))
+
+
+def test_map_labels_round_trip_and_an_older_store_gains_the_column(tmp_path):
+    path = tmp_path / "r.sqlite"
+    labelled = _result("a")
+    labelled.map_labels = np.array([3, 0, 7, 7], dtype=np.int64)
+    with ResultStore(path) as store:
+        store.put(labelled)
+        store.put(_result("b"))
+        got = store.get_many(["a", "b"])
+    np.testing.assert_array_equal(got["a"].map_labels, labelled.map_labels)
+    assert got["a"].map_labels.dtype == np.int64 and got["b"].map_labels is None
+    with sqlite3.connect(path) as conn:
+        conn.execute("ALTER TABLE results DROP COLUMN map_labels")
+    with ResultStore(path, readonly=True) as store:
+        assert store.get("a").map_labels is None
+    with ResultStore(path) as store:
+        store.put(labelled)
+        assert store.get("a").map_labels is None

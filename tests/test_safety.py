@@ -231,7 +231,7 @@ def test_sweep_after_a_kill_between_the_renames(tmp_path):
 
 
 def test_bench_outputs_are_all_old_or_all_new(tmp_path, monkeypatch):
-    from lostmetric.benchmark import outputs
+    from lostmetric.report import outputs
 
     out = tmp_path / "out"
     out.mkdir()

@@ -23,6 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from lostmetric.errors import InputError
+from lostmetric.signatures import sign_run
+from lostmetric.sources import registry, sim
+from lostmetric.sources.detect import open_run, source_kind, source_path
+from lostmetric.sources.run import Dataset
 
 DEFAULT_DATASET = "essex-lab"
 SIM_SCENES = ("essex-lab",)
@@ -112,8 +116,6 @@ def fingerprint(path: str | os.PathLike) -> str:
 
 def describe(path: str | os.PathLike, spec: str | None = None) -> ResolvedDataset:
     """Load a dataset directory once to check it, and describe it."""
-    from lostmetric.sources.run import Dataset
-
     path = Path(path)
     if not (path / "dataset.json").is_file():
         raise InputError("not a lostmetric dataset (no dataset.json)", source=path)
@@ -184,8 +186,6 @@ def resolve_dataset(
         )
     if (path / "dataset.json").is_file():
         return describe(path, spec)
-    from lostmetric.sources.detect import source_kind
-
     try:
         source_kind(path)
     except InputError:
@@ -197,8 +197,6 @@ def resolve_dataset(
 
 def sim_dataset(scene: str = DEFAULT_DATASET, seed: int = 0, **options) -> Path:
     """The cached simulated dataset for ``scene`` and ``seed``, made on first use."""
-    from lostmetric.sources import sim
-
     suffix = "".join(f"-{k}{v}" for k, v in sorted(options.items()))
     out = home() / "datasets" / f"{scene}-v{SIM_CACHE_VERSION}-seed{seed}{suffix}"
     if not (out / "dataset.json").is_file():
@@ -312,9 +310,6 @@ def _take(run, idx: np.ndarray, name: str):
 
 def signed_recording(source, read_options: dict | None = None, config=None, max_range=None):
     """Read any source (see `lostmetric.sources.detect.open_run`) and compute its signatures."""
-    from lostmetric.signatures import sign_run
-    from lostmetric.sources.detect import open_run
-
     run = open_run(source, **(read_options or {}))
     return sign_run(run, config, max_range)
 
@@ -341,8 +336,6 @@ def build_dataset(
     split : SplitOptions, optional
         How a single recording is split, and how recordings are read and given signatures.
     """
-    from lostmetric.sources.run import Dataset
-
     split = split or SplitOptions()
     train, test = list(train), list(test or [])
     if not train:
@@ -403,8 +396,6 @@ def recording_dataset(source, split: SplitOptions | None = None, name: str | Non
     The cache entry is named by a hash of the recording's content and the options, never by
     where the recording or the cache lives.
     """
-    from lostmetric.sources.detect import source_path
-
     split = split or SplitOptions()
     path = source_path(source)
     key = hashlib.sha256(
@@ -422,8 +413,6 @@ def recording_dataset(source, split: SplitOptions | None = None, name: str | Non
 
 def carmen_dataset(name: str, split: SplitOptions | None = None) -> Path:
     """The cached benchmark dataset for Carmen building ``name`` (downloaded on first use)."""
-    from lostmetric.sources import registry
-
     try:
         registry.file_name(name)
     except InputError:

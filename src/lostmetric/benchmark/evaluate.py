@@ -196,6 +196,7 @@ def run_task(task: Task) -> ConfigResult:
         created=time.time(),
         warnings=_messages(caught),
         fitted=fitted_summary(module),
+        map_labels=labels[0] if labels else None,
     )
 
 

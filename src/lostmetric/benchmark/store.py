@@ -7,8 +7,6 @@ finished configuration stored and nothing half-written; a rerun skips what is st
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import os
 import sqlite3
@@ -16,6 +14,7 @@ import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,64 +22,50 @@ from lostmetric.errors import InputError
 
 SCHEMA_VERSION = 1
 
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS meta (name TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS results (
-    key TEXT PRIMARY KEY,
-    dataset TEXT NOT NULL,
-    fingerprint TEXT NOT NULL,
-    settings TEXT NOT NULL,
-    signature TEXT NOT NULL,
-    module TEXT NOT NULL,
-    params TEXT NOT NULL,
-    n INTEGER NOT NULL,
-    seed INTEGER NOT NULL,
-    random_state INTEGER NOT NULL,
-    rmse REAL,
-    localised_fraction REAL,
-    mean_steps REAL,
-    mean_area REAL,
-    n_areas REAL,
-    n_classes INTEGER NOT NULL,
-    scores BLOB NOT NULL,
-    steps BLOB NOT NULL,
-    areas BLOB NOT NULL,
-    fit_seconds REAL NOT NULL,
-    total_seconds REAL NOT NULL,
-    created REAL NOT NULL,
-    error TEXT,
-    warnings TEXT NOT NULL DEFAULT '[]',
-    fitted TEXT NOT NULL DEFAULT '{}'
-);
-CREATE INDEX IF NOT EXISTS results_method ON results (fingerprint, signature, module);
-"""
-
-_ADDED_COLUMNS = {
+_COLUMNS = {
+    "key": "TEXT PRIMARY KEY",
+    "dataset": "TEXT NOT NULL",
+    "fingerprint": "TEXT NOT NULL",
+    "settings": "TEXT NOT NULL",
+    "signature": "TEXT NOT NULL",
+    "module": "TEXT NOT NULL",
+    "params": "TEXT NOT NULL",
+    "n": "INTEGER NOT NULL",
+    "seed": "INTEGER NOT NULL",
+    "random_state": "INTEGER NOT NULL",
+    "rmse": "REAL",
+    "localised_fraction": "REAL",
+    "mean_steps": "REAL",
+    "mean_area": "REAL",
+    "n_areas": "REAL",
+    "n_classes": "INTEGER NOT NULL",
+    "scores": "BLOB NOT NULL",
+    "steps": "BLOB NOT NULL",
+    "areas": "BLOB NOT NULL",
+    "fit_seconds": "REAL NOT NULL",
+    "total_seconds": "REAL NOT NULL",
+    "created": "REAL NOT NULL",
+    "error": "TEXT",
     "warnings": "TEXT NOT NULL DEFAULT '[]'",
     "fitted": "TEXT NOT NULL DEFAULT '{}'",
+    "map_labels": "BLOB",
 }
+"""The ``results`` table: column -> SQL declaration, in `ConfigResult` field order."""
+
+_ADDED_COLUMNS = ("warnings", "fitted", "map_labels")
 """Columns added after schema 1 was released; older stores gain them when opened."""
 
-EXPORT_COLUMNS = (
-    "dataset",
-    "signature",
-    "module",
-    "params",
-    "n",
-    "seed",
-    "rmse",
-    "localised_fraction",
-    "mean_steps",
-    "mean_area",
-    "n_areas",
-    "n_classes",
-    "fit_seconds",
-    "total_seconds",
-    "error",
-    "warnings",
-    "fitted",
-    "key",
+_SCHEMA = (
+    "CREATE TABLE IF NOT EXISTS meta (name TEXT PRIMARY KEY, value TEXT NOT NULL);\n"
+    "CREATE TABLE IF NOT EXISTS results (\n"
+    + ",\n".join(f"    {name} {decl}" for name, decl in _COLUMNS.items())
+    + "\n);\n"
+    "CREATE INDEX IF NOT EXISTS results_method ON results (fingerprint, signature, module);\n"
 )
+
+_JSON_COLUMNS = ("settings", "params", "warnings", "fitted")
+_FLOAT_BLOBS = ("scores", "steps", "areas")
+_NULL_NAN = ("rmse", "localised_fraction", "mean_steps", "mean_area", "n_areas")
 
 
 @dataclass
@@ -116,6 +101,11 @@ class ConfigResult:
     fitted : dict
         What the fitted module chose: ``n_centres`` and, when the module has them,
         ``threshold`` (Leader), ``m``, ``n_collapsed``, ``n_iter`` (Fuzzy C-Means).
+    map_labels : ndarray of int or None
+        The classes the fitted module predicted for the first test run, one per frame, from
+        which the report draws the best configuration's inference map (Figure 9) without
+        refitting; ``None`` for failed configurations, non-integer classes and results stored
+        before the labels were kept.
     """
 
     key: str
@@ -143,48 +133,12 @@ class ConfigResult:
     error: str | None = None
     warnings: list = field(default_factory=list)
     fitted: dict = field(default_factory=dict)
+    map_labels: np.ndarray | None = None
 
     @property
     def ok(self) -> bool:
         """Whether the configuration could be computed (``error`` is ``None``)."""
         return self.error is None
-
-    def row(self) -> dict:
-        """Flat dictionary of the exported columns."""
-        out = {c: getattr(self, c) for c in EXPORT_COLUMNS}
-        out["params"] = json.dumps(self.params, sort_keys=True)
-        out["warnings"] = "; ".join(self.warnings)
-        out["fitted"] = json.dumps(self.fitted, sort_keys=True)
-        return out
-
-
-_COLUMNS = (
-    "key",
-    "dataset",
-    "fingerprint",
-    "settings",
-    "signature",
-    "module",
-    "params",
-    "n",
-    "seed",
-    "random_state",
-    "rmse",
-    "localised_fraction",
-    "mean_steps",
-    "mean_area",
-    "n_areas",
-    "n_classes",
-    "scores",
-    "steps",
-    "areas",
-    "fit_seconds",
-    "total_seconds",
-    "created",
-    "error",
-    "warnings",
-    "fitted",
-)
 
 
 def _null_nan(value: float) -> float | None:
@@ -198,6 +152,45 @@ def _blob(values: np.ndarray) -> bytes:
 
 def _unblob(data: bytes) -> np.ndarray:
     return np.frombuffer(data, dtype="<f8").copy()
+
+
+def _labels_blob(labels: np.ndarray | None) -> bytes | None:
+    if labels is None or np.asarray(labels).dtype.kind not in "iu":
+        return None
+    return np.ascontiguousarray(labels, dtype="<i8").tobytes()
+
+
+def _to_sql(result: ConfigResult, created: float) -> tuple:
+    """The row of ``result`` in `_COLUMNS` order."""
+    row: dict[str, Any] = {name: getattr(result, name) for name in _COLUMNS}
+    for name in _JSON_COLUMNS:
+        row[name] = json.dumps(row[name], sort_keys=name != "warnings")
+    row["warnings"] = json.dumps(list(result.warnings))
+    for name in _FLOAT_BLOBS:
+        row[name] = _blob(row[name])
+    for name in _NULL_NAN:
+        row[name] = _null_nan(row[name])
+    for name in ("n", "seed", "random_state", "n_classes"):
+        row[name] = int(row[name])
+    row["fit_seconds"] = float(result.fit_seconds)
+    row["total_seconds"] = float(result.total_seconds)
+    row["created"] = created
+    row["map_labels"] = _labels_blob(result.map_labels)
+    return tuple(row[name] for name in _COLUMNS)
+
+
+def _from_sql(row: dict[str, Any]) -> ConfigResult:
+    """The `ConfigResult` of a stored row (column name -> SQLite value)."""
+    d = dict(row)
+    for name in _JSON_COLUMNS:
+        d[name] = json.loads(d[name])
+    for name in _FLOAT_BLOBS:
+        d[name] = _unblob(d[name])
+    for name in _NULL_NAN:
+        d[name] = float("nan") if d[name] is None else d[name]
+    labels = d.get("map_labels")
+    d["map_labels"] = None if labels is None else np.frombuffer(labels, dtype="<i8").copy()
+    return ConfigResult(**d)
 
 
 class ResultStore:
@@ -249,9 +242,11 @@ class ResultStore:
                 )
             have = {r[1] for r in self._conn.execute("PRAGMA table_info(results)")}
             with self._conn:
-                for name, decl in _ADDED_COLUMNS.items():
+                for name in _ADDED_COLUMNS:
                     if name not in have:
-                        self._conn.execute(f"ALTER TABLE results ADD COLUMN {name} {decl}")
+                        self._conn.execute(
+                            f"ALTER TABLE results ADD COLUMN {name} {_COLUMNS[name]}"
+                        )
         except sqlite3.Error as exc:
             raise InputError(f"cannot open the results database ({exc})", source=path) from None
 
@@ -331,33 +326,7 @@ class ResultStore:
             self._conn.execute(
                 f"INSERT OR IGNORE INTO results ({', '.join(_COLUMNS)}) "
                 f"VALUES ({','.join('?' * len(_COLUMNS))})",
-                (
-                    result.key,
-                    result.dataset,
-                    result.fingerprint,
-                    json.dumps(result.settings, sort_keys=True),
-                    result.signature,
-                    result.module,
-                    json.dumps(result.params, sort_keys=True),
-                    int(result.n),
-                    int(result.seed),
-                    int(result.random_state),
-                    _null_nan(result.rmse),
-                    _null_nan(result.localised_fraction),
-                    _null_nan(result.mean_steps),
-                    _null_nan(result.mean_area),
-                    _null_nan(result.n_areas),
-                    int(result.n_classes),
-                    _blob(result.scores),
-                    _blob(result.steps),
-                    _blob(result.areas),
-                    float(result.fit_seconds),
-                    float(result.total_seconds),
-                    created,
-                    result.error,
-                    json.dumps(list(result.warnings)),
-                    json.dumps(result.fitted, sort_keys=True),
-                ),
+                _to_sql(result, created),
             )
 
     def get(self, key: str) -> ConfigResult | None:
@@ -394,19 +363,7 @@ class ResultStore:
     def _select(self, tail: str, values: Sequence) -> list[ConfigResult]:
         cur = self._conn.execute(f"SELECT * FROM results {tail}", list(values))
         names = [d[0] for d in cur.description]
-        out = []
-        for raw in cur.fetchall():
-            d = dict(zip(names, raw, strict=True))
-            d["settings"] = json.loads(d["settings"])
-            d["params"] = json.loads(d["params"])
-            d["warnings"] = json.loads(d["warnings"])
-            d["fitted"] = json.loads(d["fitted"])
-            for name in ("scores", "steps", "areas"):
-                d[name] = _unblob(d[name])
-            for name in ("rmse", "localised_fraction", "mean_steps", "mean_area", "n_areas"):
-                d[name] = float("nan") if d[name] is None else d[name]
-            out.append(ConfigResult(**d))
-        return out
+        return [_from_sql(dict(zip(names, raw, strict=True))) for raw in cur.fetchall()]
 
 
 def check_store(path: str | os.PathLike) -> None:
@@ -423,65 +380,3 @@ def readonly_uri(path: Path) -> str:
 
     uri = f"file:{quote(str(path.resolve()))}?mode=ro"
     return uri if Path(f"{path}-wal").exists() else uri + "&immutable=1"
-
-
-def export_rows(results: Sequence[ConfigResult], fmt: str) -> str:
-    """Render results as ``csv``, ``markdown`` or ``latex`` text (one row per configuration)."""
-    rows = [r.row() for r in results]
-    return format_table(rows, list(EXPORT_COLUMNS), fmt)
-
-
-def _cell(value) -> str:
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
-
-
-_LATEX_SPECIALS = {
-    "\\": r"\textbackslash{}",
-    "&": r"\&",
-    "%": r"\%",
-    "$": r"\$",
-    "#": r"\#",
-    "_": r"\_",
-    "{": r"\{",
-    "}": r"\}",
-    "~": r"\textasciitilde{}",
-    "^": r"\textasciicircum{}",
-}
-
-
-def latex_escape(text: str) -> str:
-    """Escape LaTeX special characters in ``text``."""
-    return "".join(_LATEX_SPECIALS.get(ch, ch) for ch in text)
-
-
-def format_table(rows: Sequence[dict], columns: Sequence[str], fmt: str) -> str:
-    """Render dictionaries as a ``csv``, ``markdown`` or ``latex`` table over ``columns``."""
-    if fmt == "csv":
-        buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({c: row[c] for c in columns})
-        return buf.getvalue()
-    cells = [[_cell(row[c]) for c in columns] for row in rows]
-    if fmt == "markdown":
-
-        def md(values):
-            return "| " + " | ".join(v.replace("|", "\\|") for v in values) + " |"
-
-        lines = [md(columns), "| " + " | ".join("---" for _ in columns) + " |"]
-        lines += [md(r) for r in cells]
-        return "\n".join(lines) + "\n"
-    if fmt == "latex":
-        lines = [
-            r"\begin{tabular}{" + "l" * len(columns) + "}",
-            r"\hline",
-            " & ".join(latex_escape(c) for c in columns) + r" \\",
-            r"\hline",
-        ]
-        lines += [" & ".join(latex_escape(v) for v in r) + r" \\" for r in cells]
-        lines += [r"\hline", r"\end{tabular}"]
-        return "\n".join(lines) + "\n"
-    raise InputError(f"unknown export format {fmt!r} (choose csv, markdown or latex)")

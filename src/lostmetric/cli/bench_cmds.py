@@ -219,8 +219,8 @@ def cmd_bench(args) -> int:
         split_list,
     )
     from lostmetric.benchmark.config import parse_n_grid
-    from lostmetric.benchmark.outputs import OUTPUT_MARKERS, write_outputs
     from lostmetric.benchmark.store import ResultStore, check_store
+    from lostmetric.report.outputs import OUTPUT_MARKERS, write_outputs
 
     check_store(args.store or _store_default())
     if args.out:
@@ -347,7 +347,8 @@ def cmd_search(args) -> int:
 def cmd_results(args) -> int:
     """List stored results, or export them as CSV, Markdown or LaTeX."""
     from lostmetric.atomic import write_text
-    from lostmetric.benchmark.store import ResultStore, export_rows
+    from lostmetric.benchmark.store import ResultStore
+    from lostmetric.report.tables import export_rows
 
     path = args.store or _store_default()
     if args.output is not None and Path(args.output).resolve() == Path(path).resolve():
@@ -367,7 +368,7 @@ def cmd_compare(args) -> int:
     """Kendall's tau between the Table 2 rankings of several ``bench --out`` folders."""
     from lostmetric.atomic import write_text
     from lostmetric.benchmark.compare import compare_runs, parse_aliases
-    from lostmetric.benchmark.store import format_table
+    from lostmetric.report.tables import format_table
 
     if len(args.folders) < 2:
         raise InputError("give at least two bench --out folders to compare")

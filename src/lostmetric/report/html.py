@@ -20,6 +20,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lostmetric.atomic import write_text
+from lostmetric.benchmark.evaluate import load_dataset, map_pose
+from lostmetric.metric import LostCriteria
 from lostmetric.report.figures import new_figure, plot_criteria, plot_inference_map, save_figure
 
 if TYPE_CHECKING:
@@ -230,8 +232,6 @@ def _settings_html(settings: dict) -> str:
 
 def map_pose_sentence(run: BenchmarkRun) -> str:
     """One sentence naming the pose that placed the classes on the inference maps."""
-    from lostmetric.benchmark.evaluate import load_dataset, map_pose
-
     ds = load_dataset(run.dataset.path, run.dataset.fingerprint)
     used = sorted({map_pose(r, run.settings.pose)[1] for r in ds.test})
     if used == ["truth"]:
@@ -325,8 +325,6 @@ def write_report(
         )
         parts.append(_figure(save_png_svg(ax.figure, figdir, "figure9"), caption, "figure9"))
     if criteria is None:
-        from lostmetric.metric import LostCriteria
-
         criteria = LostCriteria(**run.settings.criteria)
     ax = plot_criteria(criteria, ax=_report_axes(projection="3d"))
     parts.append(

@@ -10,49 +10,50 @@ import numpy as np
 
 from lostmetric.atomic import atomic_dir, write_text
 from lostmetric.benchmark.classspace import CURVE_COLUMNS, TABLE2_COLUMNS, BenchmarkRun
-from lostmetric.benchmark.config import Configuration, Method
-from lostmetric.benchmark.evaluate import fit_module, inference_maps, load_dataset, signatures_of
-from lostmetric.benchmark.store import format_table
+from lostmetric.benchmark.evaluate import build_maps, load_dataset
+from lostmetric.errors import InputError
+from lostmetric.inference_map import InferenceMap
+from lostmetric.report.html import run_settings, write_report
+from lostmetric.report.tables import format_table
+from lostmetric.sources.sim.scene import load_scene
 
 
-def _clean(value):
+def _clean(value: object) -> object:
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
 
 
-def best_inference_map(run: BenchmarkRun):
-    """Refit the best method at its best ``N`` (seed 0) and map the first test run (Figure 9)."""
+def best_inference_map(run: BenchmarkRun) -> InferenceMap | None:
+    """The best configuration's inference map of the first test run (Figure 9), or ``None``.
+
+    Built from the classes that configuration's fitted module predicted (stored with its
+    result as ``map_labels``: the lowest seed at the best ``N``), so nothing is refitted.
+    ``None`` when no method succeeded or the result holds no labels (stored by an older
+    version, or non-integer classes).
+    """
     best = run.best
-    if best is None:
+    if best is None or not best.keys:
         return None
-    method = next(
-        m for m in run.methods if (m.signature, m.module) == (best.signature, best.module)
-    )
-    config = Configuration(Method(method.signature, method.module, method.params), best.best_n, 0)
+    result = next(r for r in run.results if r.key == best.keys[0])
+    if result.map_labels is None:
+        return None
     ds = load_dataset(run.dataset.path, run.dataset.fingerprint)
-    stride = max(1, int(run.settings.train_stride))
-    train = [x[::stride] for x in signatures_of(ds.train, method.signature)]
-    seed = config.fit_seed(run.dataset.fingerprint, run.settings)
-    module = fit_module(method, best.best_n, seed, train)
-    maps, _ = inference_maps(module, ds.test[:1], method.signature, run.settings)
-    return maps[0]
+    return build_maps(ds.test[:1], [result.map_labels], run.settings)[0]
 
 
-def scene_plan(run: BenchmarkRun):
-    """The plan view of the dataset's simulated scene, or ``None`` (real data, unknown scene)."""
+def scene_plan(run: BenchmarkRun) -> list[np.ndarray] | None:
+    """The obstacles (polygons, metres) of the dataset's simulated scene, or ``None`` for real
+    data; an unknown scene (an `InputError` of `load_scene`) also gives ``None``."""
     ds = load_dataset(run.dataset.path, run.dataset.fingerprint)
     scene = ds.meta.get("scene")
     if not scene:
         return None
     try:
-        from lostmetric.sources.sim import load_scene
-
         obstacles = load_scene(scene).obstacles
-        obstacles = obstacles() if callable(obstacles) else obstacles
-        return [np.asarray(p, dtype=float) for p in obstacles]
-    except Exception:  # no simulator, or an unknown scene: the path only
+    except InputError:
         return None
+    return [np.asarray(p, dtype=float) for p in obstacles]
 
 
 OUTPUT_MARKERS = ("table2.csv", "settings.json")
@@ -79,8 +80,6 @@ def _write_set(run: BenchmarkRun, out: str | Path, report: bool = True) -> dict[
     dict
         Output name -> path.
     """
-    from lostmetric.report.html import run_settings, write_report
-
     out = Path(out)
     paths = {
         "table2": out / "table2.csv",

@@ -1,0 +1,104 @@
+"""Tables as text: ``csv``, ``markdown`` or ``latex`` (Table 2, curves, exported results)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Sequence
+from typing import Any
+
+from lostmetric.benchmark.store import ConfigResult
+from lostmetric.errors import InputError
+
+EXPORT_COLUMNS = (
+    "dataset",
+    "signature",
+    "module",
+    "params",
+    "n",
+    "seed",
+    "rmse",
+    "localised_fraction",
+    "mean_steps",
+    "mean_area",
+    "n_areas",
+    "n_classes",
+    "fit_seconds",
+    "total_seconds",
+    "error",
+    "warnings",
+    "fitted",
+    "key",
+)
+"""Columns of ``lostmetric results`` exports, in order."""
+
+
+def export_row(result: ConfigResult) -> dict[str, Any]:
+    """Flat dictionary of a result's `EXPORT_COLUMNS` (JSON text for params and fitted)."""
+    out = {c: getattr(result, c) for c in EXPORT_COLUMNS}
+    out["params"] = json.dumps(result.params, sort_keys=True)
+    out["warnings"] = "; ".join(result.warnings)
+    out["fitted"] = json.dumps(result.fitted, sort_keys=True)
+    return out
+
+
+def export_rows(results: Sequence[ConfigResult], fmt: str) -> str:
+    """Render results as ``csv``, ``markdown`` or ``latex`` text (one row per configuration)."""
+    return format_table([export_row(r) for r in results], list(EXPORT_COLUMNS), fmt)
+
+
+def _cell(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+_LATEX_SPECIALS = {
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+}
+
+
+def latex_escape(text: str) -> str:
+    """Escape LaTeX special characters in ``text``."""
+    return "".join(_LATEX_SPECIALS.get(ch, ch) for ch in text)
+
+
+def format_table(rows: Sequence[dict], columns: Sequence[str], fmt: str) -> str:
+    """Render dictionaries as a ``csv``, ``markdown`` or ``latex`` table over ``columns``."""
+    if fmt == "csv":
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({c: row[c] for c in columns})
+        return buf.getvalue()
+    cells = [[_cell(row[c]) for c in columns] for row in rows]
+    if fmt == "markdown":
+
+        def md(values: Sequence[str]) -> str:
+            return "| " + " | ".join(v.replace("|", "\\|") for v in values) + " |"
+
+        lines = [md(columns), "| " + " | ".join("---" for _ in columns) + " |"]
+        lines += [md(r) for r in cells]
+        return "\n".join(lines) + "\n"
+    if fmt == "latex":
+        lines = [
+            r"\begin{tabular}{" + "l" * len(columns) + "}",
+            r"\hline",
+            " & ".join(latex_escape(c) for c in columns) + r" \\",
+            r"\hline",
+        ]
+        lines += [" & ".join(latex_escape(v) for v in r) + r" \\" for r in cells]
+        lines += [r"\hline", r"\end{tabular}"]
+        return "\n".join(lines) + "\n"
+    raise InputError(f"unknown export format {fmt!r} (choose csv, markdown or latex)")
