@@ -172,11 +172,6 @@ class Settings:
         """Plain-JSON form, used in keys and stored with every result."""
         return asdict(self)
 
-    @classmethod
-    def from_dict(cls, data: dict) -> Settings:
-        """Inverse of :meth:`to_dict`."""
-        return cls(**data)
-
 
 MAP_SCALES = ("robot", "spacing")
 PIONEER_AREA_M2 = 0.0418

@@ -154,10 +154,6 @@ class Scene:
 # ----------------------------------------------------------------------------- loading
 
 
-def _src(data: dict[str, Any]) -> str:
-    return data.get("_source", "scene")
-
-
 def _number(value: Any, what: str, src: str, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise InputError(f"{what} must be a finite number, got {value!r}", source=src)
