@@ -11,12 +11,8 @@ import pytest
 from lostmetric.errors import InputError
 from lostmetric.sources.sim import BUILTIN_SCENES, ROBOT_AREA, ideal_classes, load_scene
 from lostmetric.sources.sim.mjcf import scene_mjcf
-from lostmetric.sources.sim.scene import (
-    obstacle_distance,
-    rooms_dict,
-    scene_from_dict,
-    starmaze_dict,
-)
+from lostmetric.sources.sim.scene import obstacle_distance, scene_from_dict
+from lostmetric.sources.sim.scene_gen import rooms_dict, starmaze_dict
 
 ROOM = {
     "name": "room",
