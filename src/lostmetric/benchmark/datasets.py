@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from lostmetric.errors import InputError
-from lostmetric.signatures import sign_run
+from lostmetric.signatures import SignatureConfig, sign_run
 from lostmetric.sources import registry, sim
 from lostmetric.sources.detect import open_run, source_kind, source_path
 from lostmetric.sources.run import Dataset
@@ -150,8 +150,8 @@ def describe(path: str | os.PathLike, spec: str | None = None) -> ResolvedDatase
 
 def location_spacing(runs) -> float:
     """Median distance (metres) between consecutive locations of ``runs``, ignoring steps < 1 mm."""
-    steps = [np.hypot(*np.diff(np.asarray(r.odom)[:, :2], axis=0).T) for r in runs if len(r) > 1]
-    steps = np.concatenate(steps) if steps else np.zeros(0)
+    per_run = [np.hypot(*np.diff(np.asarray(r.odom)[:, :2], axis=0).T) for r in runs if len(r) > 1]
+    steps = np.concatenate(per_run) if per_run else np.zeros(0)
     steps = steps[steps >= 1e-3]
     return float(np.median(steps)) if steps.size else float("nan")
 
@@ -228,7 +228,7 @@ class SplitOptions:
     test_runs: int = CARMEN_TEST_PARTS
     split: str = "length"
     read_options: dict | None = None
-    config: object = None
+    config: SignatureConfig | None = None
     max_range: float | None = None
 
     def __post_init__(self) -> None:
@@ -336,6 +336,8 @@ def build_dataset(
     split : SplitOptions, optional
         How a single recording is split, and how recordings are read and given signatures.
     """
+    if out is None:
+        raise InputError("no dataset folder to write given")
     split = split or SplitOptions()
     train, test = list(train), list(test or [])
     if not train:

@@ -157,7 +157,9 @@ def read_bag(
         expected = max(1, next(t.count for t in topics if t.topic == img_topic))
         buf: np.ndarray | None = None  # frames, preallocated from the topic's message count
         n_img = 0
-        frame_t, odom_t, odom = [], [], []
+        frame_t: list[float] = []
+        odom_t: list[float] = []
+        odom: list[tuple[float, ...]] = []
         conns = [c for c in reader.connections if c.topic in (img_topic, od_topic)]
         for conn, logtime, raw in reader.messages(connections=conns):
             try:

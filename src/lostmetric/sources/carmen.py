@@ -315,6 +315,7 @@ def read_carmen(
         raise InputError(f"pose must be one of {POSES}, got {pose!r}")
     path = Path(path)
     log = read_carmen_log(path)
+    warnings: list[str]
     if strict:
         check_increasing(log.t, path, lambda i: f"line {log.lines[i]}")
         t, repairs, clock, warnings = log.t, 0, "ipc", []

@@ -72,7 +72,7 @@ def open_run(path: str | os.PathLike, **options: Any) -> Run:
     if kind == "run":
         return Run.load(path, frames=options.get("frames", True))
     if kind == "bag":
-        keys = ("image_topic", "odom_topic", "tolerance", "name", "progress")
+        keys: tuple[str, ...] = ("image_topic", "odom_topic", "tolerance", "name", "progress")
         return read_bag(path, **_pick(options, keys))
     if kind == "folder":
         keys = ("poses", "tolerance", "name", "progress")

@@ -22,6 +22,7 @@ import csv
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -212,7 +213,7 @@ def read_folder(
     else:
         pose_file = Path(poses)
     files = _frame_files(frames_dir)
-    source = {"reader": "folder", "path": folder.name, "poses": pose_file.name}
+    source: dict[str, Any] = {"reader": "folder", "path": folder.name, "poses": pose_file.name}
     if pose_file.suffix.lower() == ".csv":
         t, odom, names = read_poses_csv(pose_file)
         if names is not None:

@@ -214,11 +214,12 @@ class Run:
         except (TypeError, ValueError) as exc:
             raise InputError(f"run meta is not JSON-serialisable: {exc}", source=path) from exc
         (path / "run.json").write_text(text + "\n", encoding="utf-8")
-        poses = {"t": self.t, "odom": self.odom}
+        poses: dict[str, Any] = {"t": self.t, "odom": self.odom}
         if self.truth is not None:
             poses["truth"] = self.truth
         np.savez(path / "poses.npz", **poses)
-        np.savez(path / "signatures.npz", **self.signatures)
+        signatures: dict[str, Any] = dict(self.signatures)
+        np.savez(path / "signatures.npz", **signatures)
         if self.scans is not None:
             np.savez(path / "scans.npz", ranges=self.scans)
         if self.frames is not None:

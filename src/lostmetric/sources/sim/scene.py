@@ -297,8 +297,8 @@ def scene_from_dict(data: dict[str, Any], source: str = "scene") -> Scene:
             raise InputError(f"{what}.points must be a list of [x, y] points", source=src)
         pts = np.array([_vec(p, 2, f"{what}.points", src) for p in r["points"]], dtype=float)
         pts = _convex_ccw(pts, what, src)
-        rgb = _colour(r["rgb"], f"{what}.rgb", src) if r.get("rgb") is not None else None
-        regions.append(Region(int(r["id"]), str(r.get("name", f"region-{r['id']}")), pts, rgb))
+        colour = _colour(r["rgb"], f"{what}.rgb", src) if r.get("rgb") is not None else None
+        regions.append(Region(int(r["id"]), str(r.get("name", f"region-{r['id']}")), pts, colour))
     starts = []
     for i, s in enumerate(_list(data, "starts", src, [[(x0 + x1) / 2, (y0 + y1) / 2, 0.0]])):
         sx, sy, sh = _vec(s, 3, f"starts[{i}]", src)
@@ -308,7 +308,7 @@ def scene_from_dict(data: dict[str, Any], source: str = "scene") -> Scene:
     light = data.get("light", {})
     if not isinstance(light, dict):
         raise InputError("light must be an object", source=src)
-    light_out = {
+    light_out: dict[str, Any] = {
         "diffuse": _number(light.get("diffuse", 0.6), "light.diffuse", src),
         "ambient": _number(light.get("ambient", 0.35), "light.ambient", src),
         "height": _number(light.get("height", 2.5), "light.height", src, positive=True),

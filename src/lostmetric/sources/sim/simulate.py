@@ -190,7 +190,7 @@ class LabSimulator:
         import mujoco
 
         self.scene = load_scene(scene)
-        self.start = tuple(float(v) for v in start)
+        self.start = (float(start[0]), float(start[1]), float(start[2]))
         self.seed = int(seed)
         self.config = config or SimConfig()
         cfg = self.config
@@ -293,7 +293,7 @@ class LabSimulator:
             if not drop:
                 kept_t.append(t)
                 kept_tick.append(tick)
-                if self.camera is not None:
+                if self.camera is not None and frame is not None:
                     self._set_light(t)
                     self.camera.render(d, out=frame)
                     self.faults.apply(frame)
