@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from lostmetric import __version__
 from lostmetric.atomic import write_text
 from lostmetric.benchmark.evaluate import load_dataset, map_pose
 from lostmetric.metric import LostCriteria
@@ -247,8 +248,6 @@ def map_pose_sentence(run: BenchmarkRun) -> str:
 
 def run_settings(run: BenchmarkRun) -> dict:
     """Every setting of a benchmark run, as plain JSON values."""
-    import lostmetric
-
     return {
         "dataset": run.dataset.name,
         "dataset spec": run.dataset.spec,
@@ -271,7 +270,7 @@ def run_settings(run: BenchmarkRun) -> dict:
         "dataset warnings": list(run.dataset.warnings),
         "wall time (s)": round(run.seconds, 2),
         **run.options,
-        "lostmetric": lostmetric.__version__,
+        "lostmetric": __version__,
         "python": platform.python_version(),
         "machine": platform.platform(),
     }
