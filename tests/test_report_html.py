@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -13,8 +14,8 @@ from bench_helpers import make_dataset
 from lostmetric.benchmark.classspace import run_benchmark
 from lostmetric.benchmark.config import Method
 from lostmetric.benchmark.datasets import describe
-from lostmetric.benchmark.outputs import write_outputs
 from lostmetric.benchmark.store import ResultStore
+from lostmetric.report.outputs import write_outputs
 
 EVIL = "lab <script>console.error('xss')</script> & \"co\" <img src=x onerror=alert(1)>"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -113,3 +114,42 @@ def test_report_renders_in_chromium(report, tmp_path):
     assert pixels.std() > 0.05  # not a blank page
     assert (pixels.mean(axis=2) < 0.5).mean() > 0.005  # some dark text and lines
     assert np.isfinite(pixels).all()
+
+
+def test_importing_and_drawing_keeps_the_users_matplotlib_backend(tmp_path):
+    code = (
+        "import matplotlib; matplotlib.use('svg')\n"
+        "import lostmetric.report.figures as f, lostmetric.report.html, lostmetric.sources.sim\n"
+        f"f.save_figure(f.plot_criteria().figure, {str(tmp_path / 'c.png')!r})\n"
+        "print(matplotlib.get_backend())\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip() == "svg"
+    assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_figure9_map_comes_from_the_fitted_labels_without_refitting(report, monkeypatch):
+    from lostmetric.benchmark import evaluate
+    from lostmetric.report import outputs
+
+    run, _ = report
+    best = run.best
+    result = next(r for r in run.results if r.key == best.keys[0])
+    method = next(m for m in run.methods if m.label == best.label)
+    ds = evaluate.load_dataset(run.dataset.path, run.dataset.fingerprint)
+    stride = max(1, run.settings.train_stride)
+    train = [x[::stride] for x in evaluate.signatures_of(ds.train, method.signature)]
+    module = evaluate.fit_module(method, best.best_n, result.random_state, train)
+    expected = module.predict(evaluate.signatures_of(ds.test[:1], method.signature)[0])
+    np.testing.assert_array_equal(result.map_labels, expected)
+
+    def no_fit(*args, **kwargs):
+        raise AssertionError("refitted")
+
+    monkeypatch.setattr(evaluate, "fit_module", no_fit)
+    imap = outputs.best_inference_map(run)
+    again = evaluate.build_maps(ds.test[:1], [expected], run.settings)[0]
+    assert imap.n_areas == again.n_areas
+    np.testing.assert_array_equal(imap.labels, again.labels)

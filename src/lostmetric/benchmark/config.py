@@ -166,11 +166,6 @@ class Settings:
         """Plain-JSON form, used in keys and stored with every result."""
         return asdict(self)
 
-    @classmethod
-    def from_dict(cls, data: dict) -> Settings:
-        """Inverse of :meth:`to_dict`."""
-        return cls(**data)
-
 
 MAP_SCALES = ("robot", "spacing")
 SPACING_RADII = 3.0

@@ -219,8 +219,8 @@ def cmd_bench(args) -> int:
         split_list,
     )
     from lostmetric.benchmark.config import parse_n_grid
-    from lostmetric.benchmark.outputs import OUTPUT_MARKERS, write_outputs
     from lostmetric.benchmark.store import ResultStore, check_store
+    from lostmetric.report.outputs import OUTPUT_MARKERS, write_outputs
 
     check_store(args.store or _store_default())
     if args.out:
@@ -347,7 +347,8 @@ def cmd_search(args) -> int:
 def cmd_results(args) -> int:
     """List stored results, or export them as CSV, Markdown or LaTeX."""
     from lostmetric.atomic import write_text
-    from lostmetric.benchmark.store import ResultStore, export_rows
+    from lostmetric.benchmark.store import ResultStore
+    from lostmetric.report.tables import export_rows
 
     path = args.store or _store_default()
     if args.output is not None and Path(args.output).resolve() == Path(path).resolve():
@@ -367,7 +368,7 @@ def cmd_compare(args) -> int:
     """Kendall's tau between the Table 2 rankings of several ``bench --out`` folders."""
     from lostmetric.atomic import write_text
     from lostmetric.benchmark.compare import compare_runs, parse_aliases
-    from lostmetric.benchmark.store import format_table
+    from lostmetric.report.tables import format_table
 
     if len(args.folders) < 2:
         raise InputError("give at least two bench --out folders to compare")
@@ -394,12 +395,12 @@ def cmd_compare(args) -> int:
         sys.stdout.write(format_table(rows, columns, "markdown"))
     if args.out:
         from lostmetric.report.compare import plot_rankings
-        from lostmetric.report.html import save_figure
+        from lostmetric.report.html import save_png_svg
 
         out = Path(args.out)
         write_text(out / "compare.csv", format_table(rows, columns, "csv"))
         write_text(out / "compare.json", json.dumps(pairs, indent=2) + "\n")
-        save_figure(plot_rankings(rankings), out, "compare")
+        save_png_svg(plot_rankings(rankings), out, "compare")
         if not args.json:
             print(f"wrote {out / 'compare.csv'}, {out / 'compare.json'}, {out / 'compare.png'}")
     return 0

@@ -41,7 +41,8 @@ import numpy as np
 from lostmetric.errors import InputError
 from lostmetric.jsonfile import require_regular_file
 from lostmetric.signatures import DEFAULT_MAX_RANGE, laser_signatures
-from lostmetric.sources.run import Run, check_increasing
+from lostmetric.sources.common import check_increasing
+from lostmetric.sources.run import Run
 
 POSES = ("corrected", "odometry")
 NO_RETURN_SHARE = 1e-3
@@ -314,6 +315,7 @@ def read_carmen(
         raise InputError(f"pose must be one of {POSES}, got {pose!r}")
     path = Path(path)
     log = read_carmen_log(path)
+    warnings: list[str]
     if strict:
         check_increasing(log.t, path, lambda i: f"line {log.lines[i]}")
         t, repairs, clock, warnings = log.t, 0, "ipc", []
