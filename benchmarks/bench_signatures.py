@@ -73,7 +73,7 @@ def draw(frame: np.ndarray, cfg: SignatureConfig, target: Path) -> None:
     import matplotlib.pyplot as plt
 
     from lostmetric.atomic import atomic_path
-    from lostmetric.signatures import CAMERA_TYPES
+    from lostmetric.signatures import PAPER_SIGNATURE_TYPES
 
     sig = camera_signatures(frame, cfg)
     img = frame.copy()
@@ -93,7 +93,7 @@ def draw(frame: np.ndarray, cfg: SignatureConfig, target: Path) -> None:
         "saturation": "c",
         "intensity": "k",
     }
-    for i, key in enumerate(CAMERA_TYPES):
+    for i, key in enumerate(PAPER_SIGNATURE_TYPES):
         a = fig.add_subplot(6, 2, 2 * i + 2)
         a.plot(sig[key][0], colours[key], lw=1)
         a.set_ylabel(key, fontsize=7, rotation=0, ha="right")

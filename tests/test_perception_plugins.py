@@ -15,8 +15,12 @@ from lostmetric.perception import MODULES, FuzzyCMeans, GrowingCellStructures, K
 from lostmetric.perception.plugins import (
     ENTRY_POINT_GROUP,
     NearestCentroidPredictor,
+    is_deterministic,
     make_module,
+    min_classes,
     resolve_module,
+    scaled_params,
+    suggest_params,
 )
 
 
@@ -122,3 +126,48 @@ def test_wrapper_drops_noise_labels():
 
 def test_kmeans_name_builds_the_wrapper_module():
     assert isinstance(make_module("kmeans", n_classes=2), KMeansModule)
+
+
+class _FixedTrial:
+    """An Optuna-like trial that suggests the low end of every range."""
+
+    def __init__(self):
+        self.asked = []
+
+    def suggest_int(self, name, low, high, log=False):
+        self.asked.append(name)
+        return low
+
+    def suggest_float(self, name, low, high, log=False):
+        self.asked.append(name)
+        return low
+
+
+def test_module_hooks_live_on_the_classes():
+    assert list(MODULES) == ["leader", "kmeans", "gcs", "fcm"]
+    assert [min_classes(m) for m in MODULES] == [1, 1, 3, 1]
+    assert [m for m in MODULES if is_deterministic(m)] == ["leader"]
+    assert scaled_params("leader") == ("threshold",)
+    assert all(scaled_params(m) == () for m in ("kmeans", "gcs", "fcm"))
+    trial = _FixedTrial()
+    assert suggest_params("leader", trial) == {"threshold": 0.05}
+    assert trial.asked == ["threshold_scale"]
+    assert set(suggest_params("gcs", _FixedTrial())) == {"eps_b", "eps_n", "lam", "alpha", "beta"}
+
+
+def test_plugin_hooks_default_and_override():
+    spec = "sklearn.cluster:MiniBatchKMeans"
+    assert min_classes(spec) == 1 and not is_deterministic(spec)
+    assert suggest_params(spec, _FixedTrial()) == {} and scaled_params(spec) == ()
+    assert not is_deterministic("no-such-plugin")
+
+    class Custom(MiniBatchKMeans):
+        min_classes = 4
+        deterministic = True
+
+        @classmethod
+        def suggest_params(cls, trial):
+            return {"batch_size": trial.suggest_int("batch_size", 64, 512)}
+
+    assert min_classes(Custom) == 4 and is_deterministic(Custom)
+    assert suggest_params(Custom, _FixedTrial()) == {"batch_size": 64}

@@ -15,7 +15,7 @@ from scipy.stats import circmean
 
 from lostmetric.errors import InputError
 from lostmetric.signatures import (
-    CAMERA_TYPES,
+    PAPER_SIGNATURE_TYPES,
     SIGNATURE_TYPES,
     STORED_CAMERA_TYPES,
     SignatureConfig,
@@ -71,8 +71,8 @@ def chromatic_frame(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
 
 
 def test_type_names():
-    assert CAMERA_TYPES == ("red", "green", "blue", "hue", "saturation", "intensity")
-    assert STORED_CAMERA_TYPES == CAMERA_TYPES + ("hue-circular",)
+    assert PAPER_SIGNATURE_TYPES == ("red", "green", "blue", "hue", "saturation", "intensity")
+    assert STORED_CAMERA_TYPES == PAPER_SIGNATURE_TYPES + ("hue-circular",)
     assert SIGNATURE_TYPES == STORED_CAMERA_TYPES + ("range", "range-sorted")
 
 
@@ -120,7 +120,7 @@ def test_filters_match_full_frame_opencv():
     plain = camera_signatures(
         filtered, SignatureConfig(centre=(192, 142), radii=(90, 130), **NOFILTER)
     )
-    for key in CAMERA_TYPES:
+    for key in PAPER_SIGNATURE_TYPES:
         np.testing.assert_allclose(sig[key], plain[key], rtol=1e-6, err_msg=key)
 
 
@@ -164,7 +164,7 @@ def test_panorama_column_bands_roll_exactly():
     base = camera_signatures(pano, cfg)
     np.testing.assert_allclose(base["red"][0, 0], pano[10:30, 0:4, 0].mean(), rtol=1e-6)
     rolled = camera_signatures(np.roll(pano, 4 * 9, axis=1), cfg)
-    for key in CAMERA_TYPES:
+    for key in PAPER_SIGNATURE_TYPES:
         aligned, shifts = align_signatures(rolled[key], base[key][0])
         assert shifts[0] == (-9) % 64
         np.testing.assert_allclose(aligned[0], base[key][0], rtol=1e-6, err_msg=key)
@@ -319,7 +319,7 @@ def test_rotation_about_mirror_centre_is_undone_by_alignment(k, hue_mean):
     rot = cv2.getRotationMatrix2D(centre, 360.0 * k / cfg.sectors, 1.0)
     turned = cv2.warpAffine(frame, rot, (frame.shape[1], frame.shape[0]), flags=cv2.INTER_LINEAR)
     sig = camera_signatures(turned, cfg)
-    for key in CAMERA_TYPES:
+    for key in PAPER_SIGNATURE_TYPES:
         aligned, shifts = align_signatures(sig[key], base[key][0])
         # cv2 turns counter-clockwise on screen, so sector angles (rows down) fall by k sectors.
         assert shifts[0] == k, key

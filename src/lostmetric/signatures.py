@@ -33,15 +33,16 @@ import numpy as np
 
 from lostmetric.errors import InputError
 
-CAMERA_TYPES = ("red", "green", "blue", "hue", "saturation", "intensity")
-"""The paper's six camera signature types."""
-STORED_CAMERA_TYPES = CAMERA_TYPES + ("hue-circular",)
+PAPER_SIGNATURE_TYPES = ("red", "green", "blue", "hue", "saturation", "intensity")
+"""The paper's six camera signature types (Table 2 columns)."""
+STORED_CAMERA_TYPES = PAPER_SIGNATURE_TYPES + ("hue-circular",)
 """What `camera_signatures` returns: the six types and the circular-mean hue."""
 LASER_TYPES = ("range", "range-sorted")
 DEFAULT_MAX_RANGE = 30.0
 """Maximum range of the laser signatures, metres, for every log unless set: at least 98.6% of
 the returns of each of the five shared Carmen logs are nearer (``docs/signatures.md``)."""
 SIGNATURE_TYPES = STORED_CAMERA_TYPES + LASER_TYPES
+"""Every signature type: the stored camera types and the laser types."""
 HUE_MEANS = ("circular", "arithmetic")
 _SQRT3 = np.float32(np.sqrt(3.0))
 

@@ -21,9 +21,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from lostmetric.benchmark.config import (
-    BUILTIN_MODULES,
-    DETERMINISTIC_MODULES,
-    SIGNATURE_TYPES,
     Configuration,
     Method,
     Settings,
@@ -36,6 +33,8 @@ from lostmetric.benchmark.execution import run_tasks
 from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_comparison
 from lostmetric.benchmark.store import ConfigResult, ResultStore
 from lostmetric.errors import InputError
+from lostmetric.perception.plugins import MODULES, is_deterministic, resolve_module
+from lostmetric.signatures import PAPER_SIGNATURE_TYPES
 
 DEFAULT_GRID = geometric_grid(2, 400, 10)
 """The default coarse class-space grid: 10 geometric steps from 2 to 400 classes."""
@@ -215,8 +214,6 @@ def select_methods(
     params : dict, optional
         Fixed parameters per module name.
     """
-    from lostmetric.perception.plugins import resolve_module
-
     params = params or {}
     have = list(available_signatures)
     if methods:
@@ -230,8 +227,8 @@ def select_methods(
         if signatures:
             sigs = list(signatures)
         else:
-            sigs = [s for s in SIGNATURE_TYPES if s in have] or sorted(have)
-        mods = list(modules) if modules else list(BUILTIN_MODULES)
+            sigs = [s for s in PAPER_SIGNATURE_TYPES if s in have] or sorted(have)
+        mods = list(modules) if modules else list(MODULES)
         pairs = [(s, m) for s in sigs for m in mods]
     for sig, _ in pairs:
         if sig not in have:
@@ -246,18 +243,6 @@ def select_methods(
         except Exception as exc:
             raise InputError(f"unknown perception module {mod!r} ({exc})") from None
     return [Method(s, m, make_params(params.get(m))) for s, m in pairs]
-
-
-def is_deterministic(module: str) -> bool:
-    """Whether a module ignores its seed (built-in ``leader``; plug-ins that say so)."""
-    if module in DETERMINISTIC_MODULES:
-        return True
-    try:
-        from lostmetric.perception.plugins import resolve_module
-
-        return bool(getattr(resolve_module(module), "deterministic", False))
-    except Exception:
-        return False
 
 
 def plan(methods: Sequence[Method], n_grid: Sequence[int], seeds: int) -> list[Configuration]:

@@ -17,15 +17,6 @@ import numpy as np
 
 from lostmetric.errors import InputError
 
-SIGNATURE_TYPES = ("red", "green", "blue", "hue", "saturation", "intensity")
-"""The paper's six camera signature types (Table 2 columns)."""
-
-BUILTIN_MODULES = ("leader", "kmeans", "gcs", "fcm")
-"""The paper's four perception modules (Table 2 rows)."""
-
-DETERMINISTIC_MODULES = frozenset({"leader"})
-"""Built-in modules whose result does not depend on the seed: they get one seed only."""
-
 POSES = ("truth", "odometry")
 """Map pose sources (see :class:`Settings`)."""
 

@@ -16,6 +16,10 @@ import numpy as np
 from lostmetric.benchmark.config import Configuration, Method, Settings
 from lostmetric.benchmark.store import ConfigResult
 from lostmetric.errors import InputError
+from lostmetric.inference_map import build_inference_map, path_geometry
+from lostmetric.metric import LostCriteria, evaluate_maps
+from lostmetric.perception.plugins import make_module
+from lostmetric.sources.run import Dataset
 
 _DATASETS: dict[tuple[str, str], object] = {}
 
@@ -53,8 +57,6 @@ class Task:
 
 def load_dataset(path: str | Path, fingerprint: str = ""):
     """Load a dataset directory once per process (cached by path and fingerprint)."""
-    from lostmetric.sources.run import Dataset
-
     cache_key = (str(path), fingerprint)
     if cache_key not in _DATASETS:
         _DATASETS.clear()
@@ -77,8 +79,6 @@ def signatures_of(runs, signature: str, source: str = "") -> list[np.ndarray]:
 
 def fit_module(method: Method, n: int, random_state: int, train: list[np.ndarray]):
     """Make the method's perception module with ``n`` classes and fit it on ``train``."""
-    from lostmetric.perception.plugins import make_module
-
     module = make_module(
         method.module, n_classes=n, random_state=random_state, **method.params_dict
     )
@@ -105,8 +105,6 @@ def inference_maps(module, runs, signature: str, settings: Settings) -> tuple[li
 
 def build_maps(runs, labels: list[np.ndarray], settings: Settings) -> list:
     """The inference map of each run from its classes and map pose x, y (metres)."""
-    from lostmetric.inference_map import build_inference_map
-
     maps = []
     for run, lab in zip(runs, labels, strict=True):
         xy, used = map_pose(run, settings.pose)
@@ -120,8 +118,6 @@ _GEOMETRY_CACHE: dict[tuple, object] = {}
 
 def _geometry(run, pose: str, xy: np.ndarray, growth_radius, robot_area):
     """The class-independent geometry of a test run's map, computed once per process."""
-    from lostmetric.inference_map import path_geometry
-
     key = (id(run), pose, growth_radius, robot_area)
     hit = _GEOMETRY_CACHE.get(key)
     if hit is None or not np.array_equal(hit.xy, xy):
@@ -140,8 +136,6 @@ def run_task(task: Task) -> ConfigResult:
     ConfigResult
         With the RMSE pooled over all test runs' localisation paths.
     """
-    from lostmetric.metric import LostCriteria, evaluate_maps
-
     start = time.perf_counter()
     dataset = load_dataset(task.dataset_path, task.fingerprint)
     cfg, settings = task.config, task.settings

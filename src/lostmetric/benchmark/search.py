@@ -11,7 +11,7 @@ stopped and no finished configuration is computed again.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+import sqlite3
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,71 +26,17 @@ from lostmetric.benchmark.config import (
     make_params,
 )
 from lostmetric.benchmark.datasets import ResolvedDataset
-from lostmetric.benchmark.evaluate import Task
-from lostmetric.benchmark.execution import default_jobs
-from lostmetric.benchmark.store import ConfigResult, ResultStore
+from lostmetric.benchmark.evaluate import Task, load_dataset, signatures_of
+from lostmetric.benchmark.execution import connect, default_jobs
+from lostmetric.benchmark.store import ConfigResult, ResultStore, readonly_uri
 from lostmetric.errors import InputError
-
-
-def _kmeans(trial) -> dict:
-    return {
-        "n_init": trial.suggest_int("n_init", 1, 5),
-        "max_iter": trial.suggest_int("max_iter", 50, 500, log=True),
-        "tol": trial.suggest_float("tol", 1e-6, 1e-2, log=True),
-    }
-
-
-def _gcs(trial) -> dict:
-    return {
-        "eps_b": trial.suggest_float("eps_b", 0.005, 0.3, log=True),
-        "eps_n": trial.suggest_float("eps_n", 1e-4, 0.05, log=True),
-        "lam": trial.suggest_int("lam", 20, 1000, log=True),
-        "alpha": trial.suggest_float("alpha", 0.1, 1.0),
-        "beta": trial.suggest_float("beta", 1e-5, 1e-2, log=True),
-    }
-
-
-def _fcm(trial) -> dict:
-    return {
-        "m": trial.suggest_float("m", 1.1, 3.0),
-        "tol": trial.suggest_float("tol", 1e-6, 1e-2, log=True),
-        "max_iter": trial.suggest_int("max_iter", 20, 300, log=True),
-        "collapse_tol": trial.suggest_float("collapse_tol", 0.01, 0.5, log=True),
-    }
-
-
-def _leader(trial) -> dict:
-    scale = trial.suggest_float("threshold_scale", 0.05, 3.0, log=True)
-    return {"threshold": ("scale", scale)}
-
-
-SPACES: dict[str, Callable] = {"kmeans": _kmeans, "gcs": _gcs, "fcm": _fcm, "leader": _leader}
-"""Search space of each built-in module's parameters (besides N)."""
-
-MIN_CLASSES = {"gcs": 3}
-"""Smallest N a built-in module accepts (GCS starts from a k+1 = 3 cell simplex)."""
-
-
-def suggest_params(module: str, trial) -> dict:
-    """Parameters of ``module`` suggested by ``trial``.
-
-    Built-in modules use :data:`SPACES`; a plug-in class may define a static or class method
-    ``suggest_params(trial) -> dict``; otherwise only N is searched.
-    """
-    if module in SPACES:
-        return SPACES[module](trial)
-    from lostmetric.perception.plugins import resolve_module
-
-    hook = getattr(resolve_module(module), "suggest_params", None)
-    return dict(hook(trial)) if callable(hook) else {}
+from lostmetric.perception.leader import median_distance
+from lostmetric.perception.plugins import min_classes, scaled_params, suggest_params
 
 
 def signature_scale(dataset: ResolvedDataset, signature: str, seed: int = 0) -> float:
     """Median Euclidean distance between training signatures (leader scale; see
     :func:`lostmetric.perception.leader.median_distance`). ``seed`` is not used."""
-    from lostmetric.benchmark.evaluate import load_dataset, signatures_of
-    from lostmetric.perception.leader import median_distance
-
     ds = load_dataset(dataset.path, dataset.fingerprint)
     x = np.concatenate(signatures_of(ds.train, signature), axis=0)
     return median_distance(x) or 1.0
@@ -189,7 +135,7 @@ def run_search(
     if objectives not in ("rmse", "rmse,classes"):
         raise InputError(f"unknown objectives {objectives!r} (rmse or rmse,classes)")
     low, high = n_range
-    low = max(low, MIN_CLASSES.get(method.module, 1))
+    low = max(low, min_classes(method.module))
     if not 1 <= low <= high:
         raise InputError(f"bad N range {n_range}")
     two = objectives == "rmse,classes"
@@ -219,11 +165,10 @@ def run_search(
     for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         study.enqueue_trial(stale.params, skip_if_exists=False)
         study.tell(stale.number, state=TrialState.FAIL)
-    scale = signature_scale(dataset, method.signature) if method.module == "leader" else 1.0
+    scaled = scaled_params(method.module)
+    scale = signature_scale(dataset, method.signature) if scaled else 1.0
     if batch is None:
         if scheduler is not None:
-            from lostmetric.benchmark.execution import connect
-
             owned = isinstance(scheduler, str)
             client = connect(scheduler) if owned else scheduler
             batch = max(1, len(client.scheduler_info().get("workers", {})))
@@ -246,8 +191,8 @@ def run_search(
             trial = study.ask()
             n = trial.suggest_int("n_classes", low, high, log=True)
             params = suggest_params(method.module, trial)
-            if isinstance(params.get("threshold"), tuple):
-                params["threshold"] = params["threshold"][1] * scale
+            for p in scaled:
+                params[p] = params[p] * scale
             m = Method(method.signature, method.module, make_params(params))
             task = Task.make(
                 dataset.path, dataset.name, dataset.fingerprint, settings, Configuration(m, n, 0)
@@ -291,10 +236,6 @@ def check_storage(storage: str) -> None:
 
 def check_optuna_sqlite(path: Path) -> None:
     """Refuse, untouched, an existing SQLite file that is not an Optuna storage."""
-    import sqlite3
-
-    from lostmetric.benchmark.store import readonly_uri
-
     if path.is_dir():
         raise InputError("is a folder, expected an Optuna SQLite file", path)
     if not path.exists():

@@ -8,13 +8,7 @@ from lostmetric.perception.fcm import CentreCollapseWarning, FuzzyCMeans
 from lostmetric.perception.gcs import GrowingCellStructures
 from lostmetric.perception.kmeans import KMeansModule
 from lostmetric.perception.leader import Leader
-
-MODULES: dict[str, type] = {
-    "leader": Leader,
-    "kmeans": KMeansModule,
-    "gcs": GrowingCellStructures,
-    "fcm": FuzzyCMeans,
-}
+from lostmetric.perception.plugins import MODULES, make_module, resolve_module
 
 __all__ = [
     "MODULES",
@@ -23,4 +17,6 @@ __all__ = [
     "GrowingCellStructures",
     "KMeansModule",
     "Leader",
+    "make_module",
+    "resolve_module",
 ]

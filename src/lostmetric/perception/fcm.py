@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -19,6 +20,9 @@ from lostmetric.perception._validation import (
     check_positive,
     check_signatures,
 )
+
+if TYPE_CHECKING:
+    from optuna.trial import Trial
 
 _EPS2 = float(np.finfo(np.float64).eps) ** 2
 
@@ -211,6 +215,20 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         memberships before the last centre update, summed in float64.
     n_features_in_ : int
     """
+
+    min_classes = 1
+    deterministic = False
+    scaled_params: tuple[str, ...] = ()
+
+    @staticmethod
+    def suggest_params(trial: Trial) -> dict[str, Any]:
+        """Parameters besides N suggested by an Optuna ``trial`` (see `perception.plugins`)."""
+        return {
+            "m": trial.suggest_float("m", 1.1, 3.0),
+            "tol": trial.suggest_float("tol", 1e-6, 1e-2, log=True),
+            "max_iter": trial.suggest_int("max_iter", 20, 300, log=True),
+            "collapse_tol": trial.suggest_float("collapse_tol", 0.01, 0.5, log=True),
+        }
 
     def __init__(
         self,

@@ -6,6 +6,7 @@ import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from itertools import combinations
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -21,6 +22,9 @@ from lostmetric.perception._validation import (
     check_signatures,
     nearest_centre,
 )
+
+if TYPE_CHECKING:
+    from optuna.trial import Trial
 
 
 @numba.njit(cache=True, fastmath=True, nogil=True)
@@ -196,6 +200,22 @@ class GrowingCellStructures(ClusterMixin, BaseEstimator):
         Inputs presented.
     n_features_in_ : int
     """
+
+    min_classes = 3
+    """Smallest N: growth starts from a k+1 = 3 cell simplex."""
+    deterministic = False
+    scaled_params: tuple[str, ...] = ()
+
+    @staticmethod
+    def suggest_params(trial: Trial) -> dict[str, Any]:
+        """Parameters besides N suggested by an Optuna ``trial`` (see `perception.plugins`)."""
+        return {
+            "eps_b": trial.suggest_float("eps_b", 0.005, 0.3, log=True),
+            "eps_n": trial.suggest_float("eps_n", 1e-4, 0.05, log=True),
+            "lam": trial.suggest_int("lam", 20, 1000, log=True),
+            "alpha": trial.suggest_float("alpha", 0.1, 1.0),
+            "beta": trial.suggest_float("beta", 1e-5, 1e-2, log=True),
+        }
 
     def __init__(
         self,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 from sklearn.base import BaseEstimator, ClusterMixin
 from sklearn.cluster import KMeans
@@ -13,6 +15,9 @@ from lostmetric.perception._validation import (
     check_n_classes,
     check_signatures,
 )
+
+if TYPE_CHECKING:
+    from optuna.trial import Trial
 
 
 class KMeansModule(ClusterMixin, BaseEstimator):
@@ -41,6 +46,19 @@ class KMeansModule(ClusterMixin, BaseEstimator):
     n_iter_ : int
     n_features_in_ : int
     """
+
+    min_classes = 1
+    deterministic = False
+    scaled_params: tuple[str, ...] = ()
+
+    @staticmethod
+    def suggest_params(trial: Trial) -> dict[str, Any]:
+        """Parameters besides N suggested by an Optuna ``trial`` (see `perception.plugins`)."""
+        return {
+            "n_init": trial.suggest_int("n_init", 1, 5),
+            "max_iter": trial.suggest_int("max_iter", 50, 500, log=True),
+            "tol": trial.suggest_float("tol", 1e-6, 1e-2, log=True),
+        }
 
     def __init__(
         self,

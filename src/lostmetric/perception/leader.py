@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numba
 import numpy as np
 from sklearn.base import BaseEstimator, ClusterMixin
@@ -17,6 +19,9 @@ from lostmetric.perception._validation import (
     check_signatures,
     nearest_centre,
 )
+
+if TYPE_CHECKING:
+    from optuna.trial import Trial
 
 #: Samples used by the threshold rules.
 THRESHOLD_SUBSAMPLE = 2000
@@ -166,6 +171,17 @@ class Leader(ClusterMixin, BaseEstimator):
         Leaders (classes) the pass created, at most ``n_classes``.
     n_features_in_ : int
     """
+
+    min_classes = 1
+    deterministic = True
+    """The pass ignores ``random_state``: the benchmark runs one seed."""
+    scaled_params: tuple[str, ...] = ("threshold",)
+    """``threshold`` is suggested in units of the training signatures' median distance."""
+
+    @staticmethod
+    def suggest_params(trial: Trial) -> dict[str, Any]:
+        """Parameters besides N suggested by an Optuna ``trial``; ``threshold`` is a scale."""
+        return {"threshold": trial.suggest_float("threshold_scale", 0.05, 3.0, log=True)}
 
     def __init__(self, n_classes: int = 8, threshold: float | None = None, random_state=None):
         self.n_classes = n_classes

@@ -1,10 +1,24 @@
-"""Perception modules from names, import paths and third-party entry points."""
+"""Perception modules from names, import paths and third-party entry points.
+
+What the benchmark needs to know of a module beyond the scikit-learn interface, its class may
+say with these optional attributes (the built-in modules define all of them; a plug-in that
+defines none gets the defaults):
+
+- ``min_classes`` : int, default 1. Smallest N the module accepts.
+- ``deterministic`` : bool, default False. The result does not depend on ``random_state``, so
+  the benchmark runs one seed.
+- ``suggest_params(trial) -> dict`` : static or class method, default none (only N is
+  searched). The parameters besides N that an Optuna ``trial`` suggests.
+- ``scaled_params`` : tuple of str, default ``()``. Parameters that ``suggest_params`` gives in
+  units of the training signatures' median Euclidean distance; the search multiplies them by it.
+"""
 
 from __future__ import annotations
 
 import importlib
 import inspect
 from importlib import metadata
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClusterMixin, clone
@@ -13,18 +27,27 @@ from sklearn.utils.validation import check_is_fitted
 
 from lostmetric.errors import InputError
 from lostmetric.perception._validation import check_signatures
+from lostmetric.perception.fcm import FuzzyCMeans
+from lostmetric.perception.gcs import GrowingCellStructures
+from lostmetric.perception.kmeans import KMeansModule
+from lostmetric.perception.leader import Leader
+
+if TYPE_CHECKING:
+    from optuna.trial import Trial
+
+MODULES: dict[str, type] = {
+    "leader": Leader,
+    "kmeans": KMeansModule,
+    "gcs": GrowingCellStructures,
+    "fcm": FuzzyCMeans,
+}
+"""The built-in perception modules by name, in the paper's order (Table 2 rows)."""
 
 #: Entry-point group in which third-party packages register perception modules.
 ENTRY_POINT_GROUP = "lostmetric.modules"
 
 #: Parameter names, in order of preference, that receive the paper's N.
 CLASS_COUNT_PARAMS = ("n_classes", "n_clusters", "n_components")
-
-
-def _builtin() -> dict[str, type]:
-    from lostmetric.perception import MODULES
-
-    return MODULES
 
 
 def _import_path(spec: str) -> object:
@@ -46,7 +69,7 @@ def _import_path(spec: str) -> object:
 def _entry_point(name: str) -> object:
     found = [ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP) if ep.name == name]
     if not found:
-        known = sorted(_builtin())
+        known = sorted(MODULES)
         plugins = sorted(ep.name for ep in metadata.entry_points(group=ENTRY_POINT_GROUP))
         raise InputError(
             f"unknown perception module {name!r}: built-in modules are {known}, registered "
@@ -82,8 +105,8 @@ def resolve_module(spec: str | type) -> type:
         cls = spec
     elif not isinstance(spec, str) or not spec:
         raise InputError(f"perception module must be a name or a class, got {spec!r}")
-    elif spec in _builtin():
-        cls = _builtin()[spec]
+    elif spec in MODULES:
+        cls = MODULES[spec]
     elif ":" in spec:
         cls = _import_path(spec)
     else:
@@ -93,6 +116,36 @@ def resolve_module(spec: str | type) -> type:
     if not (hasattr(cls, "predict") or hasattr(cls, "fit_predict")):
         raise InputError(f"perception module {spec!r} has neither predict() nor fit_predict()")
     return cls
+
+
+def min_classes(spec: str | type) -> int:
+    """Smallest N the module ``spec`` accepts: its class's ``min_classes`` (default 1)."""
+    return int(getattr(resolve_module(spec), "min_classes", 1))
+
+
+def is_deterministic(spec: str | type) -> bool:
+    """Whether the module ``spec`` ignores its seed: its class's ``deterministic``.
+
+    ``False`` when the class does not say, or cannot be resolved.
+    """
+    try:
+        return bool(getattr(resolve_module(spec), "deterministic", False))
+    except Exception:
+        return False
+
+
+def suggest_params(spec: str | type, trial: Trial) -> dict[str, Any]:
+    """Parameters of the module ``spec`` besides N suggested by an Optuna ``trial``.
+
+    From its class's ``suggest_params(trial)``; ``{}`` (only N is searched) without one.
+    """
+    hook = getattr(resolve_module(spec), "suggest_params", None)
+    return dict(hook(trial)) if callable(hook) else {}
+
+
+def scaled_params(spec: str | type) -> tuple[str, ...]:
+    """Parameters that the module's ``suggest_params`` gives in median-distance units."""
+    return tuple(getattr(resolve_module(spec), "scaled_params", ()))
 
 
 def _param_names(cls: type) -> list[str]:
