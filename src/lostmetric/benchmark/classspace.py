@@ -13,6 +13,7 @@ the runner-up on the same (paired) paths.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections import defaultdict
 from collections.abc import Sequence
@@ -27,7 +28,7 @@ from lostmetric.benchmark.config import (
     geometric_grid,
     make_params,
 )
-from lostmetric.benchmark.datasets import ResolvedDataset
+from lostmetric.benchmark.datasets import ResolvedDataset, resolve_dataset
 from lostmetric.benchmark.evaluate import Task, run_task
 from lostmetric.benchmark.execution import run_tasks
 from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_comparison
@@ -314,9 +315,9 @@ def next_probe(
 
 
 def run_benchmark(
-    dataset: ResolvedDataset,
-    methods: Sequence[Method],
-    store: ResultStore,
+    dataset: ResolvedDataset | str | os.PathLike,
+    methods: Sequence[Method | str],
+    store: ResultStore | None = None,
     n_grid: Sequence[int] = DEFAULT_GRID,
     seeds: int = DEFAULT_SEEDS,
     settings: Settings | None = None,
@@ -331,10 +332,13 @@ def run_benchmark(
 
     Parameters
     ----------
-    dataset : ResolvedDataset
-    methods : sequence of Method
-    store : ResultStore
-        Finished configurations are read from it and new ones written to it as they finish.
+    dataset : ResolvedDataset, str or os.PathLike
+        A resolved dataset, or a spec or directory for :func:`resolve_dataset`.
+    methods : sequence of Method or str
+        Methods, or ``"SIGNATURE/MODULE"`` names (module parameters at their defaults).
+    store : ResultStore, optional
+        Finished configurations are read from it and new ones written to it as they finish;
+        default a new in-memory store (``ResultStore(":memory:")``), gone after the run.
     n_grid : sequence of int
         Numbers of classes of the coarse grid.
     seeds : int
@@ -358,6 +362,12 @@ def run_benchmark(
     """
     settings = settings or Settings()
     start = time.perf_counter()
+    if not isinstance(dataset, ResolvedDataset):
+        dataset = resolve_dataset(os.fspath(dataset))
+    names = [m for m in methods if isinstance(m, str)]
+    picked = iter(select_methods(dataset.signatures, methods=names) if names else [])
+    chosen = [m if isinstance(m, Method) else next(picked) for m in methods]
+    store = ResultStore(":memory:") if store is None else store
     size = dataset.train_size(settings.train_stride)
     impossible: list[Configuration] = []
     by_key: dict[str, Task] = {}
@@ -370,7 +380,7 @@ def run_benchmark(
             if not (size and c.n >= size)
         ]
 
-    grid_tasks = tasks_of(plan(methods, n_grid, seeds))
+    grid_tasks = tasks_of(plan(chosen, n_grid, seeds))
     skipped = len(store.done_keys(t.key for t in grid_tasks))
     computed = len(compute_missing(grid_tasks, store, scheduler, n_jobs, progress))
     by_key.update((t.key, t) for t in grid_tasks)
@@ -380,7 +390,7 @@ def run_benchmark(
         ratio = grid_ratio(n_grid)
         while True:
             probes = []
-            for method in methods:
+            for method in chosen:
                 rows = [found[t.key] for t in by_key.values() if t.config.method == method]
                 n = next_probe(*_curve(rows), low=MIN_REFINE_N, high=high, ratio=ratio)
                 if n is not None:
@@ -401,7 +411,7 @@ def run_benchmark(
     return BenchmarkRun(
         dataset=dataset,
         settings=settings,
-        methods=list(methods),
+        methods=chosen,
         n_grid=[int(n) for n in n_grid],
         seeds=int(seeds),
         results=results,

@@ -207,6 +207,7 @@ class ResultStore:
     ----------
     path : str or os.PathLike
         Database file; created (with its folder) when missing, unless ``readonly``.
+        ``":memory:"``: a store in memory only, gone when closed.
     readonly : bool
         Only read: the file must exist and is opened read-only (``lostmetric results``).
 
@@ -237,7 +238,7 @@ class ResultStore:
                 self._conn = sqlite3.connect(readonly_uri(self.path), uri=True, timeout=30.0)
                 return
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._created = not exists
+            self._created = not exists and os.fspath(path) != ":memory:"
             self._conn = sqlite3.connect(self.path, timeout=30.0)
             self._conn.execute("PRAGMA journal_mode=WAL")
             self._conn.execute("PRAGMA synchronous=NORMAL")
