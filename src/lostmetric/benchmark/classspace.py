@@ -404,7 +404,7 @@ def run_benchmark(
             found.update(store.get_many([t.key for t in new]))
     results = [found[k] for k in by_key]
     table, comparison = summarise(results, bootstrap_seed)
-    per_method = defaultdict(int)
+    per_method: defaultdict[str, int] = defaultdict(int)
     for c in impossible:
         per_method[c.method.label] += 1
     table = [replace(m, skipped=per_method[m.label]) for m in table]
@@ -491,14 +491,24 @@ def summarise(
     for method in dict.fromkeys([*by_method, *failures]):
         sig, mod = method
         failed = sorted(failures.get(method, []), key=lambda r: (r.n, r.seed))
-        extra = {
-            "failed": len(failed),
-            "first_failure": failed[0].error if failed else "",
-        }
+        n_failed, first_failure = len(failed), (failed[0].error or "") if failed else ""
         by_n = by_method.get(method)
         if not by_n:
             nan = math.nan
-            table.append(MethodSummary(sig, mod, None, nan, nan, nan, nan, (), **extra))
+            table.append(
+                MethodSummary(
+                    sig,
+                    mod,
+                    None,
+                    nan,
+                    nan,
+                    nan,
+                    nan,
+                    (),
+                    failed=n_failed,
+                    first_failure=first_failure,
+                )
+            )
             continue
         mean = {n: float(np.mean([r.rmse for r in rows])) for n, rows in by_n.items()}
         best_n = min(mean, key=lambda n: (mean[n], n))
@@ -521,7 +531,8 @@ def summarise(
                 keys=tuple(r.key for r in sorted(rows, key=lambda r: r.seed)),
                 n_used=round(float(np.mean([r.n_classes for r in rows])), 1),
                 at_edge=best_n in (min(by_n), max(by_n)),
-                **extra,
+                failed=n_failed,
+                first_failure=first_failure,
             )
         )
     table.sort(key=lambda m: (not m.ok, m.rmse if m.ok else 0.0, m.signature, m.module))

@@ -16,7 +16,7 @@ import numpy as np
 from lostmetric.benchmark.config import Configuration, Method, Settings
 from lostmetric.benchmark.store import ConfigResult
 from lostmetric.errors import InputError
-from lostmetric.inference_map import build_inference_map, path_geometry
+from lostmetric.inference_map import PathGeometry, build_inference_map, path_geometry
 from lostmetric.metric import LostCriteria, evaluate_maps
 from lostmetric.perception.plugins import make_module
 from lostmetric.sources.run import Dataset
@@ -113,10 +113,10 @@ def build_maps(runs, labels: list[np.ndarray], settings: Settings) -> list:
     return maps
 
 
-_GEOMETRY_CACHE: dict[tuple, object] = {}
+_GEOMETRY_CACHE: dict[tuple, PathGeometry] = {}
 
 
-def _geometry(run, pose: str, xy: np.ndarray, growth_radius, robot_area):
+def _geometry(run, pose: str, xy: np.ndarray, growth_radius, robot_area) -> PathGeometry:
     """The class-independent geometry of a test run's map, computed once per process."""
     key = (id(run), pose, growth_radius, robot_area)
     hit = _GEOMETRY_CACHE.get(key)

@@ -206,7 +206,7 @@ def run_search(
                 new += 1
             else:
                 failed += 1
-                first_error = first_error or result.error or "no result"
+                first_error = first_error or (result and result.error) or "no result"
     if finished() == 0:
         raise InputError(f"all {failed} trials failed; the first: {first_error}")
     return SearchOutcome(
@@ -259,10 +259,13 @@ def check_optuna_sqlite(path: Path) -> None:
         raise InputError("not an Optuna storage (no studies table); left untouched", path)
 
 
-def _tell(study, trial, result: ConfigResult, two: bool) -> bool:
-    """Report a trial's result to the study; ``False`` if it failed."""
+def _tell(study, trial, result: ConfigResult | None, two: bool) -> bool:
+    """Report a trial's result to the study; ``False`` if it failed (or has none)."""
     from optuna.trial import TrialState
 
+    if result is None:
+        study.tell(trial, state=TrialState.FAIL)
+        return False
     trial.set_user_attr("key", result.key)
     trial.set_user_attr("n_classes_found", int(result.n_classes))
     trial.set_user_attr("params", result.params)

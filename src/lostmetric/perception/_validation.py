@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numbers
+from typing import cast
 
 import numpy as np
 from sklearn.base import BaseEstimator
@@ -72,9 +73,12 @@ def check_positive(
     value, what: str, name: str, *, allow_zero: bool = False, upper: float | None = None
 ) -> float:
     """Return ``value`` as a float, or raise InputError if it is out of range."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InputError(f"{name}: {what} must be a finite number, got {value!r}")
-    if value < 0 or (value == 0 and not allow_zero) or (upper is not None and value > upper):
+    number = cast(float, value)  # a Real (int, float, numpy scalar), compared as it is
+    if not np.isfinite(number):
+        raise InputError(f"{name}: {what} must be a finite number, got {value!r}")
+    if number < 0 or (number == 0 and not allow_zero) or (upper is not None and number > upper):
         bound = ">= 0" if allow_zero else "> 0"
         if upper is not None:
             bound += f" and <= {upper}"

@@ -101,6 +101,7 @@ def resolve_module(spec: str | type) -> type:
     InputError
         If the name is unknown, the import fails, or the object is not a clusterer class.
     """
+    cls: object
     if isinstance(spec, type):
         cls = spec
     elif not isinstance(spec, str) or not spec:
@@ -149,9 +150,10 @@ def scaled_params(spec: str | type) -> tuple[str, ...]:
 
 
 def _param_names(cls: type) -> list[str]:
-    if issubclass(cls, BaseEstimator):
-        return list(cls._get_param_names())
-    sig = inspect.signature(cls.__init__)
+    klass: Any = cls  # scikit-learn has no type information
+    if issubclass(klass, BaseEstimator):
+        return list(klass._get_param_names())
+    sig = inspect.signature(klass.__init__)
     return [p for p in sig.parameters if p != "self"]
 
 
