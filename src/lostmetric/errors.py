@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 
 
@@ -19,6 +20,38 @@ class InputError(ValueError):
         self.where = where
         parts = [p for p in (self.source, where, what) if p]
         super().__init__(": ".join(parts))
+
+
+def parse_float(
+    text: str,
+    name: str,
+    source: str | os.PathLike | None = None,
+    line: int | None = None,
+    nonfinite: str = "is NaN or infinite",
+) -> float:
+    """A finite float from ``text`` (a field of a text file), else `InputError`.
+
+    Parameters
+    ----------
+    text : str
+        The field.
+    name : str
+        What the field holds (a column name), for the message.
+    source : str or os.PathLike, optional
+        The file, for the message.
+    line : int, optional
+        The 1-based line, for the message.
+    nonfinite : str
+        What the message says of NaN or an infinity.
+    """
+    where = None if line is None else f"line {line}"
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{name} is not a number ({text!r})", source, where) from None
+    if not math.isfinite(value):
+        raise InputError(f"{name} {nonfinite} ({text!r})", source, where)
+    return value
 
 
 class InputWarning(UserWarning):

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from lostmetric.atomic import atomic_path
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, parse_float
 from lostmetric.inference_map import AreaGraph
 from lostmetric.jsonfile import read_json, require_regular_file
 from lostmetric.metric import PIONEER_AREA_M2
@@ -56,16 +56,6 @@ class ClassifiedPath:
     theta: np.ndarray
     labels: list[Any]
     source: str = ""
-
-
-def _number(text: str, name: str, source: str, line: int) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise InputError(f"{name} is not a number ({text!r})", source, f"line {line}") from None
-    if not math.isfinite(value):
-        raise InputError(f"{name} is NaN or infinite ({text!r})", source, f"line {line}")
-    return value
 
 
 def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
@@ -101,10 +91,10 @@ def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
                     raise InputError(
                         f"{len(row)} fields, expected {len(names)}", source, f"line {line}"
                     )
-                t.append(_number(row[col["t"]], "t", source, line))
-                x.append(_number(row[col["x"]], "x", source, line))
-                y.append(_number(row[col["y"]], "y", source, line))
-                th.append(_number(row[col["theta"]], "theta", source, line))
+                t.append(parse_float(row[col["t"]], "t", source, line))
+                x.append(parse_float(row[col["x"]], "x", source, line))
+                y.append(parse_float(row[col["y"]], "y", source, line))
+                th.append(parse_float(row[col["theta"]], "theta", source, line))
                 label = row[col["class"]].strip()
                 if not label:
                     raise InputError("class is empty", source, f"line {line}")

@@ -19,7 +19,6 @@ no pose that near are dropped (their count is kept in ``run.meta["source"]``).
 from __future__ import annotations
 
 import csv
-import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -28,7 +27,7 @@ import cv2
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, parse_float
 from lostmetric.jsonfile import require_regular_file
 from lostmetric.sources.run import Run, check_increasing
 
@@ -107,16 +106,6 @@ def read_frames(files: Sequence[str | os.PathLike], progress=None) -> np.ndarray
     return frames
 
 
-def _float(text: str, source: Path, line: int, column: str) -> float:
-    try:
-        value = float(text)
-    except ValueError as exc:
-        raise InputError(f"{column} is not a number: {text!r}", source, f"line {line}") from exc
-    if not math.isfinite(value):
-        raise InputError(f"{column} is not finite ({text})", source, f"line {line}")
-    return value
-
-
 def read_poses_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, list[str] | None]:
     """Read ``poses.csv`` (``t,x,y,theta[,frame]``).
 
@@ -146,7 +135,7 @@ def read_poses_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, lis
             continue
         if len(row) != len(header):
             raise InputError(f"expected {len(header)} fields, got {len(row)}", path, f"line {ln}")
-        vals = [_float(row[col[h]].strip(), path, ln, h) for h in need]
+        vals = [parse_float(row[col[h]].strip(), h, path, ln, "is not finite") for h in need]
         t.append(vals[0])
         poses.append(vals[1:])
         lines.append(ln)
@@ -187,7 +176,12 @@ def read_tum(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
                 f"line {ln}",
             )
         names = ("t", "x", "y", "z", "qx", "qy", "qz", "qw")
-        rows.append([_float(p, path, ln, n) for p, n in zip(parts, names, strict=True)])
+        rows.append(
+            [
+                parse_float(p, n, path, ln, "is not finite")
+                for p, n in zip(parts, names, strict=True)
+            ]
+        )
         lines.append(ln)
     if not rows:
         raise InputError("no poses", path)
@@ -221,7 +215,9 @@ def _frame_times(folder: Path, files: list[Path]) -> np.ndarray:
             if row:
                 if len(row) <= max(fi, ti):
                     raise InputError(f"expected {len(header)} fields", table, f"line {ln}")
-                t_of[row[fi].strip()] = _float(row[ti].strip(), table, ln, "t")
+                t_of[row[fi].strip()] = parse_float(
+                    row[ti].strip(), "t", table, ln, "is not finite"
+                )
         missing = [f.name for f in files if f.name not in t_of]
         if missing:
             raise InputError(f"no timestamp for frame {missing[0]!r}", table)
