@@ -216,10 +216,6 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
     n_features_in_ : int
     """
 
-    min_classes = 1
-    deterministic = False
-    scaled_params: tuple[str, ...] = ()
-
     @staticmethod
     def suggest_params(trial: Trial) -> dict[str, Any]:
         """Parameters besides N suggested by an Optuna ``trial`` (see `perception.plugins`)."""

@@ -203,8 +203,6 @@ class GrowingCellStructures(ClusterMixin, BaseEstimator):
 
     min_classes = 3
     """Smallest N: growth starts from a k+1 = 3 cell simplex."""
-    deterministic = False
-    scaled_params: tuple[str, ...] = ()
 
     @staticmethod
     def suggest_params(trial: Trial) -> dict[str, Any]:

@@ -172,7 +172,6 @@ class Leader(ClusterMixin, BaseEstimator):
     n_features_in_ : int
     """
 
-    min_classes = 1
     deterministic = True
     """The pass ignores ``random_state``: the benchmark runs one seed."""
     scaled_params: tuple[str, ...] = ("threshold",)
