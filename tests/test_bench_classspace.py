@@ -298,3 +298,16 @@ def test_table2_best_n_is_the_argmin_property(score_by_n):
     best = min(rmse_by_n.values())
     assert row.rmse == best
     assert row.best_n == min(n for n, v in rmse_by_n.items() if v == best)
+
+
+def test_run_benchmark_takes_a_path_names_and_no_store(dataset):
+    kw = {"n_grid": [3, 6], "seeds": 1, "n_jobs": 1, "refine": False}
+    methods = [Method("intensity", "kmeans"), Method("hue", "leader")]
+    with ResultStore(":memory:") as store:
+        explicit = run_benchmark(dataset, methods, store, **kw)
+    easy = run_benchmark(str(dataset.path), ["intensity/kmeans", methods[1]], **kw)
+    assert easy.methods == methods and easy.dataset.fingerprint == dataset.fingerprint
+    assert [r.key for r in easy.results] == [r.key for r in explicit.results]
+    assert [m.row() for m in easy.table] == [m.row() for m in explicit.table]
+    with pytest.raises(InputError, match="must be SIGNATURE/MODULE"):
+        run_benchmark(dataset, ["intensity"], **kw)
