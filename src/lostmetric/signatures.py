@@ -491,6 +491,14 @@ def sorted_range_signatures(
     return out.astype(np.float32)
 
 
+def laser_params(max_range: float, sectors: int, no_return: float | None) -> dict:
+    """The ``signature_params`` entry of a laser signature type: how `laser_signatures` made it.
+
+    ``max_range`` in metres; ``no_return`` the range (metres) that meant no return, or None.
+    """
+    return {"max_range": float(max_range), "sectors": int(sectors), "no_return": no_return}
+
+
 def laser_signatures(
     ranges: np.ndarray,
     max_range: float,
@@ -541,7 +549,7 @@ def sign_run(
         mr = max_range or params.get("max_range") or DEFAULT_MAX_RANGE
         nr = params.get("no_return")
         sigs = laser_signatures(run.scans, mr, cfg.sectors, no_return=nr, source=source)
-        p = {"max_range": float(mr), "sectors": int(cfg.sectors), "no_return": nr}
+        p = laser_params(mr, cfg.sectors, nr)
         return run.with_signatures(sigs, **{k: p for k in sigs})
     if run.frames is None or len(run.frames) == 0:
         raise InputError(

@@ -40,7 +40,7 @@ import numpy as np
 
 from lostmetric.errors import InputError
 from lostmetric.jsonfile import require_regular_file
-from lostmetric.signatures import DEFAULT_MAX_RANGE, laser_signatures
+from lostmetric.signatures import DEFAULT_MAX_RANGE, laser_params, laser_signatures
 from lostmetric.sources.run import Run, check_increasing
 
 POSES = ("corrected", "odometry")
@@ -349,9 +349,7 @@ def read_carmen(
                 "no_return_m": nr,
                 "warnings": warnings,
             },
-            "signature_params": {
-                k: {"max_range": mr, "sectors": int(sectors), "no_return": nr} for k in sigs
-            },
+            "signature_params": {k: laser_params(mr, sectors, nr) for k in sigs},
         },
     )
 
