@@ -33,15 +33,16 @@ import numpy as np
 
 from lostmetric.errors import InputError
 
-CAMERA_TYPES = ("red", "green", "blue", "hue", "saturation", "intensity")
-"""The paper's six camera signature types."""
-STORED_CAMERA_TYPES = CAMERA_TYPES + ("hue-circular",)
+PAPER_SIGNATURE_TYPES = ("red", "green", "blue", "hue", "saturation", "intensity")
+"""The paper's six camera signature types (Table 2 columns)."""
+STORED_CAMERA_TYPES = PAPER_SIGNATURE_TYPES + ("hue-circular",)
 """What `camera_signatures` returns: the six types and the circular-mean hue."""
 LASER_TYPES = ("range", "range-sorted")
 DEFAULT_MAX_RANGE = 30.0
 """Maximum range of the laser signatures, metres, for every log unless set: at least 98.6% of
 the returns of each of the five shared Carmen logs are nearer (``docs/signatures.md``)."""
 SIGNATURE_TYPES = STORED_CAMERA_TYPES + LASER_TYPES
+"""Every signature type: the stored camera types and the laser types."""
 HUE_MEANS = ("circular", "arithmetic")
 _SQRT3 = np.float32(np.sqrt(3.0))
 
@@ -490,6 +491,14 @@ def sorted_range_signatures(
     return out.astype(np.float32)
 
 
+def laser_params(max_range: float, sectors: int, no_return: float | None) -> dict:
+    """The ``signature_params`` entry of a laser signature type: how `laser_signatures` made it.
+
+    ``max_range`` in metres; ``no_return`` the range (metres) that meant no return, or None.
+    """
+    return {"max_range": float(max_range), "sectors": int(sectors), "no_return": no_return}
+
+
 def laser_signatures(
     ranges: np.ndarray,
     max_range: float,
@@ -540,7 +549,7 @@ def sign_run(
         mr = max_range or params.get("max_range") or DEFAULT_MAX_RANGE
         nr = params.get("no_return")
         sigs = laser_signatures(run.scans, mr, cfg.sectors, no_return=nr, source=source)
-        p = {"max_range": float(mr), "sectors": int(cfg.sectors), "no_return": nr}
+        p = laser_params(mr, cfg.sectors, nr)
         return run.with_signatures(sigs, **{k: p for k in sigs})
     if run.frames is None or len(run.frames) == 0:
         raise InputError(

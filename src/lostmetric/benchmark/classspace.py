@@ -13,6 +13,7 @@ the runner-up on the same (paired) paths.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections import defaultdict
 from collections.abc import Sequence
@@ -21,21 +22,20 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from lostmetric.benchmark.config import (
-    BUILTIN_MODULES,
-    DETERMINISTIC_MODULES,
-    SIGNATURE_TYPES,
     Configuration,
     Method,
     Settings,
     geometric_grid,
     make_params,
 )
-from lostmetric.benchmark.datasets import ResolvedDataset
+from lostmetric.benchmark.datasets import ResolvedDataset, resolve_dataset
 from lostmetric.benchmark.evaluate import Task, run_task
 from lostmetric.benchmark.execution import run_tasks
 from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_comparison
 from lostmetric.benchmark.store import ConfigResult, ResultStore
 from lostmetric.errors import InputError
+from lostmetric.perception.plugins import MODULES, is_deterministic, resolve_module
+from lostmetric.signatures import PAPER_SIGNATURE_TYPES
 
 DEFAULT_GRID = geometric_grid(2, 400, 10)
 """The default coarse class-space grid: 10 geometric steps from 2 to 400 classes."""
@@ -215,8 +215,6 @@ def select_methods(
     params : dict, optional
         Fixed parameters per module name.
     """
-    from lostmetric.perception.plugins import resolve_module
-
     params = params or {}
     have = list(available_signatures)
     if methods:
@@ -230,8 +228,8 @@ def select_methods(
         if signatures:
             sigs = list(signatures)
         else:
-            sigs = [s for s in SIGNATURE_TYPES if s in have] or sorted(have)
-        mods = list(modules) if modules else list(BUILTIN_MODULES)
+            sigs = [s for s in PAPER_SIGNATURE_TYPES if s in have] or sorted(have)
+        mods = list(modules) if modules else list(MODULES)
         pairs = [(s, m) for s in sigs for m in mods]
     for sig, _ in pairs:
         if sig not in have:
@@ -246,18 +244,6 @@ def select_methods(
         except Exception as exc:
             raise InputError(f"unknown perception module {mod!r} ({exc})") from None
     return [Method(s, m, make_params(params.get(m))) for s, m in pairs]
-
-
-def is_deterministic(module: str) -> bool:
-    """Whether a module ignores its seed (built-in ``leader``; plug-ins that say so)."""
-    if module in DETERMINISTIC_MODULES:
-        return True
-    try:
-        from lostmetric.perception.plugins import resolve_module
-
-        return bool(getattr(resolve_module(module), "deterministic", False))
-    except Exception:
-        return False
 
 
 def plan(methods: Sequence[Method], n_grid: Sequence[int], seeds: int) -> list[Configuration]:
@@ -329,9 +315,9 @@ def next_probe(
 
 
 def run_benchmark(
-    dataset: ResolvedDataset,
-    methods: Sequence[Method],
-    store: ResultStore,
+    dataset: ResolvedDataset | str | os.PathLike,
+    methods: Sequence[Method | str],
+    store: ResultStore | None = None,
     n_grid: Sequence[int] = DEFAULT_GRID,
     seeds: int = DEFAULT_SEEDS,
     settings: Settings | None = None,
@@ -346,10 +332,13 @@ def run_benchmark(
 
     Parameters
     ----------
-    dataset : ResolvedDataset
-    methods : sequence of Method
-    store : ResultStore
-        Finished configurations are read from it and new ones written to it as they finish.
+    dataset : ResolvedDataset, str or os.PathLike
+        A resolved dataset, or a spec or directory for :func:`resolve_dataset`.
+    methods : sequence of Method or str
+        Methods, or ``"SIGNATURE/MODULE"`` names (module parameters at their defaults).
+    store : ResultStore, optional
+        Finished configurations are read from it and new ones written to it as they finish;
+        default a new in-memory store (``ResultStore(":memory:")``), gone after the run.
     n_grid : sequence of int
         Numbers of classes of the coarse grid.
     seeds : int
@@ -373,6 +362,12 @@ def run_benchmark(
     """
     settings = settings or Settings()
     start = time.perf_counter()
+    if not isinstance(dataset, ResolvedDataset):
+        dataset = resolve_dataset(os.fspath(dataset))
+    names = [m for m in methods if isinstance(m, str)]
+    picked = iter(select_methods(dataset.signatures, methods=names) if names else [])
+    chosen = [m if isinstance(m, Method) else next(picked) for m in methods]
+    store = ResultStore(":memory:") if store is None else store
     size = dataset.train_size(settings.train_stride)
     impossible: list[Configuration] = []
     by_key: dict[str, Task] = {}
@@ -385,7 +380,7 @@ def run_benchmark(
             if not (size and c.n >= size)
         ]
 
-    grid_tasks = tasks_of(plan(methods, n_grid, seeds))
+    grid_tasks = tasks_of(plan(chosen, n_grid, seeds))
     skipped = len(store.done_keys(t.key for t in grid_tasks))
     computed = len(compute_missing(grid_tasks, store, scheduler, n_jobs, progress))
     by_key.update((t.key, t) for t in grid_tasks)
@@ -395,7 +390,7 @@ def run_benchmark(
         ratio = grid_ratio(n_grid)
         while True:
             probes = []
-            for method in methods:
+            for method in chosen:
                 rows = [found[t.key] for t in by_key.values() if t.config.method == method]
                 n = next_probe(*_curve(rows), low=MIN_REFINE_N, high=high, ratio=ratio)
                 if n is not None:
@@ -409,14 +404,14 @@ def run_benchmark(
             found.update(store.get_many([t.key for t in new]))
     results = [found[k] for k in by_key]
     table, comparison = summarise(results, bootstrap_seed)
-    per_method = defaultdict(int)
+    per_method: defaultdict[str, int] = defaultdict(int)
     for c in impossible:
         per_method[c.method.label] += 1
     table = [replace(m, skipped=per_method[m.label]) for m in table]
     return BenchmarkRun(
         dataset=dataset,
         settings=settings,
-        methods=list(methods),
+        methods=chosen,
         n_grid=[int(n) for n in n_grid],
         seeds=int(seeds),
         results=results,
@@ -496,14 +491,24 @@ def summarise(
     for method in dict.fromkeys([*by_method, *failures]):
         sig, mod = method
         failed = sorted(failures.get(method, []), key=lambda r: (r.n, r.seed))
-        extra = {
-            "failed": len(failed),
-            "first_failure": failed[0].error if failed else "",
-        }
+        n_failed, first_failure = len(failed), (failed[0].error or "") if failed else ""
         by_n = by_method.get(method)
         if not by_n:
             nan = math.nan
-            table.append(MethodSummary(sig, mod, None, nan, nan, nan, nan, (), **extra))
+            table.append(
+                MethodSummary(
+                    sig,
+                    mod,
+                    None,
+                    nan,
+                    nan,
+                    nan,
+                    nan,
+                    (),
+                    failed=n_failed,
+                    first_failure=first_failure,
+                )
+            )
             continue
         mean = {n: float(np.mean([r.rmse for r in rows])) for n, rows in by_n.items()}
         best_n = min(mean, key=lambda n: (mean[n], n))
@@ -526,7 +531,8 @@ def summarise(
                 keys=tuple(r.key for r in sorted(rows, key=lambda r: r.seed)),
                 n_used=round(float(np.mean([r.n_classes for r in rows])), 1),
                 at_edge=best_n in (min(by_n), max(by_n)),
-                **extra,
+                failed=n_failed,
+                first_failure=first_failure,
             )
         )
     table.sort(key=lambda m: (not m.ok, m.rmse if m.ok else 0.0, m.signature, m.module))
