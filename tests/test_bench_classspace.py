@@ -311,3 +311,15 @@ def test_run_benchmark_takes_a_path_names_and_no_store(dataset):
     assert [m.row() for m in easy.table] == [m.row() for m in explicit.table]
     with pytest.raises(InputError, match="must be SIGNATURE/MODULE"):
         run_benchmark(dataset, ["intensity"], **kw)
+
+
+def test_n_below_a_modules_smallest_is_skipped_as_impossible_not_failed(dataset):
+    """GCS starts from a 3-cell simplex: N = 2 is impossible, like N above the training size."""
+    methods = [Method("intensity", "gcs"), Method("intensity", "kmeans")]
+    run = run_benchmark(dataset, methods, n_grid=[2, 5], seeds=1, n_jobs=1, refine=True)
+    gcs, kmeans = (next(m for m in run.table if m.module == mod) for mod in ("gcs", "kmeans"))
+    assert [(c.method.module, c.n) for c in run.impossible] == [("gcs", 2)]
+    assert (gcs.failed, gcs.skipped, kmeans.skipped) == (0, 1, 0)
+    assert min(r.n for r in run.results if r.module == "gcs") >= 3
+    assert any(r.module == "kmeans" and r.n == 2 for r in run.results)
+    assert run.impossible_reason == "N below the 3 classes gcs starts from"

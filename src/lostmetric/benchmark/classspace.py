@@ -34,7 +34,7 @@ from lostmetric.benchmark.execution import run_tasks
 from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_comparison
 from lostmetric.benchmark.store import ConfigResult, ResultStore
 from lostmetric.errors import InputError
-from lostmetric.perception.plugins import MODULES, is_deterministic, resolve_module
+from lostmetric.perception.plugins import MODULES, is_deterministic, min_classes, resolve_module
 from lostmetric.signatures import PAPER_SIGNATURE_TYPES
 
 DEFAULT_GRID = geometric_grid(2, 400, 10)
@@ -94,7 +94,8 @@ class MethodSummary:
     first_failure : str
         The reason of the first failed configuration (smallest ``N``, then seed), or "".
     skipped : int
-        Configurations of the grid not run because ``N`` is at or above the training size.
+        Configurations not run because they are impossible: ``N`` at or above the training
+        size, or below the smallest ``N`` the module accepts (its ``min_classes``).
     """
 
     signature: str
@@ -372,13 +373,28 @@ def run_benchmark(
     impossible: list[Configuration] = []
     by_key: dict[str, Task] = {}
 
+    lowest = {m: min_classes(m.module) for m in chosen}
+    reasons: set[str] = set()
+
+    def why_impossible(c: Configuration) -> str | None:
+        if size and c.n >= size:
+            return f"N at or above the {size} training signatures"
+        if c.n < lowest[c.method]:
+            return f"N below the {lowest[c.method]} classes {c.method.module} starts from"
+        return None
+
     def tasks_of(configs: Sequence[Configuration]) -> list[Task]:
-        impossible.extend(c for c in configs if size and c.n >= size)
-        return [
-            Task.make(dataset.path, dataset.name, dataset.fingerprint, settings, c)
-            for c in configs
-            if not (size and c.n >= size)
-        ]
+        tasks = []
+        for c in configs:
+            reason = why_impossible(c)
+            if reason is None:
+                tasks.append(
+                    Task.make(dataset.path, dataset.name, dataset.fingerprint, settings, c)
+                )
+            else:
+                impossible.append(c)
+                reasons.add(reason)
+        return tasks
 
     grid_tasks = tasks_of(plan(chosen, n_grid, seeds))
     skipped = len(store.done_keys(t.key for t in grid_tasks))
@@ -392,7 +408,8 @@ def run_benchmark(
             probes = []
             for method in chosen:
                 rows = [found[t.key] for t in by_key.values() if t.config.method == method]
-                n = next_probe(*_curve(rows), low=MIN_REFINE_N, high=high, ratio=ratio)
+                low = max(MIN_REFINE_N, lowest[method])
+                n = next_probe(*_curve(rows), low=low, high=high, ratio=ratio)
                 if n is not None:
                     probes += plan([method], [n], seeds)
             if not probes:
@@ -421,7 +438,7 @@ def run_benchmark(
         skipped=skipped,
         seconds=time.perf_counter() - start,
         impossible=impossible,
-        impossible_reason=f"N at or above the {size} training signatures" if impossible else "",
+        impossible_reason="; ".join(sorted(reasons)),
         refine=refine,
         grid_keys=frozenset(t.key for t in grid_tasks),
     )
