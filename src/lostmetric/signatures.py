@@ -24,9 +24,12 @@ Laser scans give the ``range`` type (metres, `range_signatures`) and the heading
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -554,3 +557,80 @@ def sign_run(
             progress(len(parts[-1]["red"]))
     sigs = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     return run.with_signatures(sigs, camera=cfg.to_dict())
+
+
+def run_signatures(
+    run: Any,
+    types: Sequence[str] | None = None,
+    cfg: SignatureConfig | None = None,
+    max_range: float | None = None,
+    progress: Callable[[int], object] | None = None,
+    source: str | None = None,
+) -> dict[str, np.ndarray]:
+    """The signatures of a run, by type, as `sign_run` computes them (blocks, laser range).
+
+    Parameters
+    ----------
+    run : lostmetric.sources.run.Run
+        A camera run with frames, or a laser run with scans.
+    types : sequence of str, optional
+        The types to return; default every type of the run's kind (`STORED_CAMERA_TYPES` or
+        `LASER_TYPES`).
+    cfg : SignatureConfig, optional
+        Camera sampling; for laser runs only ``cfg.sectors`` is used.
+    max_range : float, optional
+        Laser: maximum range in metres; default the run's own, else `DEFAULT_MAX_RANGE`.
+    progress : callable, optional
+        Called with the number of frames done after each block.
+    source : str, optional
+        What errors name; default the run's source file name.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        One float32 ``(frames, sectors)`` array per type.
+    """
+    sigs = sign_run(run, cfg, max_range, progress, source).signatures
+    wanted = list(sigs) if types is None else list(types)
+    unknown = [t for t in wanted if t not in sigs]
+    if unknown:
+        raise InputError(
+            f"a {run.kind} run has no signature type {', '.join(map(repr, unknown))}; "
+            f"known: {', '.join(sigs)}",
+            source or str(run.meta.get("source", {}).get("path", run.name)),
+        )
+    return {t: sigs[t] for t in wanted}
+
+
+def sign_dataset(
+    dataset: Any,
+    cfg: SignatureConfig | None = None,
+    max_range: float | None = None,
+    frames: bool = False,
+) -> Any:
+    """A copy of a dataset with every run's signatures computed by `sign_run`.
+
+    Parameters
+    ----------
+    dataset : lostmetric.sources.run.Dataset
+        Its runs need their frames (camera) or scans (laser).
+    cfg : SignatureConfig, optional
+        Camera sampling; for laser runs only ``cfg.sectors`` is used.
+    max_range : float, optional
+        Laser: maximum range in metres; default each run's own, else `DEFAULT_MAX_RANGE`.
+    frames : bool
+        Keep the frames in the copy (default: drop them, as a signatures-only dataset).
+
+    Returns
+    -------
+    lostmetric.sources.run.Dataset
+        The same name, runs and metadata, with the new signatures.
+    """
+
+    def sign(run: Any) -> Any:
+        out = sign_run(run, cfg, max_range)
+        return out if frames else dataclasses.replace(out, frames=None)
+
+    return dataclasses.replace(
+        dataset, train=[sign(r) for r in dataset.train], test=[sign(r) for r in dataset.test]
+    )
