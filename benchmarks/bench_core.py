@@ -16,7 +16,7 @@ import numpy as np
 from sklearn.cluster import KMeans
 from threadpoolctl import threadpool_limits
 
-from lostmetric.cli.metric_cmds import demo_path
+from lostmetric.demo import demo_path
 from lostmetric.inference_map import build_inference_map
 from lostmetric.metric import LostCriteria, evaluate_maps
 

@@ -6,7 +6,7 @@ import math
 import pytest
 
 from lostmetric.cli import main
-from lostmetric.cli.metric_cmds import demo_path
+from lostmetric.demo import demo_path
 from lostmetric.formats import write_path_csv
 
 

@@ -52,7 +52,7 @@ def builder(name: str):
 # ----------------------------------------------------------------------- valid base inputs
 def make_base(d: Path) -> None:
     """Valid inputs that the cases copy into their folder and then break."""
-    from lostmetric.cli.metric_cmds import demo_path
+    from lostmetric.demo import demo_path
     from lostmetric.formats import write_path_csv
 
     t, xy, theta, labels = demo_path(300, 0)

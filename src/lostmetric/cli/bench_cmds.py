@@ -4,12 +4,18 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from lostmetric.cli import options
+from lostmetric.cli.output import finite, print_json
 from lostmetric.errors import InputError
+
+if TYPE_CHECKING:
+    from lostmetric.benchmark.classspace import BenchmarkRun
 
 
 def _store_default() -> Path:
@@ -23,6 +29,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         "dataset",
         nargs="?",
         default="essex-lab",
+        type=options.not_a_criterion,
         help="essex-lab (default, simulated, cached), sim:SCENE, carmen:NAME, a dataset folder, "
         "or one recording (Carmen log, bag, frame folder, run directory) to split",
     )
@@ -54,18 +61,16 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         metavar="FILE",
         help="results database (default: $LOSTMETRIC_HOME/results.sqlite)",
     )
-    p.add_argument(
-        "--criterion",
-        action="append",
-        type=options.criterion,
-        default=[],
-        metavar="NAME=VALUE",
-        help="override a Lost Metric criterion (paper section 6.2 values by default)",
+    options.add_criteria(
+        p,
+        f"override Lost Criteria ({options.CRITERIA_NAMES}; paper section 6.2 values by "
+        "default); one or more, e.g. --criteria omega=3 lambda=1; the dataset goes before "
+        "--criteria or after --",
     )
     p.add_argument("--question", default="where-was-i", choices=["where-was-i", "where-am-i"])
     p.add_argument("--mode", default="explore", choices=["explore", "recorded"])
-    p.add_argument("--eval-seed", type=options.seed, default=0, help="seed of the start locations")
-    p.add_argument("--sim-seed", type=options.seed, default=0, help="seed of a simulated dataset")
+    options.add_seed(p, "start", "the start locations", ("--eval-seed",))
+    options.add_seed(p, "dataset", "a simulated dataset", ("--sim-seed",))
     p.add_argument(
         "--train-stride",
         type=options.count,
@@ -81,7 +86,8 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         "accurate odometry: a simulated run's drift-free pose, a run with one pose uses it) or "
         "odometry (the wheel odometry, with its drift)",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    options.add_no_progress(p)
+    options.add_json(p)
     g = p.add_argument_group("map scale and starts")
     g.add_argument(
         "--map-scale",
@@ -164,14 +170,14 @@ def _settings(args, dataset):
     from lostmetric.benchmark.config import Settings, scaled_map
     from lostmetric.metric import LostCriteria
 
-    criteria = LostCriteria().with_overrides(args.criterion)
+    criteria = LostCriteria().with_overrides(args.criteria)
     scale = args.map_scale or ("spacing" if dataset.kind == "laser" else "robot")
     radius, area = scaled_map(scale, dataset.spacing, args.growth_radius, args.robot_area)
     return Settings(
         criteria=dataclasses.asdict(criteria),
         question=args.question,
         mode=args.mode,
-        eval_seed=args.eval_seed,
+        eval_seed=args.start_seed,
         train_stride=args.train_stride,
         start_fraction=args.start_fraction,
         robot_area=area,
@@ -185,7 +191,7 @@ def _settings(args, dataset):
 def _dataset(args):
     from lostmetric.benchmark.datasets import resolve_dataset
 
-    dataset = resolve_dataset(args.dataset, seed=args.sim_seed, split=_split(args))
+    dataset = resolve_dataset(args.dataset, seed=args.dataset_seed, split=_split(args))
     for w in dataset.warnings:
         print(f"lostmetric {args.command}: warning: {w}", file=sys.stderr)
     return dataset
@@ -247,11 +253,39 @@ def cmd_bench(args) -> int:
             settings=settings,
             scheduler=cluster,
             n_jobs=args.jobs,
-            progress=not args.no_progress and sys.stderr.isatty(),
+            progress=options.show_progress(args),
             refine=not args.no_refine,
         )
     run.options["scheduler"] = args.scheduler or f"local ({args.jobs or 'all'} processes)"
     run.options["store"] = str(args.store or _store_default())
+    if args.json:
+        if not run.ranked:
+            _no_success(run)
+        paths = write_outputs(run, args.out, report=not args.no_report) if args.out else {}
+        print_json(finite(_bench_record(run, [str(p) for p in paths.values()])))
+        return 0
+    _print_bench(run)
+    if not run.ranked:
+        _no_success(run)
+    c = run.comparison
+    if c is not None and run.best is not None and run.runner_up is not None:
+        verdict = "beats" if c.significant else "is not shown to beat"
+        print(
+            f"best {run.best.label} {verdict} runner-up {run.runner_up.label}: "
+            f"difference {c.difference:.4f} [{c.ci_low:.4f}, {c.ci_high:.4f}], p={c.p_value:.3g}"
+        )
+    if args.out:
+        paths = write_outputs(run, args.out, report=not args.no_report)
+        print(f"wrote {', '.join(str(p) for p in paths.values())}")
+    return 0
+
+
+def _no_success(run: BenchmarkRun) -> None:
+    reasons = "; ".join(f"{m.label}: {m.first_failure}" for m in run.table[:4])
+    raise InputError(f"no configuration succeeded ({reasons})")
+
+
+def _print_bench(run: BenchmarkRun) -> None:
     print(
         f"{run.computed} configurations computed, {run.skipped} taken from the store "
         f"({run.seconds:.1f} s); {run.failed} failed"
@@ -272,20 +306,24 @@ def cmd_bench(args) -> int:
             f"[{m.ci_low:.3f}, {m.ci_high:.3f}] localised={m.localised_fraction:.0%}"
             f"{' at-edge' if m.at_edge else ''}{fails}"
         )
-    if not run.ranked:
-        reasons = "; ".join(f"{m.label}: {m.first_failure}" for m in run.table[:4])
-        raise InputError(f"no configuration succeeded ({reasons})")
+
+
+def _bench_record(run: BenchmarkRun, wrote: list[str]) -> dict[str, Any]:
+    """``bench --json``: counts, Table 2 rows best first, the comparison and the files written."""
     c = run.comparison
-    if c is not None:
-        verdict = "beats" if c.significant else "is not shown to beat"
-        print(
-            f"best {run.best.label} {verdict} runner-up {run.runner_up.label}: "
-            f"difference {c.difference:.4f} [{c.ci_low:.4f}, {c.ci_high:.4f}], p={c.p_value:.3g}"
-        )
-    if args.out:
-        paths = write_outputs(run, args.out, report=not args.no_report)
-        print(f"wrote {', '.join(str(p) for p in paths.values())}")
-    return 0
+    return {
+        "computed": run.computed,
+        "skipped": run.skipped,
+        "failed": run.failed,
+        "seconds": run.seconds,
+        "impossible": len(run.impossible),
+        "impossible_reason": run.impossible_reason,
+        "table": [{"method": m.label, **m.row()} for m in run.table],
+        "best": run.best.label if run.best else None,
+        "runner_up": run.runner_up.label if run.runner_up else None,
+        "comparison": None if c is None else dataclasses.asdict(c),
+        "wrote": wrote,
+    }
 
 
 def cmd_search(args) -> int:
@@ -325,39 +363,50 @@ def cmd_search(args) -> int:
             n_range=(low, high),
             storage=storage,
             study_name=args.study_name,
-            seed=args.seed,
+            seed=args.sampler_seed,
             batch=args.batch,
             scheduler=cluster,
             n_jobs=args.jobs,
-            progress=not args.no_progress and sys.stderr.isatty(),
+            progress=options.show_progress(args),
         )
+    wrote = []
+    if args.out:
+        from lostmetric.atomic import write_text
+
+        wrote.append(str(Path(args.out) / "search.json"))
+        write_text(wrote[0], json.dumps(outcome.summary(), indent=2) + "\n")
+    if args.json:
+        print_json(finite({**outcome.summary(), "wrote": wrote}))
+        return 0
     print(
         f"study {outcome.study_name!r} in {storage}: {outcome.n_trials} trials "
         f"({outcome.new_trials} new, {outcome.failed_trials} failed)"
     )
     for t in outcome.best:
         print(f"  RMSE={t['rmse']:.4f} classes={t['n_classes']} N={t['n']} params={t['params']}")
-    if args.out:
-        from lostmetric.atomic import write_text
-
-        write_text(Path(args.out) / "search.json", json.dumps(outcome.summary(), indent=2) + "\n")
     return 0
 
 
 def cmd_results(args) -> int:
     """List stored results, or export them as CSV, Markdown or LaTeX."""
     from lostmetric.atomic import write_text
-    from lostmetric.benchmark.store import ResultStore, export_rows
+    from lostmetric.benchmark.store import EXPORT_COLUMNS, ResultStore, export_rows
 
     path = args.store or _store_default()
-    if args.output is not None and Path(args.output).resolve() == Path(path).resolve():
+    if args.out is not None and Path(args.out).resolve() == Path(path).resolve():
         raise InputError("-o names the results database itself; choose another file", path)
     with ResultStore(path, readonly=True) as store:
         rows = store.query(dataset=args.dataset, signature=args.signature, module=args.module)
+    if args.json and not args.out:
+        print_json(finite([{c: r.row()[c] for c in EXPORT_COLUMNS} for r in rows]))
+        return 0
     text = export_rows(rows, args.format)
-    if args.output:
-        write_text(args.output, text)
-        print(f"wrote {len(rows)} results to {args.output}")
+    if args.out:
+        write_text(args.out, text)
+        if args.json:
+            print_json({"wrote": [str(args.out)], "results": len(rows)})
+        else:
+            print(f"wrote {len(rows)} results to {args.out}")
     else:
         sys.stdout.write(text)
     return 0
@@ -414,11 +463,8 @@ def register(subparsers) -> None:
         "module), write Table 2, every configuration's RMSE and a self-contained report.",
     )
     _add_common(p)
-    p.add_argument(
-        "--out",
-        type=options.output_dir,
-        metavar="DIR",
-        help="write table2.csv, curves.csv, report.html and figures/ here",
+    options.add_out(
+        p, options.output_dir, "write table2.csv, curves.csv, report.html and figures/ here", "DIR"
     )
     p.add_argument(
         "--n-grid",
@@ -470,13 +516,13 @@ def register(subparsers) -> None:
     s.add_argument("--n-range", default="2:400", help="range of N, LOW:HIGH")
     s.add_argument("--storage", help="Optuna storage URL (default sqlite in --out or the home)")
     s.add_argument("--study-name", help="study name (default from dataset and method)")
-    s.add_argument("--seed", type=options.seed, default=0, help="sampler seed")
+    options.add_seed(s, "sampler", "the Optuna sampler", ("--seed",))
     s.add_argument(
         "--batch",
         type=options.count_up_to(options.MAX_JOBS),
         help="trials evaluated in parallel (default: workers)",
     )
-    s.add_argument("--out", type=options.output_dir, metavar="DIR", help="write search.json here")
+    options.add_out(s, options.output_dir, "write search.json here", "DIR")
     s.set_defaults(func=cmd_search)
 
     c = subparsers.add_parser(
@@ -493,10 +539,8 @@ def register(subparsers) -> None:
         metavar="SIG=SIG",
         help="treat a signature type as another, e.g. hue-circular=hue",
     )
-    c.add_argument("--json", action="store_true", help="print JSON")
-    c.add_argument(
-        "--out", type=options.output_dir, metavar="DIR", help="write compare.csv, .json, .png here"
-    )
+    options.add_json(c)
+    options.add_out(c, options.output_dir, "write compare.csv, .json, .png here", "DIR")
     c.set_defaults(func=cmd_compare)
 
     r = subparsers.add_parser("results", help="list or export stored benchmark results")
@@ -507,9 +551,8 @@ def register(subparsers) -> None:
         help="results database (default: $LOSTMETRIC_HOME/results.sqlite)",
     )
     r.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
-    r.add_argument(
-        "--output", "-o", type=options.output_file, metavar="FILE", help="write to a file"
-    )
+    options.add_out(r, options.output_file, "write to a file", "FILE", ("--output",))
+    options.add_json(r, "print the results as a JSON list of rows")
     r.add_argument("--dataset", help="only this dataset name")
     r.add_argument("--signature", help="only this signature type")
     r.add_argument("--module", help="only this module")

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from lostmetric.cli import options
+from lostmetric.cli.output import print_json
 from lostmetric.errors import InputError
 
 
@@ -33,6 +34,17 @@ def cmd_dataset(args: argparse.Namespace) -> int:
     ds = describe(out)
     for w in ds.warnings:
         print(f"lostmetric dataset: warning: {w}", file=sys.stderr)
+    if args.json:
+        print_json(
+            {
+                "wrote": [str(out)],
+                "name": ds.name,
+                "train_frames": ds.train_size(),
+                "signature_types": list(ds.signatures),
+                "warnings": list(ds.warnings),
+            }
+        )
+        return 0
     print(
         f"wrote {out}: dataset {ds.name!r}, {ds.train_size()} training frames, "
         f"signature types {', '.join(ds.signatures)}"
@@ -56,7 +68,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("source", nargs="?", help=f"one recording to split: {SOURCE_HELP}")
     p.add_argument("--train", nargs="+", metavar="SOURCE", help="training recordings")
     p.add_argument("--test", nargs="+", metavar="SOURCE", help="test recordings, one run each")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="dataset to write")
+    options.add_out(p, Path, "dataset folder to write", "DIR", required=True)
+    options.add_json(
+        p, 'print {"wrote": [DIR], "name", "train_frames", "signature_types", "warnings"}'
+    )
     p.add_argument(
         "--name",
         type=options.plain_name,

@@ -3,31 +3,28 @@
 from __future__ import annotations
 
 import argparse
-import json
 import warnings
 from typing import Any
 
 import numpy as np
 
 from lostmetric.cli import options
+from lostmetric.cli.output import print_json, wrote
+from lostmetric.demo import demo_path, evaluate_demo
 from lostmetric.errors import InputError, InputWarning
+from lostmetric.formats import read_area_graph, read_path_csv, starmaze_graph, write_path_csv
+from lostmetric.inference_map import build_inference_map
 from lostmetric.localisation import MODES, QUESTIONS
-from lostmetric.metric import PIONEER_AREA_M2, LostCriteria, LostMetricResult
+from lostmetric.metric import (
+    PIONEER_AREA_M2,
+    LostCriteria,
+    LostMetricResult,
+    evaluate_graphs,
+    evaluate_maps,
+)
+from lostmetric.report.paths import result_record
 
 _float = options.number  # kept for importers; new options use lostmetric.cli.options
-
-
-def _add_criteria(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--criteria",
-        "--criterion",
-        nargs="+",
-        action="extend",
-        type=options.criterion,
-        default=[],
-        metavar="NAME=VALUE",
-        help="override Lost Criteria: omega, lambda, t_w, t_lambda, theta, t_theta",
-    )
 
 
 def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> None:
@@ -52,14 +49,14 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
         metavar="M2",
         help="robot footprint in m² (one robot-area unit); default 0.0418",
     )
-    _add_criteria(p)
+    options.add_criteria(p)
     p.add_argument(
         "--max-steps",
         type=options.count,
         default=None,
         help="step limit (default: where f_steps falls below 1e-3)",
     )
-    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    options.add_json(p)
 
 
 def _map_options(p: argparse.ArgumentParser) -> None:
@@ -142,47 +139,7 @@ def print_summary(
     Console().print(table)
 
 
-def _path_rows(
-    result: LostMetricResult, names: list[str] | None, with_map: bool
-) -> list[dict[str, Any]]:
-    rows = []
-    for p, score in zip(result.paths, result.scores.tolist(), strict=True):
-        row: dict[str, Any] = {}
-        if with_map:
-            row["map"] = names[p.map] if names else p.map
-            row["start_index"] = p.start_index
-        row["start_area"] = p.start_area
-        row["steps"] = p.steps
-        row["area"] = p.area
-        row["score"] = score if p.localised else 0.0
-        rows.append(row)
-    return rows
-
-
-def _result_json(
-    result: LostMetricResult,
-    names: list[str] | None,
-    with_map: bool,
-    graph_ids: list[list[Any]] | None = None,
-) -> dict[str, Any]:
-    doc = result.summary()
-    doc["exhausted"] = int(sum(p.exhausted for p in result.paths))
-    doc["paths"] = _path_rows(result, names, with_map)
-    if graph_ids is not None:
-        for row, p in zip(doc["paths"], result.paths, strict=True):
-            row["start_area"] = graph_ids[p.map][p.start_area]
-    return doc
-
-
-def _print_json(doc: Any) -> None:
-    print(json.dumps(doc, indent=2, allow_nan=False))
-
-
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from lostmetric.formats import read_path_csv
-    from lostmetric.inference_map import build_inference_map
-    from lostmetric.metric import evaluate_maps
-
     criteria = _criteria(args)
     maps = []
     for name in args.paths:
@@ -202,46 +159,46 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             raise InputError(exc.what, name, exc.where) from None
         warn_empty_areas(maps[-1], name)
     result = evaluate_maps(
-        maps, criteria, args.question, args.mode, args.start_fraction, args.seed, args.max_steps
+        maps,
+        criteria,
+        args.question,
+        args.mode,
+        args.start_fraction,
+        args.start_seed,
+        args.max_steps,
     )
     if args.json:
-        _print_json(_result_json(result, list(args.paths), True))
+        print_json(result_record(result, list(args.paths), True))
     else:
         print_summary(result, f"Lost Metric of {len(maps)} map(s)")
     return 0
 
 
 def cmd_evaluate_map(args: argparse.Namespace) -> int:
-    from lostmetric.formats import read_area_graph
-    from lostmetric.metric import evaluate_graphs
-
     graph = read_area_graph(args.map, args.robot_area)
     result = evaluate_graphs(
         [graph], _criteria(args), args.question, "explore", max_steps=args.max_steps
     )
     if args.json:
-        _print_json(_result_json(result, None, False, [graph.ids]))
+        print_json(result_record(result, None, False, [graph.ids]))
     else:
         print_summary(result, f"Lost Metric of {args.map}")
     return 0
 
 
 def cmd_starmaze(args: argparse.Namespace) -> int:
-    from lostmetric.formats import starmaze_graph
-    from lostmetric.metric import evaluate_graphs
-
     graph = starmaze_graph(args.arms)
     criteria = _criteria(args)
     results = {
         q: evaluate_graphs([graph], criteria, q, max_steps=args.max_steps) for q in QUESTIONS
     }
     if args.json:
-        _print_json(
+        print_json(
             {
                 "arms": args.arms,
                 "n_areas": graph.n_areas,
                 "questions": {
-                    q: _result_json(r, None, False, [graph.ids]) for q, r in results.items()
+                    q: result_record(r, None, False, [graph.ids]) for q, r in results.items()
                 },
             }
         )
@@ -269,14 +226,12 @@ def cmd_plot_criteria(args: argparse.Namespace) -> int:
     criteria = LostCriteria.paper_figure4() if args.figure4 else LostCriteria()
     criteria = criteria.with_overrides(args.criteria)
     ax = plot_criteria(criteria)
-    save_figure(ax.figure, args.output)
-    print(f"wrote {args.output}")
+    save_figure(ax.figure, args.out)
+    wrote(args, args.out)
     return 0
 
 
 def cmd_plot_map(args: argparse.Namespace) -> int:
-    from lostmetric.formats import read_path_csv
-    from lostmetric.inference_map import build_inference_map
     from lostmetric.report.figures import plot_inference_map, save_figure
 
     path = read_path_csv(args.path)
@@ -288,69 +243,26 @@ def cmd_plot_map(args: argparse.Namespace) -> int:
         raise InputError(exc.what, args.path, exc.where) from None
     warn_empty_areas(imap, args.path)
     ax = plot_inference_map(imap)
-    save_figure(ax.figure, args.output)
-    print(f"wrote {args.output}")
+    save_figure(ax.figure, args.out)
+    wrote(args, args.out)
     return 0
 
 
-def demo_path(
-    n: int = 3000, seed: int = 0, n_classes: int = 12, side: float = 2.0, noise: float = 0.1
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A synthetic classified wander in a ``side`` × ``side`` m room, for demos and benchmarks.
-
-    The robot wanders at about 0.3 m/s sampled at 5 Hz, bouncing off the walls; the class of a
-    location is the colour of the nearest of ``n_classes`` random landmarks (so colours repeat
-    across the room), flipped to a random class with probability ``noise``.
-
-    Returns
-    -------
-    t, xy, theta, labels
-    """
-    rng = np.random.default_rng(seed)
-    dt, speed = 0.2, 0.3
-    xy = np.empty((n, 2))
-    theta = np.empty(n)
-    p = np.array([side / 2, side / 2])
-    heading = rng.uniform(-np.pi, np.pi)
-    for i in range(n):
-        heading += rng.normal(0, 0.35)
-        step = speed * dt * np.array([np.cos(heading), np.sin(heading)])
-        q = p + step
-        for k in range(2):
-            if not 0.12 <= q[k] <= side - 0.12:
-                heading = np.pi - heading if k == 0 else -heading
-                q = p
-        p = q
-        xy[i] = p
-        theta[i] = heading
-    landmarks = rng.uniform(0, side, (3 * n_classes, 2))
-    colour = rng.integers(0, n_classes, len(landmarks))
-    nearest = np.argmin(((xy[:, None, :] - landmarks[None]) ** 2).sum(-1), axis=1)
-    labels = colour[nearest]
-    flip = rng.random(n) < noise
-    labels[flip] = rng.integers(0, n_classes, int(flip.sum()))
-    return np.arange(n) * dt, xy, np.angle(np.exp(1j * theta)), labels
-
-
 def cmd_demo(args: argparse.Namespace) -> int:
-    from lostmetric.inference_map import build_inference_map
-    from lostmetric.metric import evaluate_maps
-
-    t, xy, theta, labels = demo_path(args.locations, args.seed)
-    if args.save:
-        from lostmetric.formats import write_path_csv
-
-        write_path_csv(args.save, t, xy, theta, labels)
-    imap = build_inference_map(xy, labels)
-    result = evaluate_maps(
-        [imap], _criteria(args), args.question, args.mode, 0.1, args.seed, args.max_steps
+    start_seed = args.dataset_seed if args.start_seed is None else args.start_seed
+    t, xy, theta, labels = demo_path(args.locations, args.dataset_seed)
+    if args.out:
+        write_path_csv(args.out, t, xy, theta, labels)
+    result = evaluate_demo(
+        xy, labels, _criteria(args), args.question, args.mode, start_seed, args.max_steps
     )
     if args.json:
-        _print_json(_result_json(result, ["demo"], True))
+        print_json(result_record(result, ["demo"], True))
     else:
         print_summary(
             result,
-            f"Demo: a {args.locations}-location wander in a 2 m × 2 m room (seed {args.seed})",
+            f"Demo: a {args.locations}-location wander in a 2 m × 2 m room "
+            f"(seed {args.dataset_seed})",
         )
     return 0
 
@@ -362,7 +274,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Build an inference map from each classified path "
         "(CSV columns t,x,y,theta,class) and score them, pooled.",
     )
-    p.add_argument("paths", nargs="+", metavar="PATH.csv")
+    p.add_argument("paths", nargs="+", type=options.not_a_criterion, metavar="PATH.csv")
     add_metric_options(p)
     _map_options(p)
     p.add_argument(
@@ -371,7 +283,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=0.1,
         help="fraction of each map's locations used as starts (default 0.1)",
     )
-    p.add_argument("--seed", type=options.seed, default=0, help="seed of the start locations")
+    options.add_seed(p, "start", "the start locations", ("--seed",))
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser(
@@ -389,22 +301,34 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_starmaze)
 
     p = sub.add_parser("plot-criteria", help="draw the Lost Metric surface (paper Figure 4)")
-    p.add_argument(
-        "-o", "--output", type=options.figure_file, required=True, metavar="FIG.png|.svg|.pdf"
+    options.add_out(
+        p,
+        options.figure_file,
+        "figure to write",
+        "FIG.png|.svg|.pdf",
+        ("--output",),
+        required=True,
     )
+    options.add_json(p, 'print {"wrote": [FILE]} as JSON')
     p.add_argument(
         "--figure4",
         action="store_true",
         help="the paper's illustrative Figure 4 parameters (t_w=1, t_lambda=10)",
     )
-    _add_criteria(p)
+    options.add_criteria(p)
     p.set_defaults(func=cmd_plot_criteria)
 
     p = sub.add_parser("plot-map", help="draw the inference map of a classified path")
     p.add_argument("path", metavar="PATH.csv")
-    p.add_argument(
-        "-o", "--output", type=options.figure_file, required=True, metavar="MAP.png|.svg|.pdf"
+    options.add_out(
+        p,
+        options.figure_file,
+        "figure to write",
+        "MAP.png|.svg|.pdf",
+        ("--output",),
+        required=True,
     )
+    options.add_json(p, 'print {"wrote": [FILE]} as JSON')
     p.add_argument("--robot-area", type=options.positive, default=PIONEER_AREA_M2, metavar="M2")
     _map_options(p)
     p.set_defaults(func=cmd_plot_map)
@@ -413,9 +337,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--locations", type=options.count_up_to(options.MAX_DEMO_LOCATIONS), default=3000
     )
-    p.add_argument("--seed", type=options.seed, default=0)
-    p.add_argument(
-        "--save", type=options.output_file, metavar="PATH.csv", help="also write the demo path"
+    options.add_seed(p, "dataset", "the wander and its classes", ("--seed",))
+    options.add_seed(p, "start", "the start locations (default: the dataset seed)", default=None)
+    options.add_out(
+        p, options.output_file, "also write the demo path (CSV)", "PATH.csv", ("--save",)
     )
     add_metric_options(p)
     p.set_defaults(func=cmd_demo)

@@ -9,9 +9,17 @@ never create anything.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
+import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
+
+from lostmetric.errors import InputError
+from lostmetric.metric import LostCriteria
+from lostmetric.sources.run import check_name
 
 MAX_SEED = 2**32 - 1
 """Largest seed: every RNG we pass seeds to (NumPy, scikit-learn, Optuna) accepts ``< 2**32``."""
@@ -144,16 +152,37 @@ def non_negative(text: str) -> float:
     return value
 
 
+CRITERIA_HINT = "a dataset or path after --criteria needs -- before it, or goes before --criteria"
+"""Told when a ``--criteria`` value is no ``NAME=VALUE`` (``nargs="+"`` took a positional)."""
+
+
 def criterion(text: str) -> str:
     """``NAME=VALUE`` of a Lost Criteria override: a known name and a value it accepts."""
-    from lostmetric.errors import InputError
-    from lostmetric.metric import LostCriteria
-
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(
+            f"criteria override {text!r} is not of the form NAME=VALUE ({CRITERIA_HINT})"
+        )
     try:
         LostCriteria().with_overrides([text])
     except InputError as exc:
         if "must not exceed" not in exc.what:  # t_w > t_lambda may be fixed by a later override
             raise argparse.ArgumentTypeError(exc.what) from None
+    return text
+
+
+def looks_like_criterion(text: str) -> bool:
+    """Whether ``text`` reads as a ``NAME=VALUE`` Lost Criteria override, not as a path."""
+    name, sep, _ = text.partition("=")
+    known = {f.name for f in dataclasses.fields(LostCriteria)} | set(LostCriteria.ALIASES)
+    return bool(sep) and name.strip() in known and not Path(text).exists()
+
+
+def not_a_criterion(text: str) -> str:
+    """A dataset name or path that is not a misplaced ``NAME=VALUE`` criteria override."""
+    if looks_like_criterion(text):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is a Lost Criteria override, not a dataset or path; write --criteria {text}"
+        )
     return text
 
 
@@ -209,6 +238,16 @@ def output_file(text: str) -> Path:
     return path
 
 
+def output_path(text: str) -> Path:
+    """A file or folder to write, checked as one later: its nearest folder must be writable."""
+    if not text:
+        raise argparse.ArgumentTypeError("empty path")
+    path = Path(text)
+    if not path.exists():
+        _writable_parent(path)
+    return path
+
+
 def output_dir(text: str) -> Path:
     """A folder to write into: an existing writable folder, or one that can be made."""
     if not text:
@@ -254,10 +293,104 @@ def png_file(text: str) -> Path:
 
 def plain_name(text: str) -> str:
     """A dataset or run name: a plain folder name (no separator, not ``.`` or ``..``)."""
-    from lostmetric.errors import InputError
-    from lostmetric.sources.run import check_name
-
     try:
         return check_name(text)
     except InputError as exc:
         raise argparse.ArgumentTypeError(exc.what.replace("a run name", "a name")) from None
+
+
+# Shared option definitions: every command spells these options the same way.
+
+CRITERIA_NAMES = "omega, lambda, t_w, t_lambda, theta, t_theta"
+
+
+def add_criteria(p: Any, help: str | None = None) -> None:
+    """``--criteria NAME=VALUE ...`` (alias ``--criterion``): Lost Criteria overrides.
+
+    Takes one or more values, and may be repeated; the values land in ``args.criteria`` (a list
+    of str). A positional after it needs ``--`` before it (see `CRITERIA_HINT`).
+    """
+    p.add_argument(
+        "--criteria",
+        "--criterion",
+        nargs="+",
+        action="extend",
+        type=criterion,
+        default=[],
+        dest="criteria",
+        metavar="NAME=VALUE",
+        help=help
+        or f"override Lost Criteria ({CRITERIA_NAMES}); one or more, e.g. "
+        "--criteria omega=3 lambda=1",
+    )
+
+
+def add_seed(
+    p: Any, name: str, what: str, aliases: tuple[str, ...] = (), default: int | None = 0
+) -> None:
+    """A seed option ``--NAME-seed`` named by what it seeds, with old spellings as aliases.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser or argument group
+        Where to add the option.
+    name : str
+        ``start``, ``dataset`` or ``sampler``: the option is ``--start-seed`` etc. and its value
+        lands in ``args.start_seed`` etc.
+    what : str
+        What it seeds, for the help text.
+    aliases : tuple of str
+        Older spellings that keep working, e.g. ``("--seed",)``.
+    default : int or None
+        The seed when the option is not given.
+    """
+    shown = "" if default is None else f" (default {default})"
+    p.add_argument(
+        f"--{name}-seed",
+        *aliases,
+        type=seed,
+        default=default,
+        dest=f"{name}_seed",
+        metavar="SEED",
+        help=f"seed of {what}{shown}",
+    )
+
+
+def add_out(
+    p: Any,
+    type: Callable[[str], Path],
+    help: str,
+    metavar: str = "PATH",
+    aliases: tuple[str, ...] = (),
+    required: bool = False,
+) -> None:
+    """``-o/--out PATH`` (value in ``args.out``), with older spellings as aliases."""
+    p.add_argument(
+        "-o",
+        "--out",
+        *aliases,
+        type=type,
+        dest="out",
+        metavar=metavar,
+        required=required,
+        help=help,
+    )
+
+
+def add_json(p: Any, help: str = "print the result as JSON on stdout") -> None:
+    """``--json``: print machine-readable JSON instead of the readable text."""
+    p.add_argument("--json", action="store_true", help=help)
+
+
+def add_no_progress(p: Any) -> None:
+    """``--no-progress``: no progress bar (also none when stderr is not a terminal)."""
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar (none either when stderr is not a terminal)",
+    )
+
+
+def show_progress(args: argparse.Namespace) -> bool:
+    """Whether to draw progress: not ``--no-progress``, and stderr is a terminal."""
+    return not getattr(args, "no_progress", False) and sys.stderr.isatty()

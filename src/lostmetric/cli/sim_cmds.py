@@ -6,6 +6,7 @@ import argparse
 from dataclasses import replace
 
 from lostmetric.cli import options
+from lostmetric.cli.output import wrote
 
 
 def register(subparsers) -> None:
@@ -22,8 +23,10 @@ def register(subparsers) -> None:
         default="essex-lab",
         help="built-in scene (essex-lab, starmaze, four-rooms) or scene JSON file",
     )
-    p.add_argument("--out", type=options.output_dir, help="dataset directory to write")
-    p.add_argument("--seed", type=options.seed, default=0, help="dataset seed (default 0)")
+    options.add_out(
+        p, options.output_path, "dataset folder to write (with a bare --gallery: the PNG)"
+    )
+    options.add_seed(p, "dataset", "the simulated dataset", ("--seed",))
     p.add_argument(
         "--train-minutes",
         type=options.positive_up_to(options.MAX_MINUTES),
@@ -69,9 +72,12 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--gallery",
+        nargs="?",
+        const=True,
         type=options.png_file,
         metavar="PNG",
-        help="instead of a dataset, draw a few frames and their places on the plan",
+        help="instead of a dataset, draw a few frames and their places on the plan into the "
+        "PNG given by -o/--out (or, as before, named here)",
     )
     p.add_argument(
         "--jobs",
@@ -79,7 +85,8 @@ def register(subparsers) -> None:
         metavar="N",
         help="runs simulated at once, one process each (default: all cores; same output)",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    options.add_no_progress(p)
+    options.add_json(p, 'print {"wrote": [PATH]} as JSON')
     p.set_defaults(func=run)
 
 
@@ -98,13 +105,22 @@ def run(args: argparse.Namespace) -> int:
     cfg = SimConfig(projection=args.projection, lighting=args.lighting, hue_mean=args.hue_mean)
     if args.no_faults:
         cfg = replace(cfg, faults=FaultConfig.off())
+    target = args.gallery
+    if target is True and not args.out:
+        raise InputError("give -o/--out PNG for the gallery")
+    if args.out and target in (None, True):
+        check = options.png_file if target else options.output_dir
+        try:
+            args.out = check(str(args.out))
+        except argparse.ArgumentTypeError as exc:
+            raise InputError(f"argument -o/--out: {exc}") from None
+        target = args.out if target else None
     scene = load_scene(args.scene)
-    if args.gallery:
-        path = gallery(args.gallery, scene, seed=args.seed, config=cfg)
-        print(f"wrote {path}")
+    if target:
+        wrote(args, gallery(target, scene, seed=args.dataset_seed, config=cfg))
         return 0
     if not args.out:
-        raise InputError("give --out DIR for the dataset (or --gallery PNG)")
+        raise InputError("give -o/--out DIR for the dataset (or --gallery PNG)")
     from lostmetric.atomic import check_dir_target
 
     check_dir_target(args.out, ("dataset.json",))
@@ -112,14 +128,14 @@ def run(args: argparse.Namespace) -> int:
     path = make_dataset(
         scene,
         args.out,
-        seed=args.seed,
+        seed=args.dataset_seed,
         train_minutes=args.train_minutes,
         test_minutes=minutes,
         test_runs=args.test_runs,
         save_frames=args.save_frames,
-        progress=not args.no_progress,
+        progress=options.show_progress(args),
         config=cfg,
         n_jobs=args.jobs,
     )
-    print(f"wrote {path}")
+    wrote(args, path)
     return 0

@@ -5,16 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from lostmetric.atomic import atomic_path
 from lostmetric.cli import options
+from lostmetric.cli.output import wrote
 from lostmetric.errors import InputError
-from lostmetric.signatures import SignatureConfig, sign_run
+from lostmetric.report.inspect_plot import save_inspect_figure
+from lostmetric.signatures import SignatureConfig, sign_dataset, sign_run
 from lostmetric.sources.detect import open_run, source_kind, source_path
 from lostmetric.sources.run import Dataset, Run
 
@@ -149,7 +147,7 @@ def _read_options(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def _progress():
+def _progress(show: bool = True) -> Any:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -161,7 +159,7 @@ def _progress():
         TimeElapsedColumn(),
         console=console,
         transient=True,
-        disable=not console.is_terminal,
+        disable=not (show and console.is_terminal),
     )
 
 
@@ -169,21 +167,14 @@ def cmd_signatures(args: argparse.Namespace) -> int:
     """Compute a run's (or every run of a dataset's) signatures and write a run directory."""
     cfg = _config(args)
     path = source_path(args.run)
-    if Path(args.output).resolve() == Path(path).resolve():
+    if Path(args.out).resolve() == Path(path).resolve():
         raise InputError("-o names the source itself; write the run to another folder", path)
     if source_kind(path) == "dataset":
         ds = Dataset.load(path, frames=True)
-
-        def sign(r: Run) -> Run:
-            out = sign_run(r, cfg, args.max_range)
-            return out if args.frames else replace(out, frames=None)
-
-        Dataset(ds.name, [sign(r) for r in ds.train], [sign(r) for r in ds.test], ds.meta).save(
-            args.output
-        )
-        print(f"wrote {args.output}: dataset of {len(ds.runs)} runs")
+        sign_dataset(ds, cfg, args.max_range, frames=args.frames).save(args.out)
+        wrote(args, args.out, text=f": dataset of {len(ds.runs)} runs", runs=len(ds.runs))
         return 0
-    with _progress() as bar:
+    with _progress(not args.no_progress) as bar:
         reading = bar.add_task("reading", total=None)
         opts = _read_options(args)
         opts["progress"] = lambda: bar.advance(reading)
@@ -195,11 +186,15 @@ def cmd_signatures(args: argparse.Namespace) -> int:
         )
         if not args.frames:
             out.frames = None
-        out.save(args.output)
+        out.save(args.out)
     _warn(out)
-    print(
-        f"wrote {args.output}: {len(out)} frames, signature types "
-        f"{', '.join(sorted(out.signatures))}"
+    types = sorted(out.signatures)
+    wrote(
+        args,
+        args.out,
+        text=f": {len(out)} frames, signature types {', '.join(types)}",
+        frames=len(out),
+        signature_types=types,
     )
     return 0
 
@@ -281,81 +276,14 @@ def _summarise_dataset(path: Path) -> dict[str, Any]:
     }
 
 
-def _figure(run: Run, cfg: SignatureConfig, target: Path) -> None:
-    import cv2
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax_path, ax_img) = plt.subplots(1, 2, figsize=(11, 5))
-    pose = run.meta.get("source", {}).get("pose")
-    label = f"odometry ({pose} pose)" if pose else "odometry"
-    ax_path.plot(run.odom[:, 0], run.odom[:, 1], lw=1, label=label)
-    if run.truth is not None and not np.array_equal(run.truth, run.odom):
-        truth = "corrected pose" if pose else "ground truth"
-        ax_path.plot(run.truth[:, 0], run.truth[:, 1], lw=1, label=truth)
-    ax_path.plot(*run.odom[0, :2], "go", label="start")
-    ax_path.set(xlabel="x (m)", ylabel="y (m)", title=f"{run.name}: path", aspect="equal")
-    ax_path.legend(loc="best", fontsize=8)
-    mid = len(run) // 2
-    if run.frames is not None and len(run.frames):
-        img = run.frames[mid].copy()
-        h, w = img.shape[:2]
-        col = (255, 0, 255)
-        th = max(1, round(max(h, w) / 300))
-        if cfg.panorama_rows is not None:
-            for r in cfg.panorama_rows:
-                cv2.line(img, (0, min(r, h - 1)), (w - 1, min(r, h - 1)), col, th)
-        else:
-            cx, cy = cfg.centre if cfg.centre is not None else ((w - 1) / 2, (h - 1) / 2)
-            for r in cfg.radii:
-                cv2.circle(img, (round(cx), round(cy)), round(r), col, th, cv2.LINE_AA)
-            for k in range(0, cfg.sectors, max(1, cfg.sectors // 16)):
-                a = 2 * np.pi * k / cfg.sectors
-                p0 = (round(cx + cfg.radii[0] * np.cos(a)), round(cy + cfg.radii[0] * np.sin(a)))
-                p1 = (round(cx + cfg.radii[1] * np.cos(a)), round(cy + cfg.radii[1] * np.sin(a)))
-                cv2.line(img, p0, p1, col, th, cv2.LINE_AA)
-        ax_img.imshow(img)
-        ax_img.set(title=f"frame {mid} with the sampled region", xticks=[], yticks=[])
-    elif run.scans is not None:
-        scan = run.scans[mid]
-        ang = np.linspace(-np.pi / 2, np.pi / 2, scan.size)
-        nr = run.meta.get("source", {}).get("no_return_m") or np.inf
-        miss = np.isposinf(scan) | (np.isfinite(scan) & (scan >= nr))
-        ok = np.isfinite(scan) & (scan > 0) & ~miss
-        ax_img.plot(
-            scan[ok] * np.cos(ang[ok]), scan[ok] * np.sin(ang[ok]), ".", ms=2, label="return"
-        )
-        if miss.any():
-            reach = float(scan[ok].max()) if ok.any() else 1.0
-            for a in ang[miss]:
-                ax_img.plot([0, reach * np.cos(a)], [0, reach * np.sin(a)], c="0.8", lw=0.5)
-            ax_img.plot([], [], c="0.8", lw=0.5, label=f"no return ({int(miss.sum())} beams)")
-        ax_img.plot(0, 0, "r^")
-        ax_img.legend(loc="best", fontsize=8)
-        ax_img.set(
-            title=f"scan {mid} (robot frame, 180 degrees assumed)",
-            xlabel="forward (m)",
-            ylabel="left (m)",
-            aspect="equal",
-        )
-    else:
-        ax_img.set_axis_off()
-    fig.tight_layout()
-    with atomic_path(target, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-
-
 def cmd_inspect(args: argparse.Namespace) -> int:
     """Print what a source holds."""
     path = args.run
     info, run = summarise(path, args)
-    if args.output is not None:
+    if args.out is not None:
         if run is None:
             raise InputError("no run could be read (name --image-topic and --odom-topic)", path)
-        _figure(run, _config(args), args.output)
+        save_inspect_figure(run, args.out, _config(args))
     if args.json:
         print(json.dumps(info))
         return 0
@@ -399,8 +327,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             print(f"    {t['topic']}  {t['type']}  ({t['count']} messages)", file=out)
         if run is None:
             print("  name --image-topic and --odom-topic to read a run", file=out)
-    if args.output is not None:
-        print(f"  wrote {args.output}", file=out)
+    if args.out is not None:
+        print(f"  wrote {args.out}", file=out)
     return 0
 
 
@@ -413,10 +341,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "whose signatures.npz holds one float32 (frames, sectors) array per type.",
     )
     p.add_argument("run", help=SOURCE_HELP)
-    p.add_argument(
-        "-o", "--output", type=options.output_dir, required=True, help="run directory to write"
+    options.add_out(
+        p, options.output_dir, "run directory to write", "DIR", ("--output",), required=True
     )
     p.add_argument("--frames", action="store_true", help="also store the frames (PNG)")
+    options.add_json(p, 'print {"wrote": [DIR], "frames", "signature_types"} as JSON')
+    options.add_no_progress(p)
     _add_annulus_options(p)
     _add_source_options(p)
     p.set_defaults(func=cmd_signatures)
@@ -427,17 +357,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Show what a run directory, frame folder, bag or Carmen log holds.",
     )
     q.add_argument("run", help=SOURCE_HELP)
-    q.add_argument(
-        "--json",
-        action="store_true",
-        help='print {"kind", "frames", "duration_s", "path_length_m", "signature_types", '
+    options.add_json(
+        q,
+        'print {"kind", "frames", "duration_s", "path_length_m", "signature_types", '
         '"topics", "time_source", "time_repairs", "dropped_frames", "warnings"}',
     )
-    q.add_argument(
-        "-o",
-        "--output",
-        type=options.png_file,
-        help="write a PNG of the path and a sample frame with the annulus",
+    options.add_out(
+        q,
+        options.png_file,
+        "write a PNG of the path and a sample frame with the annulus",
+        "PNG",
+        ("--output",),
     )
     _add_annulus_options(q)
     _add_source_options(q)

@@ -1,0 +1,238 @@
+"""Shared option definitions: one spelling of criteria, seeds, outputs, JSON and progress on every
+command; and the library functions the commands call."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+
+from lostmetric.cli import build_parser, main
+from lostmetric.demo import demo_path, evaluate_demo
+from lostmetric.metric import LostCriteria
+from lostmetric.report.inspect_plot import inspect_figure, save_inspect_figure
+from lostmetric.report.paths import path_record, result_record
+from lostmetric.signatures import (
+    STORED_CAMERA_TYPES,
+    SignatureConfig,
+    run_signatures,
+    sign_dataset,
+    sign_run,
+)
+from lostmetric.sources.detect import open_run
+from lostmetric.sources.run import Dataset
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_readers_folder import write_frames  # noqa: E402
+
+
+def commands() -> dict[str, argparse.ArgumentParser]:
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(sub.choices)
+
+
+def option(p: argparse.ArgumentParser, name: str) -> argparse.Action | None:
+    return next((a for a in p._actions if name in a.option_strings), None)
+
+
+def parse(*argv: str) -> argparse.Namespace:
+    return build_parser().parse_args(list(argv))
+
+
+def test_bench_criteria_takes_every_value():
+    args = parse("bench", "--criteria", "omega=3", "lambda=1")
+    assert args.dataset == "essex-lab" and args.criteria == ["omega=3", "lambda=1"]
+    c = LostCriteria().with_overrides(args.criteria)
+    assert (c.omega, c.lam) == (3.0, 1.0)
+    assert parse("bench", "--criterion", "omega=3", "--criterion", "lambda=1").criteria == [
+        "omega=3",
+        "lambda=1",
+    ]
+    args = parse("bench", "--criteria", "omega=3", "lambda=1", "--", "my-data")
+    assert args.dataset == "my-data" and args.criteria == ["omega=3", "lambda=1"]
+    args = parse("bench", "my-data", "--criteria", "omega=3", "lambda=1")
+    assert args.dataset == "my-data" and args.criteria == ["omega=3", "lambda=1"]
+
+
+def test_criteria_and_datasets_are_not_mistaken(capsys):
+    assert main(["bench", "--criteria", "omega=3", "my-data"]) == 2
+    err = capsys.readouterr().err
+    assert "'my-data' is not of the form NAME=VALUE" in err and "needs --" in err
+    assert main(["bench", "omega=3"]) == 2
+    assert "is a Lost Criteria override" in capsys.readouterr().err
+    assert main(["evaluate", "lambda=1"]) == 2
+    assert "write --criteria lambda=1" in capsys.readouterr().err
+
+
+def test_criteria_have_one_definition_everywhere():
+    seen = 0
+    for name, p in commands().items():
+        a = option(p, "--criteria")
+        if a is None:
+            continue
+        seen += 1
+        assert a.option_strings == ["--criteria", "--criterion"], name
+        assert (a.nargs, a.dest) == ("+", "criteria"), name
+    assert seen >= 6
+
+
+def test_every_output_is_dash_o_out():
+    expected = {"evaluate", "evaluate-map", "starmaze"}  # print only
+    for name, p in commands().items():
+        a = option(p, "--out")
+        if name in expected:
+            assert a is None, name
+            continue
+        assert a is not None and a.option_strings[:2] == ["-o", "--out"], name
+        assert a.dest == "out", name
+
+
+@pytest.mark.parametrize(
+    "argv, dest, value",
+    [
+        (["plot-criteria", "--output", "f.png"], "out", Path("f.png")),
+        (["demo", "--save", "d.csv"], "out", Path("d.csv")),
+        (["results", "--output", "r.md"], "out", Path("r.md")),
+        (["signatures", "x", "--output", "o"], "out", Path("o")),
+        (["inspect", "x", "--output", "i.png"], "out", Path("i.png")),
+        (["simulate", "--gallery", "g.png"], "gallery", Path("g.png")),
+        (["evaluate", "a.csv", "--seed", "4"], "start_seed", 4),
+        (["evaluate", "a.csv", "--start-seed", "4"], "start_seed", 4),
+        (["demo", "--seed", "5"], "dataset_seed", 5),
+        (["simulate", "--seed", "6"], "dataset_seed", 6),
+        (["search", "--method", "hue/kmeans", "--seed", "7"], "sampler_seed", 7),
+        (["search", "--method", "hue/kmeans", "--sampler-seed", "7"], "sampler_seed", 7),
+        (["bench", "--eval-seed", "8"], "start_seed", 8),
+        (["bench", "--sim-seed", "9"], "dataset_seed", 9),
+        (["bench", "--dataset-seed", "9"], "dataset_seed", 9),
+    ],
+)
+def test_old_spellings_are_aliases(tmp_path, monkeypatch, argv, dest, value):
+    monkeypatch.chdir(tmp_path)
+    assert getattr(parse(*argv), dest) == value
+
+
+def test_demo_start_seed_defaults_to_the_dataset_seed(capsys):
+    assert main(["demo", "--locations", "300", "--seed", "3", "--json"]) == 0
+    a = json.loads(capsys.readouterr().out)
+    argv = ["demo", "--locations", "300", "--dataset-seed", "3", "--start-seed", "3", "--json"]
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out) == a
+
+
+def test_every_command_has_json():
+    for name, p in commands().items():
+        assert option(p, "--json") is not None, name
+
+
+def test_progress_commands_have_no_progress():
+    for name in ("bench", "search", "simulate", "signatures"):
+        assert option(commands()[name], "--no-progress") is not None, name
+
+
+def test_simulate_draws_no_progress_when_stderr_is_not_a_terminal(tmp_path, monkeypatch, capsys):
+    import lostmetric.sources.sim as sim
+
+    calls = []
+
+    def fake(scene, out, **kwargs):
+        calls.append(kwargs["progress"])
+        return Path(out)
+
+    monkeypatch.setattr(sim, "make_dataset", fake)
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False, raising=False)
+    assert main(["simulate", "-o", str(tmp_path / "a")]) == 0
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert main(["simulate", "-o", str(tmp_path / "b")]) == 0
+    assert main(["simulate", "-o", str(tmp_path / "c"), "--no-progress"]) == 0
+    assert calls == [False, True, False]
+    capsys.readouterr()
+    assert main(["simulate", "-o", str(tmp_path / "d"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {"wrote": [str(tmp_path / "d")]}
+
+
+def test_simulate_bare_gallery_takes_out(tmp_path, monkeypatch, capsys):
+    import lostmetric.sources.sim as sim
+
+    monkeypatch.setattr(sim, "gallery", lambda target, scene, seed, config: Path(target))
+    assert main(["simulate", "--gallery", "-o", str(tmp_path / "g.png")]) == 0
+    assert capsys.readouterr().out == f"wrote {tmp_path / 'g.png'}\n"
+    assert main(["simulate", "--gallery", "-o", str(tmp_path / "g.jpg")]) == 2
+    assert "g.jpg" in capsys.readouterr().err
+    assert main(["simulate", "--gallery"]) == 2
+    assert "give -o/--out PNG" in capsys.readouterr().err
+
+
+def test_plot_json(tmp_path, capsys):
+    fig = tmp_path / "f.png"
+    assert main(["plot-criteria", "-o", str(fig), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {"wrote": [str(fig)]}
+
+
+def test_demo_library_matches_the_command(capsys):
+    t, xy, theta, labels = demo_path(400, seed=2)
+    assert xy.shape == (400, 2) and t[1] == pytest.approx(0.2)
+    assert np.all(np.abs(theta) <= np.pi) and labels.min() >= 0
+    result = evaluate_demo(xy, labels, start_seed=2)
+    assert main(["demo", "--locations", "400", "--seed", "2", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc == result_record(result, ["demo"], True)
+    assert doc["rmse"] == result.rmse and len(doc["paths"]) == result.n_paths
+
+
+def test_path_record():
+    _, xy, _, labels = demo_path(300, seed=0)
+    result = evaluate_demo(xy, labels)
+    p = result.paths[0]
+    row = path_record(p, 0.5, "m")
+    assert list(row) == ["map", "start_index", "start_area", "steps", "area", "score"]
+    assert row["map"] == "m" and row["score"] == (0.5 if p.localised else 0.0)
+    assert list(path_record(p, 0.5, with_map=False)) == ["start_area", "steps", "area", "score"]
+    assert path_record(p, 0.5, start_area="A")["start_area"] == "A"
+    doc = result_record(result)
+    assert doc["paths"][0]["map"] == 0 and doc["exhausted"] >= 0
+
+
+@pytest.fixture
+def camera_run(tmp_path):
+    rng = np.random.default_rng(3)
+    frames = rng.integers(0, 256, (70, 40, 50, 3), dtype=np.uint8)
+    folder = tmp_path / "src"
+    write_frames(folder, frames)
+    rows = "".join(f"{i * 0.2},{i * 0.01},{i * 0.02},0\n" for i in range(len(frames)))
+    (folder / "poses.csv").write_text("t,x,y,theta\n" + rows)
+    return open_run(folder)
+
+
+def test_run_signatures_and_sign_dataset(camera_run):
+    cfg = SignatureConfig(radii=(5, 15), sectors=8)
+    done = []
+    sigs = run_signatures(camera_run, ["hue", "red"], cfg, progress=done.append)
+    assert list(sigs) == ["hue", "red"] and done == [64, 6]
+    full = sign_run(camera_run, cfg)
+    np.testing.assert_array_equal(sigs["hue"], full.signatures["hue"])
+    assert set(run_signatures(camera_run, cfg=cfg)) == set(STORED_CAMERA_TYPES)
+    with pytest.raises(Exception, match="no signature type 'range'"):
+        run_signatures(camera_run, ["range"], cfg)
+    ds = Dataset("d", [replace(camera_run, name="a")], [replace(camera_run, name="b")])
+    signed = sign_dataset(ds, cfg)
+    assert [r.name for r in signed.runs] == ["a", "b"] and signed.name == "d"
+    assert all(r.frames is None for r in signed.runs)
+    np.testing.assert_array_equal(signed.test[0].signatures["hue"], full.signatures["hue"])
+    assert sign_dataset(ds, cfg, frames=True).train[0].frames is not None
+
+
+def test_inspect_figure_keeps_the_backend(camera_run, tmp_path):
+    backend = matplotlib.get_backend()
+    fig = inspect_figure(camera_run, SignatureConfig(radii=(5, 15), sectors=8))
+    assert len(fig.axes) == 2 and fig.axes[0].get_title().endswith(": path")
+    save_inspect_figure(camera_run, tmp_path / "i.png")
+    assert (tmp_path / "i.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert matplotlib.get_backend() == backend
