@@ -280,6 +280,9 @@ SIMPLE = {
     "simulate-test-runs-0": (["simulate", "--out", "{d}/o", "--test-runs", "0"], "--test-runs"),
     "simulate-out-is-file": (["simulate", "--out", "{d}/f.txt"], "{d}/f.txt"),
     "simulate-gallery-jpg": (["simulate", "--gallery", "{d}/g.jpg"], "{d}/g.jpg"),
+    "simulate-bare-gallery-jpg": (["simulate", "--gallery", "-o", "{d}/g.jpg"], "{d}/g.jpg"),
+    "simulate-bare-gallery-no-out": (["simulate", "--gallery"], "-o/--out PNG"),
+    "simulate-dataset-seed-text": (["simulate", "-o", "{d}/o", "--dataset-seed", "x"], "--dataset"),
     "simulate-scene-missing": (["simulate", "--scene", "{d}/none.json", "--out", "{d}/o"], "none"),
     "simulate-out-foreign-folder": (["simulate", "--out", "{d}/mine"], "{d}/mine"),
     "simulate-projection-bogus": (["simulate", "--projection", "fisheye"], "--projection"),
@@ -289,6 +292,13 @@ SIMPLE = {
     "bench-seeds-0": (["bench", "{base}/ds", "--seeds", "0"], "--seeds"),
     "bench-eval-seed-negative": (["bench", "{base}/ds", "--eval-seed", "-1"], "--eval-seed"),
     "bench-sim-seed-negative": (["bench", "--sim-seed", "-1"], "--sim-seed"),
+    "bench-start-seed-negative": (["bench", "{base}/ds", "--start-seed", "-1"], "--start-seed"),
+    "bench-dataset-seed-huge": (["bench", "--dataset-seed", str(2**40)], "--dataset-seed"),
+    "bench-criteria-then-dataset": (
+        ["bench", "--criteria", "omega=3", "{base}/ds"],
+        "needs -- before it",
+    ),
+    "bench-dataset-is-a-criterion": (["bench", "lambda=1"], "write --criteria lambda=1"),
     "bench-train-stride-0": (["bench", "{base}/ds", "--train-stride", "0"], "--train-stride"),
     "bench-n-grid-text": (
         ["bench", "{base}/ds", "--n-grid", "many", "--store", "{d}/s.db"],
@@ -363,6 +373,10 @@ SIMPLE = {
     "search-seed-negative": (
         ["search", "{base}/ds", "--method", "hue/kmeans", "--seed", "-1"],
         "--seed",
+    ),
+    "search-sampler-seed-negative": (
+        ["search", "{base}/ds", "--method", "hue/kmeans", "--sampler-seed", "-1"],
+        "--sampler-seed",
     ),
     "search-n-range-text": (
         [

@@ -17,6 +17,7 @@ import signal
 import sys
 import traceback
 import warnings
+from typing import Any
 
 from lostmetric.errors import InputError
 
@@ -47,7 +48,7 @@ class Terminated(BaseException):
     """Raised in the main thread by SIGTERM, so that it unwinds like Ctrl-C."""
 
 
-def _on_sigterm(signum, frame) -> None:
+def _on_sigterm(signum: int, frame: Any) -> None:
     raise Terminated()
 
 
@@ -77,13 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue
-            raise
-        module.register(sub)
+        importlib.import_module(name).register(sub)
     return parser
 
 
@@ -102,7 +97,14 @@ def main(argv: list[str] | None = None) -> int:
         )
         return EXIT_INPUT
 
-    def one_line_warning(message, category, filename, lineno, file=None, line=None):
+    def one_line_warning(
+        message: Warning | str,
+        category: type[Warning],
+        filename: str,
+        lineno: int,
+        file: Any = None,
+        line: str | None = None,
+    ) -> None:
         print(f"{prog}: warning: {' '.join(str(message).split())}", file=sys.stderr)
 
     previous = None

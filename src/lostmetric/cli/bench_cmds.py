@@ -12,10 +12,12 @@ from typing import TYPE_CHECKING, Any
 
 from lostmetric.cli import options
 from lostmetric.cli.output import finite, print_json
+from lostmetric.cli.source_cmds import read_options, signature_config
 from lostmetric.errors import InputError
 
 if TYPE_CHECKING:
     from lostmetric.benchmark.classspace import BenchmarkRun
+    from lostmetric.benchmark.datasets import SplitOptions
 
 
 def _store_default() -> Path:
@@ -114,11 +116,9 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         help="fewest starts over all test runs; all locations when they hold fewer (300)",
     )
     g = p.add_argument_group("splitting a single recording (carmen:NAME, a log, a bag, ...)")
-    _add_split_options(g)
-    from lostmetric.cli.source_cmds import _add_annulus_options, _add_source_options
-
-    _add_annulus_options(p)
-    _add_source_options(p, pose=False)
+    options.add_split_options(g)
+    options.add_annulus_options(p)
+    options.add_source_options(p, pose=False)
 
 
 @contextlib.contextmanager
@@ -137,29 +137,16 @@ def _cluster(args):
         client.close()
 
 
-def _add_split_options(g) -> None:
-    g.add_argument("--split", choices=["length", "time", "index"], default="length")
-    g.add_argument(
-        "--train-fraction", type=options.fraction, default=0.4, help="training share (0.4)"
-    )
-    g.add_argument(
-        "--test-runs",
-        type=options.count_up_to(options.MAX_RUNS),
-        default=3,
-        help="test runs the rest is cut into (3)",
-    )
-
-
-def _split(args):
+def split_options(args: argparse.Namespace) -> SplitOptions:
+    """How to split one recording, and read and sign it, from the command line."""
     from lostmetric.benchmark.datasets import SplitOptions
-    from lostmetric.cli.source_cmds import _config, _read_options
 
     return SplitOptions(
         args.train_fraction,
         args.test_runs,
         args.split,
-        read_options=_read_options(args),
-        config=_config(args),
+        read_options=read_options(args),
+        config=signature_config(args),
         max_range=args.max_range,
     )
 
@@ -191,7 +178,7 @@ def _settings(args, dataset):
 def _dataset(args):
     from lostmetric.benchmark.datasets import resolve_dataset
 
-    dataset = resolve_dataset(args.dataset, seed=args.dataset_seed, split=_split(args))
+    dataset = resolve_dataset(args.dataset, seed=args.dataset_seed, split=split_options(args))
     for w in dataset.warnings:
         print(f"lostmetric {args.command}: warning: {w}", file=sys.stderr)
     return dataset

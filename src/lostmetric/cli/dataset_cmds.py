@@ -7,14 +7,15 @@ import sys
 from pathlib import Path
 
 from lostmetric.cli import options
+from lostmetric.cli.bench_cmds import split_options
 from lostmetric.cli.output import print_json
+from lostmetric.cli.source_cmds import SOURCE_HELP
 from lostmetric.errors import InputError
 
 
 def cmd_dataset(args: argparse.Namespace) -> int:
     """Read the recordings, compute their signatures, split or group them, write the dataset."""
     from lostmetric.benchmark.datasets import build_dataset, describe
-    from lostmetric.cli.bench_cmds import _split
 
     if args.source and (args.train or args.test):
         raise InputError("give one RECORDING to split, or --train A ... --test B ..., not both")
@@ -29,7 +30,7 @@ def cmd_dataset(args: argparse.Namespace) -> int:
         test,
         out=args.out,
         name=args.name,
-        split=_split(args),
+        split=split_options(args),
     )
     ds = describe(out)
     for w in ds.warnings:
@@ -54,9 +55,6 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``dataset`` command."""
-    from lostmetric.cli.bench_cmds import _add_split_options
-    from lostmetric.cli.source_cmds import SOURCE_HELP, _add_annulus_options, _add_source_options
-
     p = subparsers.add_parser(
         "dataset",
         help="make a benchmark dataset from your own recording(s)",
@@ -78,7 +76,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="dataset name (default: the first recording's file name)",
     )
     g = p.add_argument_group("splitting a single recording")
-    _add_split_options(g)
-    _add_annulus_options(p)
-    _add_source_options(p)
+    options.add_split_options(g)
+    options.add_annulus_options(p)
+    options.add_source_options(p)
     p.set_defaults(func=cmd_dataset)

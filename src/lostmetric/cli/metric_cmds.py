@@ -82,6 +82,11 @@ def _map_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _figure_options(p: argparse.ArgumentParser, metavar: str) -> None:
+    options.add_out(p, options.figure_file, "figure to write", metavar, ("--output",), True)
+    options.add_json(p, 'print {"wrote": [FILE]} as JSON')
+
+
 def warn_empty_areas(imap: Any, source: str) -> None:
     """Warn on one line when perception areas own no region: locations at the very point of a
     location of another class (repeated rows, or many locations at one point)."""
@@ -301,15 +306,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_starmaze)
 
     p = sub.add_parser("plot-criteria", help="draw the Lost Metric surface (paper Figure 4)")
-    options.add_out(
-        p,
-        options.figure_file,
-        "figure to write",
-        "FIG.png|.svg|.pdf",
-        ("--output",),
-        required=True,
-    )
-    options.add_json(p, 'print {"wrote": [FILE]} as JSON')
+    _figure_options(p, "FIG.png|.svg|.pdf")
     p.add_argument(
         "--figure4",
         action="store_true",
@@ -320,15 +317,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("plot-map", help="draw the inference map of a classified path")
     p.add_argument("path", metavar="PATH.csv")
-    options.add_out(
-        p,
-        options.figure_file,
-        "figure to write",
-        "MAP.png|.svg|.pdf",
-        ("--output",),
-        required=True,
-    )
-    options.add_json(p, 'print {"wrote": [FILE]} as JSON')
+    _figure_options(p, "MAP.png|.svg|.pdf")
     p.add_argument("--robot-area", type=options.positive, default=PIONEER_AREA_M2, metavar="M2")
     _map_options(p)
     p.set_defaults(func=cmd_plot_map)

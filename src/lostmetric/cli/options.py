@@ -394,3 +394,98 @@ def add_no_progress(p: Any) -> None:
 def show_progress(args: argparse.Namespace) -> bool:
     """Whether to draw progress: not ``--no-progress``, and stderr is a terminal."""
     return not getattr(args, "no_progress", False) and sys.stderr.isatty()
+
+
+def add_source_options(p: argparse.ArgumentParser, pose: bool = True) -> None:
+    """The "reading the source" group: bag topics, pose files, time tolerance, laser range."""
+    g = p.add_argument_group("reading the source")
+    g.add_argument("--image-topic", help="bag: image topic (default: the only one)")
+    g.add_argument("--odom-topic", help="bag: odometry topic (default: the only one)")
+    g.add_argument("--poses", type=Path, help="folder: pose file (default poses.csv / TUM)")
+    g.add_argument(
+        "--tolerance",
+        type=positive,
+        default=None,
+        help="bag, TUM folder: largest frame-to-pose time gap in seconds (0.05)",
+    )
+    if pose:
+        g.add_argument(
+            "--pose",
+            choices=("corrected", "odometry"),
+            default=None,
+            help="Carmen log: which FLASER pose is the odometry (corrected)",
+        )
+    g.add_argument(
+        "--max-range",
+        type=positive,
+        default=None,
+        help="laser: maximum range of the signatures in metres (default 30)",
+    )
+    g.add_argument(
+        "--strict-time",
+        action="store_true",
+        help="Carmen log: fail on timestamps that do not increase",
+    )
+
+
+def add_annulus_options(p: argparse.ArgumentParser) -> None:
+    """The "sampling" group of camera signatures (paper section 5): annulus, filters, hue."""
+    g = p.add_argument_group("sampling (paper section 5)")
+    g.add_argument(
+        "--centre",
+        type=pair(float),
+        metavar="CX,CY",
+        help="annulus centre in pixels (default: frame centre)",
+    )
+    g.add_argument(
+        "--radii",
+        type=pair(float, non_negative),
+        metavar="R0,R1",
+        default=(90.0, 130.0),
+        help="annulus radii in pixels (default 90,130)",
+    )
+    g.add_argument(
+        "--sectors",
+        type=count_up_to(MAX_SECTORS),
+        default=128,
+        help="sectors per signature (128)",
+    )
+    g.add_argument(
+        "--panorama",
+        type=pair(int, count_or_zero),
+        metavar="ROW0,ROW1",
+        help="equirectangular panorama: column bands over rows [ROW0, ROW1)",
+    )
+    g.add_argument(
+        "--gaussian",
+        type=pair(float, non_negative),
+        metavar="K,SIGMA",
+        default=(5, 1.0),
+        help="Gaussian filter kernel size and sigma in pixels (5,1); K 0 turns it off",
+    )
+    g.add_argument(
+        "--median",
+        type=count_or_zero,
+        metavar="K",
+        default=3,
+        help="median filter kernel size (3); 0 turns it off",
+    )
+    g.add_argument(
+        "--hue-mean",
+        choices=("arithmetic", "circular"),
+        default="arithmetic",
+        help="how the hue type averages a sector: arithmetic (the paper's Figure 7, default) "
+        "or circular; hue-circular is always written as well",
+    )
+
+
+def add_split_options(g: Any) -> None:
+    """How one recording is split into a training run and test runs."""
+    g.add_argument("--split", choices=["length", "time", "index"], default="length")
+    g.add_argument("--train-fraction", type=fraction, default=0.4, help="training share (0.4)")
+    g.add_argument(
+        "--test-runs",
+        type=count_up_to(MAX_RUNS),
+        default=3,
+        help="test runs the rest is cut into (3)",
+    )

@@ -5,8 +5,10 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
+from lostmetric.atomic import check_dir_target
 from lostmetric.cli import options
 from lostmetric.cli.output import wrote
+from lostmetric.errors import InputError
 
 
 def register(subparsers) -> None:
@@ -92,7 +94,6 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Carry out ``lostmetric simulate``; returns the exit status."""
-    from lostmetric.errors import InputError
     from lostmetric.sources.sim import (
         DEFAULT_TEST_MINUTES,
         FaultConfig,
@@ -121,8 +122,6 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if not args.out:
         raise InputError("give -o/--out DIR for the dataset (or --gallery PNG)")
-    from lostmetric.atomic import check_dir_target
-
     check_dir_target(args.out, ("dataset.json",))
     minutes = DEFAULT_TEST_MINUTES if args.test_minutes is None else args.test_minutes
     path = make_dataset(

@@ -21,87 +21,6 @@ LONG_RUN_S = 7 * 24 * 3600.0
 """``inspect`` warns about a run longer than a week (seconds): its clock is likely wrong."""
 
 
-def _add_source_options(p: argparse.ArgumentParser, pose: bool = True) -> None:
-    g = p.add_argument_group("reading the source")
-    g.add_argument("--image-topic", help="bag: image topic (default: the only one)")
-    g.add_argument("--odom-topic", help="bag: odometry topic (default: the only one)")
-    g.add_argument("--poses", type=Path, help="folder: pose file (default poses.csv / TUM)")
-    g.add_argument(
-        "--tolerance",
-        type=options.positive,
-        default=None,
-        help="bag, TUM folder: largest frame-to-pose time gap in seconds (0.05)",
-    )
-    if pose:
-        g.add_argument(
-            "--pose",
-            choices=("corrected", "odometry"),
-            default=None,
-            help="Carmen log: which FLASER pose is the odometry (corrected)",
-        )
-    g.add_argument(
-        "--max-range",
-        type=options.positive,
-        default=None,
-        help="laser: maximum range of the signatures in metres (default 30)",
-    )
-    g.add_argument(
-        "--strict-time",
-        action="store_true",
-        help="Carmen log: fail on timestamps that do not increase",
-    )
-
-
-def _add_annulus_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("sampling (paper section 5)")
-    g.add_argument(
-        "--centre",
-        type=options.pair(float),
-        metavar="CX,CY",
-        help="annulus centre in pixels (default: frame centre)",
-    )
-    g.add_argument(
-        "--radii",
-        type=options.pair(float, options.non_negative),
-        metavar="R0,R1",
-        default=(90.0, 130.0),
-        help="annulus radii in pixels (default 90,130)",
-    )
-    g.add_argument(
-        "--sectors",
-        type=options.count_up_to(options.MAX_SECTORS),
-        default=128,
-        help="sectors per signature (128)",
-    )
-    g.add_argument(
-        "--panorama",
-        type=options.pair(int, options.count_or_zero),
-        metavar="ROW0,ROW1",
-        help="equirectangular panorama: column bands over rows [ROW0, ROW1)",
-    )
-    g.add_argument(
-        "--gaussian",
-        type=options.pair(float, options.non_negative),
-        metavar="K,SIGMA",
-        default=(5, 1.0),
-        help="Gaussian filter kernel size and sigma in pixels (5,1); K 0 turns it off",
-    )
-    g.add_argument(
-        "--median",
-        type=options.count_or_zero,
-        metavar="K",
-        default=3,
-        help="median filter kernel size (3); 0 turns it off",
-    )
-    g.add_argument(
-        "--hue-mean",
-        choices=("arithmetic", "circular"),
-        default="arithmetic",
-        help="how the hue type averages a sector: arithmetic (the paper's Figure 7, default) "
-        "or circular; hue-circular is always written as well",
-    )
-
-
 _OPTION_OF = {
     "gaussian": "--gaussian",
     "median": "--median",
@@ -113,7 +32,8 @@ _OPTION_OF = {
 }
 
 
-def _config(args: argparse.Namespace) -> SignatureConfig:
+def signature_config(args: argparse.Namespace) -> SignatureConfig:
+    """The `SignatureConfig` of the sampling options; a refused value names its option."""
     k, sigma = args.gaussian
     if int(k) != k:
         raise InputError(f"--gaussian kernel size must be an integer, got {k}")
@@ -133,7 +53,8 @@ def _config(args: argparse.Namespace) -> SignatureConfig:
         raise InputError(f"argument {option}: {exc.what}" if option else exc.what) from None
 
 
-def _read_options(args: argparse.Namespace) -> dict[str, Any]:
+def read_options(args: argparse.Namespace) -> dict[str, Any]:
+    """Keyword arguments of `open_run` from the source options."""
     pose = getattr(args, "pose", None)
     return {
         "image_topic": args.image_topic,
@@ -165,7 +86,7 @@ def _progress(show: bool = True) -> Any:
 
 def cmd_signatures(args: argparse.Namespace) -> int:
     """Compute a run's (or every run of a dataset's) signatures and write a run directory."""
-    cfg = _config(args)
+    cfg = signature_config(args)
     path = source_path(args.run)
     if Path(args.out).resolve() == Path(path).resolve():
         raise InputError("-o names the source itself; write the run to another folder", path)
@@ -176,7 +97,7 @@ def cmd_signatures(args: argparse.Namespace) -> int:
         return 0
     with _progress(not args.no_progress) as bar:
         reading = bar.add_task("reading", total=None)
-        opts = _read_options(args)
+        opts = read_options(args)
         opts["progress"] = lambda: bar.advance(reading)
         run = open_run(path, **opts)
         bar.update(reading, total=len(run), completed=len(run))
@@ -227,12 +148,12 @@ def summarise(path: Path, args: argparse.Namespace) -> tuple[dict[str, Any], Run
 
         topics = [{"topic": t.topic, "type": t.msgtype, "count": t.count} for t in bag_topics(path)]
         try:
-            run = open_run(path, **_read_options(args))
+            run = open_run(path, **read_options(args))
         except InputError as exc:
             if args.image_topic or args.odom_topic or "name one" not in exc.what:
                 raise
     else:
-        run = open_run(path, **_read_options(args))
+        run = open_run(path, **read_options(args))
     src = run.meta.get("source", {}) if run is not None else {}
     info = {
         "kind": run.kind if run is not None else "bag",
@@ -283,7 +204,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     if args.out is not None:
         if run is None:
             raise InputError("no run could be read (name --image-topic and --odom-topic)", path)
-        save_inspect_figure(run, args.out, _config(args))
+        save_inspect_figure(run, args.out, signature_config(args))
     if args.json:
         print(json.dumps(info))
         return 0
@@ -347,8 +268,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--frames", action="store_true", help="also store the frames (PNG)")
     options.add_json(p, 'print {"wrote": [DIR], "frames", "signature_types"} as JSON')
     options.add_no_progress(p)
-    _add_annulus_options(p)
-    _add_source_options(p)
+    options.add_annulus_options(p)
+    options.add_source_options(p)
     p.set_defaults(func=cmd_signatures)
 
     q = subparsers.add_parser(
@@ -369,6 +290,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "PNG",
         ("--output",),
     )
-    _add_annulus_options(q)
-    _add_source_options(q)
+    options.add_annulus_options(q)
+    options.add_source_options(q)
     q.set_defaults(func=cmd_inspect)
