@@ -236,3 +236,26 @@ def test_inspect_figure_keeps_the_backend(camera_run, tmp_path):
     save_inspect_figure(camera_run, tmp_path / "i.png")
     assert (tmp_path / "i.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert matplotlib.get_backend() == backend
+
+
+def test_bench_search_and_results_json(tmp_path, capsys):
+    from bench_helpers import make_dataset
+
+    data = make_dataset(tmp_path / "ds")
+    store = tmp_path / "r.sqlite"
+    argv = ["bench", str(data), "--n-grid", "3,6", "--no-refine", "--seeds", "1"]
+    argv += ["--methods", "hue/kmeans,hue/leader", "--store", str(store), "--jobs", "1"]
+    assert main([*argv, "--json", "-o", str(tmp_path / "out"), "--no-report"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["computed"] == 4 and doc["failed"] == 0
+    assert {r["method"] for r in doc["table"]} == {"hue/kmeans", "hue/leader"}
+    assert doc["best"] == doc["table"][0]["method"] and doc["comparison"] is not None
+    assert str(tmp_path / "out" / "table2.csv") in doc["wrote"]
+    assert main(argv) == 0
+    assert "0 configurations computed, 4 taken from the store" in capsys.readouterr().out
+    assert main(["results", "--store", str(store), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert len(rows) == 4 and {r["module"] for r in rows} == {"kmeans", "leader"}
+    md = tmp_path / "r.md"
+    assert main(["results", "--store", str(store), "--json", "-o", str(md)]) == 0
+    assert json.loads(capsys.readouterr().out) == {"wrote": [str(md)], "results": 4}

@@ -7,22 +7,39 @@ import contextlib
 import dataclasses
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from lostmetric.atomic import check_dir_target, write_text
+from lostmetric.benchmark.classspace import (
+    DEFAULT_SEEDS,
+    BenchmarkRun,
+    run_benchmark,
+    select_methods,
+    split_list,
+)
+from lostmetric.benchmark.compare import compare_runs, parse_aliases
+from lostmetric.benchmark.config import MAX_N, Settings, parse_n_grid, scaled_map
+from lostmetric.benchmark.datasets import SplitOptions, home, resolve_dataset
+from lostmetric.benchmark.execution import client_security, connect
+from lostmetric.benchmark.outputs import OUTPUT_MARKERS, write_outputs
+from lostmetric.benchmark.search import check_storage, run_search
+from lostmetric.benchmark.store import (
+    EXPORT_COLUMNS,
+    ResultStore,
+    check_store,
+    export_rows,
+    format_table,
+)
 from lostmetric.cli import options
 from lostmetric.cli.output import finite, print_json
 from lostmetric.cli.source_cmds import read_options, signature_config
 from lostmetric.errors import InputError
-
-if TYPE_CHECKING:
-    from lostmetric.benchmark.classspace import BenchmarkRun
-    from lostmetric.benchmark.datasets import SplitOptions
+from lostmetric.metric import LostCriteria
 
 
 def _store_default() -> Path:
-    from lostmetric.benchmark.datasets import home
-
     return home() / "results.sqlite"
 
 
@@ -122,12 +139,11 @@ def _add_common(p: argparse.ArgumentParser) -> None:
 
 
 @contextlib.contextmanager
-def _cluster(args):
+def _cluster(args: argparse.Namespace) -> Iterator[Any]:
     """A Dask client for ``--scheduler`` with the TLS options, or ``None`` (local processes)."""
     if not args.scheduler:
         yield None
         return
-    from lostmetric.benchmark.execution import client_security, connect
 
     security = client_security(args.tls_ca_file, args.tls_cert, args.tls_key)
     client = connect(args.scheduler, security=security)
@@ -139,8 +155,6 @@ def _cluster(args):
 
 def split_options(args: argparse.Namespace) -> SplitOptions:
     """How to split one recording, and read and sign it, from the command line."""
-    from lostmetric.benchmark.datasets import SplitOptions
-
     return SplitOptions(
         args.train_fraction,
         args.test_runs,
@@ -151,12 +165,7 @@ def split_options(args: argparse.Namespace) -> SplitOptions:
     )
 
 
-def _settings(args, dataset):
-    import dataclasses
-
-    from lostmetric.benchmark.config import Settings, scaled_map
-    from lostmetric.metric import LostCriteria
-
+def _settings(args: argparse.Namespace, dataset: Any) -> Settings:
     criteria = LostCriteria().with_overrides(args.criteria)
     scale = args.map_scale or ("spacing" if dataset.kind == "laser" else "robot")
     radius, area = scaled_map(scale, dataset.spacing, args.growth_radius, args.robot_area)
@@ -175,9 +184,7 @@ def _settings(args, dataset):
     )
 
 
-def _dataset(args):
-    from lostmetric.benchmark.datasets import resolve_dataset
-
+def _dataset(args: argparse.Namespace) -> Any:
     dataset = resolve_dataset(args.dataset, seed=args.dataset_seed, split=split_options(args))
     for w in dataset.warnings:
         print(f"lostmetric {args.command}: warning: {w}", file=sys.stderr)
@@ -202,19 +209,8 @@ def _params(items: list[str]) -> dict[str, dict]:
     return out
 
 
-def cmd_bench(args) -> int:
+def cmd_bench(args: argparse.Namespace) -> int:
     """Run the class-space benchmark and write Table 2, curves and the report."""
-    from lostmetric.atomic import check_dir_target
-    from lostmetric.benchmark.classspace import (
-        DEFAULT_SEEDS,
-        run_benchmark,
-        select_methods,
-        split_list,
-    )
-    from lostmetric.benchmark.config import parse_n_grid
-    from lostmetric.benchmark.outputs import OUTPUT_MARKERS, write_outputs
-    from lostmetric.benchmark.store import ResultStore, check_store
-
     check_store(args.store or _store_default())
     if args.out:
         check_dir_target(args.out, OUTPUT_MARKERS)
@@ -313,12 +309,8 @@ def _bench_record(run: BenchmarkRun, wrote: list[str]) -> dict[str, Any]:
     }
 
 
-def cmd_search(args) -> int:
+def cmd_search(args: argparse.Namespace) -> int:
     """Optuna search over all of a module's parameters and N."""
-    from lostmetric.benchmark.classspace import select_methods
-    from lostmetric.benchmark.search import check_storage, run_search
-    from lostmetric.benchmark.store import ResultStore, check_store
-
     check_store(args.store or _store_default())
     dataset = _dataset(args)
     settings = _settings(args, dataset)
@@ -327,7 +319,6 @@ def cmd_search(args) -> int:
         low, high = (int(v) for v in args.n_range.split(":"))
     except ValueError:
         raise InputError(f"--n-range {args.n_range!r} must be LOW:HIGH") from None
-    from lostmetric.benchmark.config import MAX_N
 
     if not 1 <= low <= high <= MAX_N:
         raise InputError(f"--n-range {args.n_range!r} must satisfy 1 <= LOW <= HIGH <= {MAX_N}")
@@ -358,8 +349,6 @@ def cmd_search(args) -> int:
         )
     wrote = []
     if args.out:
-        from lostmetric.atomic import write_text
-
         wrote.append(str(Path(args.out) / "search.json"))
         write_text(wrote[0], json.dumps(outcome.summary(), indent=2) + "\n")
     if args.json:
@@ -374,11 +363,8 @@ def cmd_search(args) -> int:
     return 0
 
 
-def cmd_results(args) -> int:
+def cmd_results(args: argparse.Namespace) -> int:
     """List stored results, or export them as CSV, Markdown or LaTeX."""
-    from lostmetric.atomic import write_text
-    from lostmetric.benchmark.store import EXPORT_COLUMNS, ResultStore, export_rows
-
     path = args.store or _store_default()
     if args.out is not None and Path(args.out).resolve() == Path(path).resolve():
         raise InputError("-o names the results database itself; choose another file", path)
@@ -399,12 +385,8 @@ def cmd_results(args) -> int:
     return 0
 
 
-def cmd_compare(args) -> int:
+def cmd_compare(args: argparse.Namespace) -> int:
     """Kendall's tau between the Table 2 rankings of several ``bench --out`` folders."""
-    from lostmetric.atomic import write_text
-    from lostmetric.benchmark.compare import compare_runs, parse_aliases
-    from lostmetric.benchmark.store import format_table
-
     if len(args.folders) < 2:
         raise InputError("give at least two bench --out folders to compare")
     rankings, pairs = compare_runs(args.folders, parse_aliases(args.alias))
@@ -441,7 +423,7 @@ def cmd_compare(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``bench``, ``search`` and ``results`` commands."""
     p = subparsers.add_parser(
         "bench",

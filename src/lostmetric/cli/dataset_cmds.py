@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from lostmetric.benchmark.datasets import build_dataset, describe
 from lostmetric.cli import options
 from lostmetric.cli.bench_cmds import split_options
 from lostmetric.cli.output import print_json
@@ -15,8 +16,6 @@ from lostmetric.errors import InputError
 
 def cmd_dataset(args: argparse.Namespace) -> int:
     """Read the recordings, compute their signatures, split or group them, write the dataset."""
-    from lostmetric.benchmark.datasets import build_dataset, describe
-
     if args.source and (args.train or args.test):
         raise InputError("give one RECORDING to split, or --train A ... --test B ..., not both")
     if args.source:

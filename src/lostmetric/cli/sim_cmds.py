@@ -11,7 +11,7 @@ from lostmetric.cli.output import wrote
 from lostmetric.errors import InputError
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``simulate`` command to ``subparsers``."""
     p = subparsers.add_parser(
         "simulate",
