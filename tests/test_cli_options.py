@@ -259,3 +259,23 @@ def test_bench_search_and_results_json(tmp_path, capsys):
     md = tmp_path / "r.md"
     assert main(["results", "--store", str(store), "--json", "-o", str(md)]) == 0
     assert json.loads(capsys.readouterr().out) == {"wrote": [str(md)], "results": 4}
+
+
+def test_signatures_and_dataset_json(camera_run, tmp_path, capsys):
+    folder = tmp_path / "src"
+    sampling = ["--radii", "5,15", "--sectors", "8"]
+    out = tmp_path / "run"
+    assert main(["signatures", str(folder), "-o", str(out), "--json", *sampling]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc == {
+        "wrote": [str(out)],
+        "frames": 70,
+        "signature_types": sorted(doc["signature_types"]),
+    }
+    assert set(doc["signature_types"]) == set(STORED_CAMERA_TYPES)
+    ds = tmp_path / "ds"
+    argv = ["dataset", str(folder), "-o", str(ds), "--test-runs", "2", "--json", *sampling]
+    assert main(argv) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["wrote"] == [str(ds)] and doc["train_frames"] > 0
+    assert set(doc["signature_types"]) == set(STORED_CAMERA_TYPES)
