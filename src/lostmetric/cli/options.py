@@ -470,7 +470,12 @@ def add_annulus_options(p: argparse.ArgumentParser) -> None:
         default=3,
         help="median filter kernel size (3); 0 turns it off",
     )
-    g.add_argument(
+    add_hue_mean(g)
+
+
+def add_hue_mean(p: Any) -> None:
+    """``--hue-mean arithmetic|circular``: how the hue type averages a sector."""
+    p.add_argument(
         "--hue-mean",
         choices=("arithmetic", "circular"),
         default="arithmetic",

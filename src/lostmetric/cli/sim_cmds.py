@@ -60,13 +60,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="constant",
         help="constant lighting (default, as in the paper) or slowly varying",
     )
-    p.add_argument(
-        "--hue-mean",
-        choices=("arithmetic", "circular"),
-        default="arithmetic",
-        help="how the hue type averages a sector: arithmetic (the paper's Figure 7, default) "
-        "or circular; hue-circular is always stored as well",
-    )
+    options.add_hue_mean(p)
     p.add_argument(
         "--no-faults",
         action="store_true",
