@@ -279,3 +279,16 @@ def test_signatures_and_dataset_json(camera_run, tmp_path, capsys):
     doc = json.loads(capsys.readouterr().out)
     assert doc["wrote"] == [str(ds)] and doc["train_frames"] > 0
     assert set(doc["signature_types"]) == set(STORED_CAMERA_TYPES)
+
+
+def test_summarise_source_is_what_inspect_prints(camera_run, tmp_path, capsys):
+    from lostmetric.sources.summary import LONG_RUN_S, run_warnings, summarise_source
+
+    folder = tmp_path / "src"
+    info, run = summarise_source(folder)
+    assert run is not None and len(run) == 70
+    assert info["frames"] == 70 and info["warnings"] == run_warnings(run) == []
+    assert main(["inspect", str(folder), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == info
+    slow = replace(camera_run, t=camera_run.t * (2 * LONG_RUN_S / camera_run.duration_s))
+    assert "timestamps are probably wrong" in run_warnings(slow)[-1]

@@ -24,8 +24,6 @@ from lostmetric.metric import (
 )
 from lostmetric.report.paths import result_record
 
-_float = options.number  # kept for importers; new options use lostmetric.cli.options
-
 
 def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> None:
     """Options shared by the commands that score maps."""

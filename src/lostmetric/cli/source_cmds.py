@@ -15,10 +15,9 @@ from lostmetric.report.inspect_plot import save_inspect_figure
 from lostmetric.signatures import SignatureConfig, sign_dataset, sign_run
 from lostmetric.sources.detect import open_run, source_kind, source_path
 from lostmetric.sources.run import Dataset, Run
+from lostmetric.sources.summary import run_warnings, summarise_source
 
 SOURCE_HELP = "carmen:NAME, a Carmen log, a bag, a frame folder, a run or a dataset folder"
-LONG_RUN_S = 7 * 24 * 3600.0
-"""``inspect`` warns about a run longer than a week (seconds): its clock is likely wrong."""
 
 
 _OPTION_OF = {
@@ -120,87 +119,15 @@ def cmd_signatures(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_warnings(run: Run) -> list[str]:
-    """The reader's warnings about a run, and one for a run longer than `LONG_RUN_S`."""
-    out = list(run.meta.get("source", {}).get("warnings", []))
-    if run.duration_s > LONG_RUN_S:
-        out.append(
-            f"the run lasts {run.duration_s / 86400:.0f} days: its timestamps are probably wrong"
-        )
-    return out
-
-
 def _warn(run: Run) -> None:
     for w in run_warnings(run):
         print(f"lostmetric: warning: {run.name}: {w}", file=sys.stderr)
 
 
-def summarise(path: Path, args: argparse.Namespace) -> tuple[dict[str, Any], Run | None]:
-    """The ``inspect --json`` summary of a source, and the run when one could be read."""
-    path = source_path(path)
-    kind = source_kind(path)
-    topics: list[dict[str, Any]] = []
-    run = None
-    if kind == "dataset":
-        return _summarise_dataset(path), None
-    if kind == "bag":
-        from lostmetric.sources.bag import bag_topics
-
-        topics = [{"topic": t.topic, "type": t.msgtype, "count": t.count} for t in bag_topics(path)]
-        try:
-            run = open_run(path, **read_options(args))
-        except InputError as exc:
-            if args.image_topic or args.odom_topic or "name one" not in exc.what:
-                raise
-    else:
-        run = open_run(path, **read_options(args))
-    src = run.meta.get("source", {}) if run is not None else {}
-    info = {
-        "kind": run.kind if run is not None else "bag",
-        "frames": len(run) if run is not None else None,
-        "duration_s": run.duration_s if run is not None else None,
-        "path_length_m": run.path_length_m if run is not None else None,
-        "signature_types": sorted(run.signatures) if run is not None else [],
-        "topics": topics,
-        "time_source": src.get("time_source"),
-        "time_repairs": int(src.get("time_repairs", 0)),
-        "dropped_frames": int(src.get("dropped_frames", 0)),
-        "warnings": run_warnings(run) if run is not None else [],
-    }
-    return info, run
-
-
-def _summarise_dataset(path: Path) -> dict[str, Any]:
-    ds = Dataset.load(path)
-    runs = [
-        {
-            "name": r.name,
-            "part": "train" if i < len(ds.train) else "test",
-            "frames": len(r),
-            "duration_s": r.duration_s,
-            "path_length_m": r.path_length_m,
-        }
-        for i, r in enumerate(ds.runs)
-    ]
-    warnings = [w for r in ds.runs for w in run_warnings(r)]
-    return {
-        "kind": "dataset",
-        "name": ds.name,
-        "run_kind": ds.train[0].kind,
-        "frames": sum(len(r) for r in ds.runs),
-        "duration_s": None,
-        "path_length_m": sum(r.path_length_m for r in ds.runs),
-        "signature_types": sorted(set.intersection(*(set(r.signatures) for r in ds.runs))),
-        "topics": [],
-        "runs": runs,
-        "warnings": list(dict.fromkeys(warnings)),
-    }
-
-
 def cmd_inspect(args: argparse.Namespace) -> int:
     """Print what a source holds."""
     path = args.run
-    info, run = summarise(path, args)
+    info, run = summarise_source(path, **read_options(args))
     if args.out is not None:
         if run is None:
             raise InputError("no run could be read (name --image-topic and --odom-topic)", path)
