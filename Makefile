@@ -18,11 +18,8 @@ install: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/lostmetric bench --out out/bench
 
-# 1 once every branch of the layering refactor (issue 12) is merged: lint must pass for the tests.
-LINT_REQUIRED ?= 0
-
-test: $(STAMP)
-	$(MAKE) --no-print-directory -k lint || [ "$(LINT_REQUIRED)" = 0 ]
+# The tests run only on code that passes the style, import-contract and type checks.
+test: lint
 	$(PY) -m pytest -q
 
 # Style, the import contracts of pyproject.toml ([tool.importlinter]) and the types.

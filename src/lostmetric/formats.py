@@ -82,7 +82,8 @@ def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
                     "line 1",
                 )
             col = {c: names.index(c) for c in PATH_COLUMNS}
-            t, x, y, th, labels = [], [], [], [], []
+            t, x, y, th = [], [], [], []
+            labels: list[Any] = []
             for row in reader:
                 line = reader.line_num
                 if not row or all(not v.strip() for v in row):

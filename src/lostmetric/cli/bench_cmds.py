@@ -4,17 +4,37 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
+from lostmetric.atomic import check_dir_target, write_text
+from lostmetric.benchmark.classspace import (
+    DEFAULT_SEEDS,
+    BenchmarkRun,
+    run_benchmark,
+    select_methods,
+    split_list,
+)
+from lostmetric.benchmark.compare import compare_runs, parse_aliases
+from lostmetric.benchmark.config import MAX_N, Settings, parse_n_grid, scaled_map
+from lostmetric.benchmark.datasets import SplitOptions, home, resolve_dataset
+from lostmetric.benchmark.execution import client_security, connect
+from lostmetric.benchmark.search import check_storage, run_search
+from lostmetric.benchmark.store import ResultStore, check_store
 from lostmetric.cli import options
+from lostmetric.cli.output import finite, print_json
+from lostmetric.cli.source_cmds import read_options, signature_config
+from lostmetric.criteria import LostCriteria
 from lostmetric.errors import InputError
+from lostmetric.report.outputs import OUTPUT_MARKERS, write_outputs
+from lostmetric.report.tables import export_row, export_rows, format_table
 
 
 def _store_default() -> Path:
-    from lostmetric.benchmark.datasets import home
-
     return home() / "results.sqlite"
 
 
@@ -23,6 +43,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         "dataset",
         nargs="?",
         default="essex-lab",
+        type=options.not_a_criterion,
         help="essex-lab (default, simulated, cached), sim:SCENE, carmen:NAME, a dataset folder, "
         "or one recording (Carmen log, bag, frame folder, run directory) to split",
     )
@@ -54,18 +75,16 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         metavar="FILE",
         help="results database (default: $LOSTMETRIC_HOME/results.sqlite)",
     )
-    p.add_argument(
-        "--criterion",
-        action="append",
-        type=options.criterion,
-        default=[],
-        metavar="NAME=VALUE",
-        help="override a Lost Metric criterion (paper section 6.2 values by default)",
+    options.add_criteria(
+        p,
+        f"override Lost Criteria ({options.CRITERIA_NAMES}; paper section 6.2 values by "
+        "default); one or more, e.g. --criteria omega=3 lambda=1; the dataset goes before "
+        "--criteria or after --",
     )
     p.add_argument("--question", default="where-was-i", choices=["where-was-i", "where-am-i"])
     p.add_argument("--mode", default="explore", choices=["explore", "recorded"])
-    p.add_argument("--eval-seed", type=options.seed, default=0, help="seed of the start locations")
-    p.add_argument("--sim-seed", type=options.seed, default=0, help="seed of a simulated dataset")
+    options.add_seed(p, "start", "the start locations", ("--eval-seed",))
+    options.add_seed(p, "dataset", "a simulated dataset", ("--sim-seed",))
     p.add_argument(
         "--train-stride",
         type=options.count,
@@ -81,7 +100,8 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         "accurate odometry: a simulated run's drift-free pose, a run with one pose uses it) or "
         "odometry (the wheel odometry, with its drift)",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    options.add_no_progress(p)
+    options.add_json(p)
     g = p.add_argument_group("map scale and starts")
     g.add_argument(
         "--map-scale",
@@ -108,20 +128,17 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         help="fewest starts over all test runs; all locations when they hold fewer (300)",
     )
     g = p.add_argument_group("splitting a single recording (carmen:NAME, a log, a bag, ...)")
-    _add_split_options(g)
-    from lostmetric.cli.source_cmds import _add_annulus_options, _add_source_options
-
-    _add_annulus_options(p)
-    _add_source_options(p, pose=False)
+    options.add_split_options(g)
+    options.add_annulus_options(p)
+    options.add_source_options(p, pose=False)
 
 
 @contextlib.contextmanager
-def _cluster(args):
+def _cluster(args: argparse.Namespace) -> Iterator[Any]:
     """A Dask client for ``--scheduler`` with the TLS options, or ``None`` (local processes)."""
     if not args.scheduler:
         yield None
         return
-    from lostmetric.benchmark.execution import client_security, connect
 
     security = client_security(args.tls_ca_file, args.tls_cert, args.tls_key)
     client = connect(args.scheduler, security=security)
@@ -131,47 +148,27 @@ def _cluster(args):
         client.close()
 
 
-def _add_split_options(g) -> None:
-    g.add_argument("--split", choices=["length", "time", "index"], default="length")
-    g.add_argument(
-        "--train-fraction", type=options.fraction, default=0.4, help="training share (0.4)"
-    )
-    g.add_argument(
-        "--test-runs",
-        type=options.count_up_to(options.MAX_RUNS),
-        default=3,
-        help="test runs the rest is cut into (3)",
-    )
-
-
-def _split(args):
-    from lostmetric.benchmark.datasets import SplitOptions
-    from lostmetric.cli.source_cmds import _config, _read_options
-
+def split_options(args: argparse.Namespace) -> SplitOptions:
+    """How to split one recording, and read and sign it, from the command line."""
     return SplitOptions(
         args.train_fraction,
         args.test_runs,
         args.split,
-        read_options=_read_options(args),
-        config=_config(args),
+        read_options=read_options(args),
+        config=signature_config(args),
         max_range=args.max_range,
     )
 
 
-def _settings(args, dataset):
-    import dataclasses
-
-    from lostmetric.benchmark.config import Settings, scaled_map
-    from lostmetric.metric import LostCriteria
-
-    criteria = LostCriteria().with_overrides(args.criterion)
+def _settings(args: argparse.Namespace, dataset: Any) -> Settings:
+    criteria = LostCriteria().with_overrides(args.criteria)
     scale = args.map_scale or ("spacing" if dataset.kind == "laser" else "robot")
     radius, area = scaled_map(scale, dataset.spacing, args.growth_radius, args.robot_area)
     return Settings(
         criteria=dataclasses.asdict(criteria),
         question=args.question,
         mode=args.mode,
-        eval_seed=args.eval_seed,
+        eval_seed=args.start_seed,
         train_stride=args.train_stride,
         start_fraction=args.start_fraction,
         robot_area=area,
@@ -182,10 +179,8 @@ def _settings(args, dataset):
     )
 
 
-def _dataset(args):
-    from lostmetric.benchmark.datasets import resolve_dataset
-
-    dataset = resolve_dataset(args.dataset, seed=args.sim_seed, split=_split(args))
+def _dataset(args: argparse.Namespace) -> Any:
+    dataset = resolve_dataset(args.dataset, seed=args.dataset_seed, split=split_options(args))
     for w in dataset.warnings:
         print(f"lostmetric {args.command}: warning: {w}", file=sys.stderr)
     return dataset
@@ -209,19 +204,8 @@ def _params(items: list[str]) -> dict[str, dict]:
     return out
 
 
-def cmd_bench(args) -> int:
+def cmd_bench(args: argparse.Namespace) -> int:
     """Run the class-space benchmark and write Table 2, curves and the report."""
-    from lostmetric.atomic import check_dir_target
-    from lostmetric.benchmark.classspace import (
-        DEFAULT_SEEDS,
-        run_benchmark,
-        select_methods,
-        split_list,
-    )
-    from lostmetric.benchmark.config import parse_n_grid
-    from lostmetric.benchmark.store import ResultStore, check_store
-    from lostmetric.report.outputs import OUTPUT_MARKERS, write_outputs
-
     check_store(args.store or _store_default())
     if args.out:
         check_dir_target(args.out, OUTPUT_MARKERS)
@@ -247,11 +231,39 @@ def cmd_bench(args) -> int:
             settings=settings,
             scheduler=cluster,
             n_jobs=args.jobs,
-            progress=not args.no_progress and sys.stderr.isatty(),
+            progress=options.show_progress(args),
             refine=not args.no_refine,
         )
     run.options["scheduler"] = args.scheduler or f"local ({args.jobs or 'all'} processes)"
     run.options["store"] = str(args.store or _store_default())
+    if args.json:
+        if not run.ranked:
+            _no_success(run)
+        paths = write_outputs(run, args.out, report=not args.no_report) if args.out else {}
+        print_json(finite(_bench_record(run, [str(p) for p in paths.values()])))
+        return 0
+    _print_bench(run)
+    if not run.ranked:
+        _no_success(run)
+    c = run.comparison
+    if c is not None and run.best is not None and run.runner_up is not None:
+        verdict = "beats" if c.significant else "is not shown to beat"
+        print(
+            f"best {run.best.label} {verdict} runner-up {run.runner_up.label}: "
+            f"difference {c.difference:.4f} [{c.ci_low:.4f}, {c.ci_high:.4f}], p={c.p_value:.3g}"
+        )
+    if args.out:
+        paths = write_outputs(run, args.out, report=not args.no_report)
+        print(f"wrote {', '.join(str(p) for p in paths.values())}")
+    return 0
+
+
+def _no_success(run: BenchmarkRun) -> None:
+    reasons = "; ".join(f"{m.label}: {m.first_failure}" for m in run.table[:4])
+    raise InputError(f"no configuration succeeded ({reasons})")
+
+
+def _print_bench(run: BenchmarkRun) -> None:
     print(
         f"{run.computed} configurations computed, {run.skipped} taken from the store "
         f"({run.seconds:.1f} s); {run.failed} failed"
@@ -272,28 +284,28 @@ def cmd_bench(args) -> int:
             f"[{m.ci_low:.3f}, {m.ci_high:.3f}] localised={m.localised_fraction:.0%}"
             f"{' at-edge' if m.at_edge else ''}{fails}"
         )
-    if not run.ranked:
-        reasons = "; ".join(f"{m.label}: {m.first_failure}" for m in run.table[:4])
-        raise InputError(f"no configuration succeeded ({reasons})")
+
+
+def _bench_record(run: BenchmarkRun, wrote: list[str]) -> dict[str, Any]:
+    """``bench --json``: counts, Table 2 rows best first, the comparison and the files written."""
     c = run.comparison
-    if c is not None:
-        verdict = "beats" if c.significant else "is not shown to beat"
-        print(
-            f"best {run.best.label} {verdict} runner-up {run.runner_up.label}: "
-            f"difference {c.difference:.4f} [{c.ci_low:.4f}, {c.ci_high:.4f}], p={c.p_value:.3g}"
-        )
-    if args.out:
-        paths = write_outputs(run, args.out, report=not args.no_report)
-        print(f"wrote {', '.join(str(p) for p in paths.values())}")
-    return 0
+    return {
+        "computed": run.computed,
+        "skipped": run.skipped,
+        "failed": run.failed,
+        "seconds": run.seconds,
+        "impossible": len(run.impossible),
+        "impossible_reason": run.impossible_reason,
+        "table": [{"method": m.label, **m.row()} for m in run.table],
+        "best": run.best.label if run.best else None,
+        "runner_up": run.runner_up.label if run.runner_up else None,
+        "comparison": None if c is None else dataclasses.asdict(c),
+        "wrote": wrote,
+    }
 
 
-def cmd_search(args) -> int:
+def cmd_search(args: argparse.Namespace) -> int:
     """Optuna search over all of a module's parameters and N."""
-    from lostmetric.benchmark.classspace import select_methods
-    from lostmetric.benchmark.search import check_storage, run_search
-    from lostmetric.benchmark.store import ResultStore, check_store
-
     check_store(args.store or _store_default())
     dataset = _dataset(args)
     settings = _settings(args, dataset)
@@ -302,7 +314,6 @@ def cmd_search(args) -> int:
         low, high = (int(v) for v in args.n_range.split(":"))
     except ValueError:
         raise InputError(f"--n-range {args.n_range!r} must be LOW:HIGH") from None
-    from lostmetric.benchmark.config import MAX_N
 
     if not 1 <= low <= high <= MAX_N:
         raise InputError(f"--n-range {args.n_range!r} must satisfy 1 <= LOW <= HIGH <= {MAX_N}")
@@ -325,51 +336,52 @@ def cmd_search(args) -> int:
             n_range=(low, high),
             storage=storage,
             study_name=args.study_name,
-            seed=args.seed,
+            seed=args.sampler_seed,
             batch=args.batch,
             scheduler=cluster,
             n_jobs=args.jobs,
-            progress=not args.no_progress and sys.stderr.isatty(),
+            progress=options.show_progress(args),
         )
+    wrote = []
+    if args.out:
+        wrote.append(str(Path(args.out) / "search.json"))
+        write_text(wrote[0], json.dumps(outcome.summary(), indent=2) + "\n")
+    if args.json:
+        print_json(finite({**outcome.summary(), "wrote": wrote}))
+        return 0
     print(
         f"study {outcome.study_name!r} in {storage}: {outcome.n_trials} trials "
         f"({outcome.new_trials} new, {outcome.failed_trials} failed)"
     )
     for t in outcome.best:
         print(f"  RMSE={t['rmse']:.4f} classes={t['n_classes']} N={t['n']} params={t['params']}")
-    if args.out:
-        from lostmetric.atomic import write_text
-
-        write_text(Path(args.out) / "search.json", json.dumps(outcome.summary(), indent=2) + "\n")
     return 0
 
 
-def cmd_results(args) -> int:
+def cmd_results(args: argparse.Namespace) -> int:
     """List stored results, or export them as CSV, Markdown or LaTeX."""
-    from lostmetric.atomic import write_text
-    from lostmetric.benchmark.store import ResultStore
-    from lostmetric.report.tables import export_rows
-
     path = args.store or _store_default()
-    if args.output is not None and Path(args.output).resolve() == Path(path).resolve():
+    if args.out is not None and Path(args.out).resolve() == Path(path).resolve():
         raise InputError("-o names the results database itself; choose another file", path)
     with ResultStore(path, readonly=True) as store:
         rows = store.query(dataset=args.dataset, signature=args.signature, module=args.module)
+    if args.json and not args.out:
+        print_json(finite([export_row(r) for r in rows]))
+        return 0
     text = export_rows(rows, args.format)
-    if args.output:
-        write_text(args.output, text)
-        print(f"wrote {len(rows)} results to {args.output}")
+    if args.out:
+        write_text(args.out, text)
+        if args.json:
+            print_json({"wrote": [str(args.out)], "results": len(rows)})
+        else:
+            print(f"wrote {len(rows)} results to {args.out}")
     else:
         sys.stdout.write(text)
     return 0
 
 
-def cmd_compare(args) -> int:
+def cmd_compare(args: argparse.Namespace) -> int:
     """Kendall's tau between the Table 2 rankings of several ``bench --out`` folders."""
-    from lostmetric.atomic import write_text
-    from lostmetric.benchmark.compare import compare_runs, parse_aliases
-    from lostmetric.report.tables import format_table
-
     if len(args.folders) < 2:
         raise InputError("give at least two bench --out folders to compare")
     rankings, pairs = compare_runs(args.folders, parse_aliases(args.alias))
@@ -406,7 +418,7 @@ def cmd_compare(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``bench``, ``search`` and ``results`` commands."""
     p = subparsers.add_parser(
         "bench",
@@ -415,11 +427,8 @@ def register(subparsers) -> None:
         "module), write Table 2, every configuration's RMSE and a self-contained report.",
     )
     _add_common(p)
-    p.add_argument(
-        "--out",
-        type=options.output_dir,
-        metavar="DIR",
-        help="write table2.csv, curves.csv, report.html and figures/ here",
+    options.add_out(
+        p, options.output_dir, "write table2.csv, curves.csv, report.html and figures/ here", "DIR"
     )
     p.add_argument(
         "--n-grid",
@@ -471,13 +480,13 @@ def register(subparsers) -> None:
     s.add_argument("--n-range", default="2:400", help="range of N, LOW:HIGH")
     s.add_argument("--storage", help="Optuna storage URL (default sqlite in --out or the home)")
     s.add_argument("--study-name", help="study name (default from dataset and method)")
-    s.add_argument("--seed", type=options.seed, default=0, help="sampler seed")
+    options.add_seed(s, "sampler", "the Optuna sampler", ("--seed",))
     s.add_argument(
         "--batch",
         type=options.count_up_to(options.MAX_JOBS),
         help="trials evaluated in parallel (default: workers)",
     )
-    s.add_argument("--out", type=options.output_dir, metavar="DIR", help="write search.json here")
+    options.add_out(s, options.output_dir, "write search.json here", "DIR")
     s.set_defaults(func=cmd_search)
 
     c = subparsers.add_parser(
@@ -494,10 +503,8 @@ def register(subparsers) -> None:
         metavar="SIG=SIG",
         help="treat a signature type as another, e.g. hue-circular=hue",
     )
-    c.add_argument("--json", action="store_true", help="print JSON")
-    c.add_argument(
-        "--out", type=options.output_dir, metavar="DIR", help="write compare.csv, .json, .png here"
-    )
+    options.add_json(c)
+    options.add_out(c, options.output_dir, "write compare.csv, .json, .png here", "DIR")
     c.set_defaults(func=cmd_compare)
 
     r = subparsers.add_parser("results", help="list or export stored benchmark results")
@@ -508,9 +515,8 @@ def register(subparsers) -> None:
         help="results database (default: $LOSTMETRIC_HOME/results.sqlite)",
     )
     r.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
-    r.add_argument(
-        "--output", "-o", type=options.output_file, metavar="FILE", help="write to a file"
-    )
+    options.add_out(r, options.output_file, "write to a file", "FILE", ("--output",))
+    options.add_json(r, "print the results as a JSON list of rows")
     r.add_argument("--dataset", help="only this dataset name")
     r.add_argument("--signature", help="only this signature type")
     r.add_argument("--module", help="only this module")

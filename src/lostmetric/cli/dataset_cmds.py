@@ -6,15 +6,16 @@ import argparse
 import sys
 from pathlib import Path
 
+from lostmetric.benchmark.datasets import build_dataset, describe
 from lostmetric.cli import options
+from lostmetric.cli.bench_cmds import split_options
+from lostmetric.cli.output import print_json
+from lostmetric.cli.source_cmds import SOURCE_HELP
 from lostmetric.errors import InputError
 
 
 def cmd_dataset(args: argparse.Namespace) -> int:
     """Read the recordings, compute their signatures, split or group them, write the dataset."""
-    from lostmetric.benchmark.datasets import build_dataset, describe
-    from lostmetric.cli.bench_cmds import _split
-
     if args.source and (args.train or args.test):
         raise InputError("give one RECORDING to split, or --train A ... --test B ..., not both")
     if args.source:
@@ -28,11 +29,22 @@ def cmd_dataset(args: argparse.Namespace) -> int:
         test,
         out=args.out,
         name=args.name,
-        split=_split(args),
+        split=split_options(args),
     )
     ds = describe(out)
     for w in ds.warnings:
         print(f"lostmetric dataset: warning: {w}", file=sys.stderr)
+    if args.json:
+        print_json(
+            {
+                "wrote": [str(out)],
+                "name": ds.name,
+                "train_frames": ds.train_size(),
+                "signature_types": list(ds.signatures),
+                "warnings": list(ds.warnings),
+            }
+        )
+        return 0
     print(
         f"wrote {out}: dataset {ds.name!r}, {ds.train_size()} training frames, "
         f"signature types {', '.join(ds.signatures)}"
@@ -42,9 +54,6 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``dataset`` command."""
-    from lostmetric.cli.bench_cmds import _add_split_options
-    from lostmetric.cli.source_cmds import SOURCE_HELP, _add_annulus_options, _add_source_options
-
     p = subparsers.add_parser(
         "dataset",
         help="make a benchmark dataset from your own recording(s)",
@@ -56,14 +65,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("source", nargs="?", help=f"one recording to split: {SOURCE_HELP}")
     p.add_argument("--train", nargs="+", metavar="SOURCE", help="training recordings")
     p.add_argument("--test", nargs="+", metavar="SOURCE", help="test recordings, one run each")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="dataset to write")
+    options.add_out(p, Path, "dataset folder to write", "DIR", required=True)
+    options.add_json(
+        p, 'print {"wrote": [DIR], "name", "train_frames", "signature_types", "warnings"}'
+    )
     p.add_argument(
         "--name",
         type=options.plain_name,
         help="dataset name (default: the first recording's file name)",
     )
     g = p.add_argument_group("splitting a single recording")
-    _add_split_options(g)
-    _add_annulus_options(p)
-    _add_source_options(p)
+    options.add_split_options(g)
+    options.add_annulus_options(p)
+    options.add_source_options(p)
     p.set_defaults(func=cmd_dataset)

@@ -5,103 +5,19 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from lostmetric.atomic import atomic_path
 from lostmetric.cli import options
+from lostmetric.cli.output import wrote
 from lostmetric.errors import InputError
-from lostmetric.signatures import SignatureConfig, sign_run
+from lostmetric.report.inspect_plot import save_inspect_figure
+from lostmetric.signatures import SignatureConfig, sign_dataset, sign_run
 from lostmetric.sources.detect import open_run, source_kind, source_path
 from lostmetric.sources.run import Dataset, Run
+from lostmetric.sources.summary import run_warnings, summarise_source
 
 SOURCE_HELP = "carmen:NAME, a Carmen log, a bag, a frame folder, a run or a dataset folder"
-LONG_RUN_S = 7 * 24 * 3600.0
-"""``inspect`` warns about a run longer than a week (seconds): its clock is likely wrong."""
-
-
-def _add_source_options(p: argparse.ArgumentParser, pose: bool = True) -> None:
-    g = p.add_argument_group("reading the source")
-    g.add_argument("--image-topic", help="bag: image topic (default: the only one)")
-    g.add_argument("--odom-topic", help="bag: odometry topic (default: the only one)")
-    g.add_argument("--poses", type=Path, help="folder: pose file (default poses.csv / TUM)")
-    g.add_argument(
-        "--tolerance",
-        type=options.positive,
-        default=None,
-        help="bag, TUM folder: largest frame-to-pose time gap in seconds (0.05)",
-    )
-    if pose:
-        g.add_argument(
-            "--pose",
-            choices=("corrected", "odometry"),
-            default=None,
-            help="Carmen log: which FLASER pose is the odometry (corrected)",
-        )
-    g.add_argument(
-        "--max-range",
-        type=options.positive,
-        default=None,
-        help="laser: maximum range of the signatures in metres (default 30)",
-    )
-    g.add_argument(
-        "--strict-time",
-        action="store_true",
-        help="Carmen log: fail on timestamps that do not increase",
-    )
-
-
-def _add_annulus_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("sampling (paper section 5)")
-    g.add_argument(
-        "--centre",
-        type=options.pair(float),
-        metavar="CX,CY",
-        help="annulus centre in pixels (default: frame centre)",
-    )
-    g.add_argument(
-        "--radii",
-        type=options.pair(float, options.non_negative),
-        metavar="R0,R1",
-        default=(90.0, 130.0),
-        help="annulus radii in pixels (default 90,130)",
-    )
-    g.add_argument(
-        "--sectors",
-        type=options.count_up_to(options.MAX_SECTORS),
-        default=128,
-        help="sectors per signature (128)",
-    )
-    g.add_argument(
-        "--panorama",
-        type=options.pair(int, options.count_or_zero),
-        metavar="ROW0,ROW1",
-        help="equirectangular panorama: column bands over rows [ROW0, ROW1)",
-    )
-    g.add_argument(
-        "--gaussian",
-        type=options.pair(float, options.non_negative),
-        metavar="K,SIGMA",
-        default=(5, 1.0),
-        help="Gaussian filter kernel size and sigma in pixels (5,1); K 0 turns it off",
-    )
-    g.add_argument(
-        "--median",
-        type=options.count_or_zero,
-        metavar="K",
-        default=3,
-        help="median filter kernel size (3); 0 turns it off",
-    )
-    g.add_argument(
-        "--hue-mean",
-        choices=("arithmetic", "circular"),
-        default="arithmetic",
-        help="how the hue type averages a sector: arithmetic (the paper's Figure 7, default) "
-        "or circular; hue-circular is always written as well",
-    )
 
 
 _OPTION_OF = {
@@ -115,7 +31,8 @@ _OPTION_OF = {
 }
 
 
-def _config(args: argparse.Namespace) -> SignatureConfig:
+def signature_config(args: argparse.Namespace) -> SignatureConfig:
+    """The `SignatureConfig` of the sampling options; a refused value names its option."""
     k, sigma = args.gaussian
     if int(k) != k:
         raise InputError(f"--gaussian kernel size must be an integer, got {k}")
@@ -135,7 +52,8 @@ def _config(args: argparse.Namespace) -> SignatureConfig:
         raise InputError(f"argument {option}: {exc.what}" if option else exc.what) from None
 
 
-def _read_options(args: argparse.Namespace) -> dict[str, Any]:
+def read_options(args: argparse.Namespace) -> dict[str, Any]:
+    """Keyword arguments of `open_run` from the source options."""
     pose = getattr(args, "pose", None)
     return {
         "image_topic": args.image_topic,
@@ -149,7 +67,7 @@ def _read_options(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def _progress():
+def _progress(show: bool = True) -> Any:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -161,31 +79,24 @@ def _progress():
         TimeElapsedColumn(),
         console=console,
         transient=True,
-        disable=not console.is_terminal,
+        disable=not (show and console.is_terminal),
     )
 
 
 def cmd_signatures(args: argparse.Namespace) -> int:
     """Compute a run's (or every run of a dataset's) signatures and write a run directory."""
-    cfg = _config(args)
+    cfg = signature_config(args)
     path = source_path(args.run)
-    if Path(args.output).resolve() == Path(path).resolve():
+    if Path(args.out).resolve() == Path(path).resolve():
         raise InputError("-o names the source itself; write the run to another folder", path)
     if source_kind(path) == "dataset":
         ds = Dataset.load(path, frames=True)
-
-        def sign(r: Run) -> Run:
-            out = sign_run(r, cfg, args.max_range)
-            return out if args.frames else replace(out, frames=None)
-
-        Dataset(ds.name, [sign(r) for r in ds.train], [sign(r) for r in ds.test], ds.meta).save(
-            args.output
-        )
-        print(f"wrote {args.output}: dataset of {len(ds.runs)} runs")
+        sign_dataset(ds, cfg, args.max_range, frames=args.frames).save(args.out)
+        wrote(args, args.out, text=f": dataset of {len(ds.runs)} runs", runs=len(ds.runs))
         return 0
-    with _progress() as bar:
+    with _progress(not args.no_progress) as bar:
         reading = bar.add_task("reading", total=None)
-        opts = _read_options(args)
+        opts = read_options(args)
         opts["progress"] = lambda: bar.advance(reading)
         run = open_run(path, **opts)
         bar.update(reading, total=len(run), completed=len(run))
@@ -195,23 +106,17 @@ def cmd_signatures(args: argparse.Namespace) -> int:
         )
         if not args.frames:
             out.frames = None
-        out.save(args.output)
+        out.save(args.out)
     _warn(out)
-    print(
-        f"wrote {args.output}: {len(out)} frames, signature types "
-        f"{', '.join(sorted(out.signatures))}"
+    types = sorted(out.signatures)
+    wrote(
+        args,
+        args.out,
+        text=f": {len(out)} frames, signature types {', '.join(types)}",
+        frames=len(out),
+        signature_types=types,
     )
     return 0
-
-
-def run_warnings(run: Run) -> list[str]:
-    """The reader's warnings about a run, and one for a run longer than `LONG_RUN_S`."""
-    out = list(run.meta.get("source", {}).get("warnings", []))
-    if run.duration_s > LONG_RUN_S:
-        out.append(
-            f"the run lasts {run.duration_s / 86400:.0f} days: its timestamps are probably wrong"
-        )
-    return out
 
 
 def _warn(run: Run) -> None:
@@ -219,141 +124,14 @@ def _warn(run: Run) -> None:
         print(f"lostmetric: warning: {run.name}: {w}", file=sys.stderr)
 
 
-def summarise(path: Path, args: argparse.Namespace) -> tuple[dict[str, Any], Run | None]:
-    """The ``inspect --json`` summary of a source, and the run when one could be read."""
-    path = source_path(path)
-    kind = source_kind(path)
-    topics: list[dict[str, Any]] = []
-    run = None
-    if kind == "dataset":
-        return _summarise_dataset(path), None
-    if kind == "bag":
-        from lostmetric.sources.bag import bag_topics
-
-        topics = [{"topic": t.topic, "type": t.msgtype, "count": t.count} for t in bag_topics(path)]
-        try:
-            run = open_run(path, **_read_options(args))
-        except InputError as exc:
-            if args.image_topic or args.odom_topic or "name one" not in exc.what:
-                raise
-    else:
-        run = open_run(path, **_read_options(args))
-    src = run.meta.get("source", {}) if run is not None else {}
-    info = {
-        "kind": run.kind if run is not None else "bag",
-        "frames": len(run) if run is not None else None,
-        "duration_s": run.duration_s if run is not None else None,
-        "path_length_m": run.path_length_m if run is not None else None,
-        "signature_types": sorted(run.signatures) if run is not None else [],
-        "topics": topics,
-        "time_source": src.get("time_source"),
-        "time_repairs": int(src.get("time_repairs", 0)),
-        "dropped_frames": int(src.get("dropped_frames", 0)),
-        "warnings": run_warnings(run) if run is not None else [],
-    }
-    return info, run
-
-
-def _summarise_dataset(path: Path) -> dict[str, Any]:
-    ds = Dataset.load(path)
-    runs = [
-        {
-            "name": r.name,
-            "part": "train" if i < len(ds.train) else "test",
-            "frames": len(r),
-            "duration_s": r.duration_s,
-            "path_length_m": r.path_length_m,
-        }
-        for i, r in enumerate(ds.runs)
-    ]
-    warnings = [w for r in ds.runs for w in run_warnings(r)]
-    return {
-        "kind": "dataset",
-        "name": ds.name,
-        "run_kind": ds.train[0].kind,
-        "frames": sum(len(r) for r in ds.runs),
-        "duration_s": None,
-        "path_length_m": sum(r.path_length_m for r in ds.runs),
-        "signature_types": sorted(set.intersection(*(set(r.signatures) for r in ds.runs))),
-        "topics": [],
-        "runs": runs,
-        "warnings": list(dict.fromkeys(warnings)),
-    }
-
-
-def _figure(run: Run, cfg: SignatureConfig, target: Path) -> None:
-    import cv2
-
-    from lostmetric.report.figures import new_figure
-
-    fig = new_figure(figsize=(11, 5))
-    ax_path, ax_img = fig.subplots(1, 2)
-    pose = run.meta.get("source", {}).get("pose")
-    label = f"odometry ({pose} pose)" if pose else "odometry"
-    ax_path.plot(run.odom[:, 0], run.odom[:, 1], lw=1, label=label)
-    if run.truth is not None and not np.array_equal(run.truth, run.odom):
-        truth = "corrected pose" if pose else "ground truth"
-        ax_path.plot(run.truth[:, 0], run.truth[:, 1], lw=1, label=truth)
-    ax_path.plot(*run.odom[0, :2], "go", label="start")
-    ax_path.set(xlabel="x (m)", ylabel="y (m)", title=f"{run.name}: path", aspect="equal")
-    ax_path.legend(loc="best", fontsize=8)
-    mid = len(run) // 2
-    if run.frames is not None and len(run.frames):
-        img = run.frames[mid].copy()
-        h, w = img.shape[:2]
-        col = (255, 0, 255)
-        th = max(1, round(max(h, w) / 300))
-        if cfg.panorama_rows is not None:
-            for r in cfg.panorama_rows:
-                cv2.line(img, (0, min(r, h - 1)), (w - 1, min(r, h - 1)), col, th)
-        else:
-            cx, cy = cfg.centre if cfg.centre is not None else ((w - 1) / 2, (h - 1) / 2)
-            for r in cfg.radii:
-                cv2.circle(img, (round(cx), round(cy)), round(r), col, th, cv2.LINE_AA)
-            for k in range(0, cfg.sectors, max(1, cfg.sectors // 16)):
-                a = 2 * np.pi * k / cfg.sectors
-                p0 = (round(cx + cfg.radii[0] * np.cos(a)), round(cy + cfg.radii[0] * np.sin(a)))
-                p1 = (round(cx + cfg.radii[1] * np.cos(a)), round(cy + cfg.radii[1] * np.sin(a)))
-                cv2.line(img, p0, p1, col, th, cv2.LINE_AA)
-        ax_img.imshow(img)
-        ax_img.set(title=f"frame {mid} with the sampled region", xticks=[], yticks=[])
-    elif run.scans is not None:
-        scan = run.scans[mid]
-        ang = np.linspace(-np.pi / 2, np.pi / 2, scan.size)
-        nr = run.meta.get("source", {}).get("no_return_m") or np.inf
-        miss = np.isposinf(scan) | (np.isfinite(scan) & (scan >= nr))
-        ok = np.isfinite(scan) & (scan > 0) & ~miss
-        ax_img.plot(
-            scan[ok] * np.cos(ang[ok]), scan[ok] * np.sin(ang[ok]), ".", ms=2, label="return"
-        )
-        if miss.any():
-            reach = float(scan[ok].max()) if ok.any() else 1.0
-            for a in ang[miss]:
-                ax_img.plot([0, reach * np.cos(a)], [0, reach * np.sin(a)], c="0.8", lw=0.5)
-            ax_img.plot([], [], c="0.8", lw=0.5, label=f"no return ({int(miss.sum())} beams)")
-        ax_img.plot(0, 0, "r^")
-        ax_img.legend(loc="best", fontsize=8)
-        ax_img.set(
-            title=f"scan {mid} (robot frame, 180 degrees assumed)",
-            xlabel="forward (m)",
-            ylabel="left (m)",
-            aspect="equal",
-        )
-    else:
-        ax_img.set_axis_off()
-    fig.tight_layout()
-    with atomic_path(target, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=100)
-
-
 def cmd_inspect(args: argparse.Namespace) -> int:
     """Print what a source holds."""
     path = args.run
-    info, run = summarise(path, args)
-    if args.output is not None:
+    info, run = summarise_source(path, **read_options(args))
+    if args.out is not None:
         if run is None:
             raise InputError("no run could be read (name --image-topic and --odom-topic)", path)
-        _figure(run, _config(args), args.output)
+        save_inspect_figure(run, args.out, signature_config(args))
     if args.json:
         print(json.dumps(info))
         return 0
@@ -397,8 +175,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             print(f"    {t['topic']}  {t['type']}  ({t['count']} messages)", file=out)
         if run is None:
             print("  name --image-topic and --odom-topic to read a run", file=out)
-    if args.output is not None:
-        print(f"  wrote {args.output}", file=out)
+    if args.out is not None:
+        print(f"  wrote {args.out}", file=out)
     return 0
 
 
@@ -411,12 +189,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "whose signatures.npz holds one float32 (frames, sectors) array per type.",
     )
     p.add_argument("run", help=SOURCE_HELP)
-    p.add_argument(
-        "-o", "--output", type=options.output_dir, required=True, help="run directory to write"
+    options.add_out(
+        p, options.output_dir, "run directory to write", "DIR", ("--output",), required=True
     )
     p.add_argument("--frames", action="store_true", help="also store the frames (PNG)")
-    _add_annulus_options(p)
-    _add_source_options(p)
+    options.add_json(p, 'print {"wrote": [DIR], "frames", "signature_types"} as JSON')
+    options.add_no_progress(p)
+    options.add_annulus_options(p)
+    options.add_source_options(p)
     p.set_defaults(func=cmd_signatures)
 
     q = subparsers.add_parser(
@@ -425,18 +205,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Show what a run directory, frame folder, bag or Carmen log holds.",
     )
     q.add_argument("run", help=SOURCE_HELP)
-    q.add_argument(
-        "--json",
-        action="store_true",
-        help='print {"kind", "frames", "duration_s", "path_length_m", "signature_types", '
+    options.add_json(
+        q,
+        'print {"kind", "frames", "duration_s", "path_length_m", "signature_types", '
         '"topics", "time_source", "time_repairs", "dropped_frames", "warnings"}',
     )
-    q.add_argument(
-        "-o",
-        "--output",
-        type=options.png_file,
-        help="write a PNG of the path and a sample frame with the annulus",
+    options.add_out(
+        q,
+        options.png_file,
+        "write a PNG of the path and a sample frame with the annulus",
+        "PNG",
+        ("--output",),
     )
-    _add_annulus_options(q)
-    _add_source_options(q)
+    options.add_annulus_options(q)
+    options.add_source_options(q)
     q.set_defaults(func=cmd_inspect)
