@@ -29,6 +29,7 @@ import numpy as np
 from lostmetric.atomic import atomic_dir
 from lostmetric.errors import InputError
 from lostmetric.jsonfile import read_json, require
+from lostmetric.signatures import STORED_CAMERA_TYPES, align_signatures
 from lostmetric.sources.common import check_increasing, encode_png, read_frames
 
 RUN_FORMAT = "lostmetric-run"
@@ -187,8 +188,6 @@ class Run:
         reference : dict of str to ndarray, shape (sectors,)
             Reference vector per signature type; types absent from it are left as they are.
         """
-        from lostmetric.signatures import align_signatures
-
         sigs = dict(self.signatures)
         for key, ref in reference.items():
             if key in sigs:
@@ -324,8 +323,6 @@ class Dataset:
 
     def reference(self) -> dict[str, np.ndarray]:
         """The default alignment reference: the first training signature of each camera type."""
-        from lostmetric.signatures import STORED_CAMERA_TYPES
-
         first = self.train[0]
         return {k: v[0] for k, v in first.signatures.items() if k in STORED_CAMERA_TYPES and len(v)}
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from lostmetric.errors import InputError
 from lostmetric.progress import progress_bar
+from lostmetric.signatures import STORED_CAMERA_TYPES, SignatureConfig, camera_signatures
 from lostmetric.sources.run import Dataset, Run
 from lostmetric.sources.sim.camera import CubeCamera, Equirectangular, MirrorModel, faces_needed
 from lostmetric.sources.sim.faults import FaultConfig, FaultInjector
@@ -104,8 +105,6 @@ class SimConfig:
         The annulus uses the paper's radii 90..130 px about the mirror centre; the panorama uses
         the rows of the same elevations.
         """
-        from lostmetric.signatures import SignatureConfig
-
         radii = (90.0, 130.0)
         if self.projection == "annulus":
             return SignatureConfig(
@@ -374,8 +373,6 @@ def simulate_run(
     progress : callable, optional
         Called with the number of frame periods done since the last call.
     """
-    from lostmetric.signatures import STORED_CAMERA_TYPES, camera_signatures
-
     cfg = config or SimConfig()
     if not minutes > 0:
         raise InputError(f"run length must be positive, got {minutes} minutes")
