@@ -29,7 +29,9 @@ def new_figure(**kwargs: Any) -> Figure:
     return Figure(**kwargs)
 
 
-def save_figure(fig: Any, path: str | os.PathLike, dpi: float | None = 150) -> None:
+def save_figure(
+    fig: Any, path: str | os.PathLike, dpi: float | None = 150, tight: bool = True
+) -> None:
     """Save a matplotlib figure atomically; the suffix (.png, .svg, .pdf) picks the format.
 
     Parameters
@@ -39,6 +41,8 @@ def save_figure(fig: Any, path: str | os.PathLike, dpi: float | None = 150) -> N
         File to write.
     dpi : float, optional
         Dots per inch; ``None`` keeps the figure's own.
+    tight : bool
+        Crop to the drawn content (``bbox_inches="tight"``); ``False`` keeps the figure's size.
     """
     suffix = os.path.splitext(os.fspath(path))[1].lower()
     if suffix not in FIGURE_SUFFIXES:
@@ -50,7 +54,7 @@ def save_figure(fig: Any, path: str | os.PathLike, dpi: float | None = 150) -> N
             tmp,
             dpi="figure" if dpi is None else dpi,
             format=suffix[1:],
-            bbox_inches="tight",
+            bbox_inches="tight" if tight else None,
             metadata={"Date": None} if suffix == ".svg" else None,
         )
     if "matplotlib.pyplot" in sys.modules:  # a pyplot figure: release its window

@@ -8,7 +8,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from lostmetric.atomic import atomic_path
+from lostmetric.report.figures import new_figure, save_figure
 from lostmetric.signatures import SignatureConfig
 from lostmetric.sources.run import Run
 
@@ -74,10 +74,9 @@ def inspect_figure(run: Run, cfg: SignatureConfig | None = None) -> Any:
     matplotlib.figure.Figure
         An 11 × 5 inch figure, made without pyplot (no backend is switched).
     """
-    from matplotlib.figure import Figure
 
     cfg = SignatureConfig() if cfg is None else cfg
-    fig = Figure(figsize=(11, 5))
+    fig = new_figure(figsize=(11, 5))
     ax_path, ax_img = fig.subplots(1, 2)
     pose = run.meta.get("source", {}).get("pose")
     label = f"odometry ({pose} pose)" if pose else "odometry"
@@ -106,6 +105,4 @@ def save_inspect_figure(
     run: Run, target: str | os.PathLike, cfg: SignatureConfig | None = None
 ) -> None:
     """Write `inspect_figure` of ``run`` to the PNG ``target`` atomically, at `INSPECT_DPI`."""
-    fig = inspect_figure(run, cfg)
-    with atomic_path(target, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=INSPECT_DPI, format="png")
+    save_figure(inspect_figure(run, cfg), target, dpi=INSPECT_DPI, tight=False)
