@@ -89,38 +89,35 @@ def memberships(d2: np.ndarray, m: float, *, copy: bool = True) -> np.ndarray:
     return u
 
 
-def _power_where(a: np.ndarray, p: float, live: np.ndarray, out: np.ndarray | None = None):
-    """``out = a ** p`` where ``live``, 0 elsewhere (``a`` is 0 there; ``out=None``: in place).
+def _power_where(a: np.ndarray, p: float, live: np.ndarray) -> np.ndarray:
+    """In place: ``a = a ** p`` where ``live`` (``a`` is 0 elsewhere).
 
     Near m = 1 only a few per cent of the memberships are non-zero, and ``power`` is the most
     expensive step; the elements are the same values as those of ``np.power(a, p)``.
     """
-    out = a if out is None else out
-    values = np.power(a[live], p)
-    if out is not a:
-        out.fill(0.0)
-    out[live] = values
-    return out
+    a[live] = np.power(a[live], p)
+    return a
 
 
-def _weights(u: np.ndarray, m: float, out: np.ndarray | None = None, live=None) -> np.ndarray:
+def _weights(u: np.ndarray, m: float, out: np.ndarray | None = None) -> np.ndarray:
     if m == 2.0:
         return np.multiply(u, u, out=out)
-    if live is None:
-        return np.power(u, m, out=out)
-    return _power_where(u, m, live, np.empty_like(u) if out is None else out)
+    return np.power(u, m, out=out)
 
 
 @numba.njit(cache=True)
-def _relative_inverse(g, x_sq, c_sq, um, eps2, neg2, zero, cutoff):
-    """In place: ``g`` (X c^T) -> min_k d_ik^2 / d_ij^2; returns sum um * d^2 (float64).
+def _relative_inverse(g, x_sq, c_sq, um, eps2, neg2, zero, cutoff, idx, vals, record):
+    """In place: ``g`` (X c^T) -> min_k d_ik^2 / d_ij^2; returns sum um * d^2 (float64), k.
 
     Element for element the operations, in the dtype of ``g``, of `_sq_distances` followed by
     the first steps of `memberships` (``eps2``, ``neg2``, ``zero``, ``cutoff`` are of that
-    dtype; ratios below ``cutoff`` become zero, see `_power_cutoff`).
+    dtype; ratios below ``cutoff`` become zero, see `_power_cutoff`). With ``record`` the ``k``
+    non-zero ratios also go, in row-major order, to ``vals[:k]`` and their flat indices to
+    ``idx[:k]``.
     """
     n, c = g.shape
     objective = 0.0
+    k = 0
     for i in range(n):
         row = g[i]
         xs = x_sq[i]
@@ -135,8 +132,33 @@ def _relative_inverse(g, x_sq, c_sq, um, eps2, neg2, zero, cutoff):
             low = v if j == 0 else min(low, v)
         for j in range(c):
             r = low / row[j]
-            row[j] = zero if r < cutoff else r
-    return objective
+            if r < cutoff:
+                row[j] = zero
+            else:
+                row[j] = r
+                if record:
+                    idx[k] = i * c + j
+                    vals[k] = r
+                    k += 1
+    return objective, k
+
+
+@numba.njit(cache=True)
+def _scatter(a, idx, vals, clear):
+    """In place: ``a.flat[idx] = vals``, every other element set to 0 first if ``clear``."""
+    flat = a.reshape(-1)
+    if clear:
+        flat[:] = 0
+    for t in range(vals.size):
+        flat[idx[t]] = vals[t]
+
+
+@numba.njit(cache=True)
+def _gather(a, idx, vals):
+    """In place: ``vals = a.flat[idx]``."""
+    flat = a.reshape(-1)
+    for t in range(vals.size):
+        vals[t] = flat[idx[t]]
 
 
 @numba.njit(cache=True, fastmath={"nnan", "ninf"})
@@ -174,7 +196,8 @@ def _iterate(X, x_sq, u, m, tol, max_iter):
     Returns the last centres, the number of iterations and the objective (float64 sum).
     Gives the same numbers, bit for bit, as the plain NumPy sequence `_weights`, `_centres`,
     `_sq_distances`, `memberships`; only the loops between the BLAS products and NumPy's
-    ``power`` and row sums are fused and compiled.
+    ``power`` and row sums are fused and compiled, and for m != 2 ``power`` is taken of the
+    non-zero memberships only, gathered into one contiguous array.
     """
     dtype = X.dtype.type
     um = _weights(u, m)
@@ -182,19 +205,22 @@ def _iterate(X, x_sq, u, m, tol, max_iter):
     g = np.empty_like(u)
     exponent = 1.0 / (m - 1.0)
     consts = dtype(_EPS2), dtype(-2.0), dtype(0.0), dtype(_power_cutoff(m, X.dtype))
+    size = u.size if m != 2.0 else 0
+    idx, vals = np.empty(size, dtype=np.int64), np.empty(size, dtype=u.dtype)
     n_iter, objective = 0, 0.0
     while n_iter < max_iter:
         n_iter += 1
         centres = _centres(X, um, colsum)
         np.matmul(X, centres.T, out=g)
         c_sq = np.einsum("ij,ij->i", centres, centres)
-        objective = _relative_inverse(g, x_sq, c_sq, um, *consts)
+        objective, k = _relative_inverse(g, x_sq, c_sq, um, *consts, idx, vals, m != 2.0)
         if m != 2.0:
-            live = g > 0.0
-            _power_where(g, exponent, live)
+            live, v = idx[:k], vals[:k]
+            _scatter(g, live, np.power(v, exponent, out=v), False)
         change = _normalise(g, g.sum(axis=1), u, um, colsum, m == 2.0)
         if m != 2.0:
-            _weights(u, m, out=um, live=live)
+            _gather(u, live, v)
+            _scatter(um, live, np.power(v, m, out=v), True)
             um.sum(axis=0, out=colsum)
         if change <= tol:
             break
