@@ -24,8 +24,9 @@ from lostmetric.errors import InputError
 
 if TYPE_CHECKING:
     from lostmetric.benchmark.classspace import run_benchmark
+    from lostmetric.criteria import LostCriteria
     from lostmetric.inference_map import build_inference_map
-    from lostmetric.metric import LostCriteria, evaluate_maps
+    from lostmetric.metric import evaluate_maps
     from lostmetric.perception.plugins import make_module
     from lostmetric.signatures import camera_signatures
     from lostmetric.sources.detect import open_run
@@ -40,7 +41,7 @@ _LAZY = {
     "make_module": "lostmetric.perception.plugins",
     "build_inference_map": "lostmetric.inference_map",
     "evaluate_maps": "lostmetric.metric",
-    "LostCriteria": "lostmetric.metric",
+    "LostCriteria": "lostmetric.criteria",
     "run_benchmark": "lostmetric.benchmark.classspace",
 }
 """Where each public name is defined: imported on first access."""

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from lostmetric.criteria import LostCriteria
 from lostmetric.inference_map import build_inference_map
-from lostmetric.metric import LostCriteria, LostMetricResult, evaluate_maps
+from lostmetric.metric import LostMetricResult, evaluate_maps
 
 DEMO_START_FRACTION = 0.1
 """Share of the demo wander's locations used as localisation starts."""

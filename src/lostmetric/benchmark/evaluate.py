@@ -15,9 +15,10 @@ import numpy as np
 
 from lostmetric.benchmark.config import Configuration, Method, Settings
 from lostmetric.benchmark.store import ConfigResult
+from lostmetric.criteria import LostCriteria
 from lostmetric.errors import InputError
 from lostmetric.inference_map import PathGeometry, build_inference_map, path_geometry
-from lostmetric.metric import LostCriteria, evaluate_maps
+from lostmetric.metric import evaluate_maps
 from lostmetric.perception.plugins import make_module
 from lostmetric.sources.run import Dataset
 

@@ -17,8 +17,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from lostmetric.criteria import LostCriteria
 from lostmetric.errors import InputError
-from lostmetric.metric import LostCriteria
 from lostmetric.sources.run import check_name
 
 MAX_SEED = 2**32 - 1

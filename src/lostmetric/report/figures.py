@@ -17,9 +17,9 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 
 from lostmetric.atomic import atomic_path
+from lostmetric.criteria import LostCriteria, f_lost
 from lostmetric.errors import InputError
 from lostmetric.inference_map import InferenceMap
-from lostmetric.metric import LostCriteria, f_lost
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 

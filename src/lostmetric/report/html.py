@@ -22,7 +22,7 @@ import numpy as np
 from lostmetric import __version__
 from lostmetric.atomic import write_text
 from lostmetric.benchmark.evaluate import load_dataset, map_pose
-from lostmetric.metric import LostCriteria
+from lostmetric.criteria import LostCriteria
 from lostmetric.report.figures import new_figure, plot_criteria, plot_inference_map, save_figure
 
 if TYPE_CHECKING:
