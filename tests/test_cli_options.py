@@ -292,3 +292,13 @@ def test_summarise_source_is_what_inspect_prints(camera_run, tmp_path, capsys):
     assert json.loads(capsys.readouterr().out) == info
     slow = replace(camera_run, t=camera_run.t * (2 * LONG_RUN_S / camera_run.duration_s))
     assert "timestamps are probably wrong" in run_warnings(slow)[-1]
+
+
+def test_progress_bar_draws_nothing_when_stderr_is_not_a_terminal(capfd):
+    """Library callers too (e.g. the dataset a first `bench` simulates): no bar in a log file."""
+    from lostmetric.progress import progress_bar
+
+    with progress_bar("work", 3) as advance:
+        for _ in range(3):
+            advance()
+    assert capfd.readouterr().err == ""

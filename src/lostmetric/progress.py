@@ -12,12 +12,18 @@ def progress_bar(
 ) -> Iterator[Callable[..., None]]:
     """Show a progress bar on standard error; yields ``advance(n=1)``.
 
-    With ``enabled`` false or nothing to do, ``advance`` does nothing and nothing is drawn.
+    With ``enabled`` false, nothing to do, or a standard error that is neither a terminal nor a
+    Jupyter notebook (a log file, a pipe, CI), ``advance`` does nothing and nothing is drawn.
     """
     if not enabled or total <= 0:
         yield lambda n=1: None
         return
     from rich.console import Console
+
+    console = Console(stderr=True)
+    if not (console.is_terminal or console.is_jupyter):
+        yield lambda n=1: None
+        return
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -31,6 +37,6 @@ def progress_bar(
     if unit:
         columns.append(TextColumn(unit))
     columns += [TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn()]
-    with Progress(*columns, console=Console(stderr=True), transient=False) as bar:
+    with Progress(*columns, console=console, transient=False) as bar:
         task = bar.add_task(description, total=total)
         yield lambda n=1: bar.advance(task, n)
