@@ -167,6 +167,56 @@ def test_compiled_search_equals_its_reference(seed, n, k, question, max_steps):
         same_paths(explore_paths(g, range(n), question, max_steps, band, 2000, True, quick), ref)
 
 
+@settings(max_examples=15, deadline=None)
+@given(
+    st.integers(0, 100_000),
+    st.integers(150, 400),
+    st.integers(2, 40),
+    st.sampled_from(["where-was-i", "where-am-i"]),
+)
+def test_compiled_search_equals_its_reference_on_classes_of_many_words(seed, n, k, question):
+    # half the areas in class 0 (2 to 4 words of bits), the rest in k small classes: hypothesis
+    # sets of several 64-bit words, and small ones, kept as lists of positions
+    classes, sizes, edges = random_graph(seed, n, k)
+    rng = np.random.default_rng(seed)
+    classes = np.where(rng.random(n) < 0.5, 0, classes + 1)
+    g = AreaGraph(classes, sizes, edges)
+    band = area_band(C)
+    starts = rng.choice(np.flatnonzero(classes == 0), 12, replace=False).tolist()
+    ref = [explore_path_reference(g, s, question, 30, band, 300) for s in starts]
+    plain = explore_paths(g, starts, question, 30, band, 300, bound=False)
+    for f, r in zip(plain, ref, strict=True):
+        assert f.exhausted == r.exhausted
+    same_paths(plain, ref)
+    same_paths(explore_paths(g, starts, question, 30, band, 300, True, 0), ref)
+
+
+def test_a_small_hypothesis_set_of_a_large_class_keeps_its_first_area():
+    # classes A and B of 70 areas (two words of bits). From A1 the robot sees B, C, D; the
+    # only other walk A0 - B0 - C0 with those classes is told apart at D: 4 steps. B0 is the
+    # first area of class B, alone in the hypotheses at B1 (kept as a list of positions).
+    a, b = list(range(70)), list(range(70, 140))
+    classes = ["A"] * 70 + ["B"] * 70 + ["C", "C", "D", "X"]
+    c0, c1, d, x = 140, 141, 142, 143
+    edges = [[a[0], b[0]], [a[1], b[1]], [b[0], c0], [b[1], c1], [c1, d]]
+    edges += [[a[i], x] for i in range(2, 70)] + [[b[i], x] for i in range(2, 70)]
+    g = AreaGraph(classes, [1.0] * len(classes), edges)
+    for bound in (False, True):
+        (p,) = explore_paths(
+            g, [a[1]], "where-was-i", 75, area_band(C), bound=bound, quick_states=0
+        )
+        assert (p.walk, p.steps) == ((a[1], b[1], c1, d), 4)
+    assert explore_path_reference(g, a[1], "where-was-i", 75, area_band(C)).steps == 4
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 2**64 - 1))
+def test_lowest_set_bit(word):
+    from lostmetric import _explore_kernel as kernel
+
+    assert kernel._lowest(np.uint64(word)) == (word & -word).bit_length() - 1
+
+
 def naive_pair_depths(g):
     """d(b, h) by the definition: the first k at which h can no longer follow every k-move walk
     of b (moving with it into the same class, or merging into it); 0 if never."""

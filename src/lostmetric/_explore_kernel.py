@@ -1,9 +1,11 @@
 """Compiled breadth-first localisation search (numba), the fast twin of
 ``lostmetric.localisation.explore_path_reference``.
 
-Hypothesis sets are sorted arrays of area indices kept in one growing pool, so the cost of a
-state is proportional to its hypotheses, not to the map. A state's visited areas are those on its
-chain of parents. States at the same area are chained in insertion order for dominance checks.
+A hypothesis set holds areas of one class (the robot's current one): it is kept as bits of
+their positions among that class's areas, 64 to a word, in one growing pool, so a subset test
+costs the class's size / 64 words and a step the hypotheses' neighbours. A state's visited areas
+are those on its chain of parents. States at the same area are chained in insertion order for
+dominance checks.
 """
 
 from __future__ import annotations
@@ -27,50 +29,6 @@ def _score(y, band, use_band):
     if not use_band:
         return -y
     return _area_score(y, band[0], band[1], band[2], band[3])
-
-
-@numba.njit(cache=True)
-def _step(pool, off, length, code, indptr, indices, codes, mark, stamp, out):
-    """Neighbours of class ``code`` of the hypotheses; returns their count, sorted in ``out``."""
-    k = 0
-    for i in range(off, off + length):
-        a = pool[i]
-        for j in range(indptr[a], indptr[a + 1]):
-            b = indices[j]
-            if codes[b] == code and mark[b] != stamp:
-                mark[b] = stamp
-                out[k] = b
-                k += 1
-    out[:k].sort()
-    return k
-
-
-@numba.njit(cache=True)
-def _contains(arr, k, value):
-    lo, hi = 0, k
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if arr[mid] < value:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo < k and arr[lo] == value
-
-
-@numba.njit(cache=True)
-def _subset(pool, off, length, arr, k):
-    """Whether pool[off:off+length] (sorted) is a subset of arr[:k] (sorted)."""
-    if length > k:
-        return False
-    j = 0
-    for i in range(off, off + length):
-        v = pool[i]
-        while j < k and arr[j] < v:
-            j += 1
-        if j == k or arr[j] != v:
-            return False
-        j += 1
-    return True
 
 
 @numba.njit(cache=True)
@@ -264,80 +222,176 @@ def _depth(b, h, masks, ptr, idx, depth):
     return 2 if q < 0 else depth[q]
 
 
+_DE_BRUIJN = 0x03F79D71B4CB0A89
+_LOWEST = np.zeros(64, dtype=np.int64)
+_LOWEST[[((_DE_BRUIJN << i) & (2**64 - 1)) >> 58 for i in range(64)]] = np.arange(64)
+
+
 @numba.njit(cache=True)
-def _bound_exceeds(b, hyp, off, length, limit, masks, ptr, idx, depth):
-    """Whether some hypothesis needs more than ``limit`` further moves from ``b`` to shake off."""
-    for i in range(off, off + length):
-        d = _depth(b, hyp[i], masks, ptr, idx, depth)
-        if d == 0 or d > limit:
+def _lowest(word):
+    """Position of the lowest set bit of a non-zero 64-bit word (de Bruijn multiplication)."""
+    return _LOWEST[((word & (~word + np.uint64(1))) * np.uint64(_DE_BRUIJN)) >> np.uint64(58)]
+
+
+@numba.njit(cache=True)
+def _has(pool, off, i):
+    return (pool[off + (i >> 6)] >> np.uint64(i & 63)) & np.uint64(1) != 0
+
+
+@numba.njit(cache=True)
+def _step(pool, off, length, c, code, graph, bits, lst):
+    """The class-``code`` neighbours of the class-``c`` hypotheses of one state.
+
+    The state's hypotheses are ``pool[off:off + length]``: their positions when ``length`` is
+    at most the class's word count, else its bit words. The neighbours' positions are set in
+    ``bits`` (all clear before) and listed in ``lst``. Returns their count and a 64-bit fold
+    (bit ``i % 64`` for each position ``i``: a subset's fold is a subset of it).
+    """
+    indptr, indices, codes, _, class_ptr, class_areas, local, nwords = graph
+    base = class_ptr[c]
+    k = 0
+    fold = np.uint64(0)
+    sparse = length <= nwords[c]
+    n = length if sparse else nwords[c]
+    for w in range(n):
+        word = pool[off + w]
+        while sparse or word:
+            if sparse:
+                h = class_areas[base + np.int64(word)]
+            else:
+                h = class_areas[base + 64 * w + _lowest(word)]
+                word &= word - np.uint64(1)
+            for j in range(indptr[h], indptr[h + 1]):
+                b = indices[j]
+                if codes[b] == code:
+                    i = local[b]
+                    bit = np.uint64(1) << np.uint64(i & 63)
+                    if not bits[i >> 6] & bit:
+                        bits[i >> 6] |= bit
+                        fold |= bit
+                        lst[k] = i
+                        k += 1
+            if sparse:
+                break
+    return k, fold
+
+
+@numba.njit(cache=True)
+def _clear(bits, lst, k):
+    for q in range(k):
+        bits[lst[q] >> 6] = 0
+
+
+@numba.njit(cache=True)
+def _subset(pool, off, length, nw, bits):
+    """Whether the hypotheses ``pool[off:off + length]`` (see ``_step``) are all set in ``bits``."""
+    if length <= nw:
+        for q in range(off, off + length):
+            if not _has(bits, 0, np.int64(pool[q])):
+                return False
+        return True
+    for w in range(nw):
+        if pool[off + w] & ~bits[w]:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def bound_lists(ptr, idx, depth, local):
+    """The stored pairs of ``pair_depths`` for the bound: per area ``b``, the class bits of its
+    hypotheses ``h`` and a key, ``d(b, h)`` or a large number for ``d = 0``, largest key first.
+    """
+    big = np.int64(1) << np.int64(40)
+    key = np.where(depth == 0, big, depth)
+    bits = np.empty(idx.shape[0], dtype=np.int64)
+    keys = np.empty(idx.shape[0], dtype=np.int64)
+    for b in range(ptr.shape[0] - 1):
+        lo, hi = ptr[b], ptr[b + 1]
+        o = np.argsort(-key[lo:hi], kind="mergesort")
+        for q in range(hi - lo):
+            bits[lo + q] = local[idx[lo + o[q]]]
+            keys[lo + q] = key[lo + o[q]]
+    return bits, keys
+
+
+@numba.njit(cache=True)
+def _bound_exceeds(b, bits, lst, k, remaining, graph, bound):
+    """Whether some hypothesis (set in ``bits``, listed in ``lst[:k]``) needs more than
+    ``remaining`` further moves from ``b`` to shake off, or can never be shaken off.
+
+    ``d(b, h)`` is 1 when ``h`` lacks a neighbour class of ``b``, else 2 unless the pair is
+    stored; stored pairs (``bound_lists``) have ``d = 0`` or ``d > 2``.
+    """
+    if k == 0:
+        return False
+    if remaining < 1:
+        return True
+    masks, ptr, pos, keys = bound
+    if remaining < 2:
+        base = graph[4][graph[2][b]]
+        for q in range(k):
+            if _covers(masks, graph[5][base + lst[q]], b):
+                return True
+        return False
+    for q in range(ptr[b], ptr[b + 1]):
+        if keys[q] <= remaining:
+            break
+        if _has(bits, 0, pos[q]):
             return True
     return False
 
 
 @numba.njit(cache=True)
-def _signature(arr, off, k):
-    """Two 64-bit words with one hashed bit per element: a subset's bits are a subset too."""
-    w0 = np.uint64(0)
-    w1 = np.uint64(0)
-    for i in range(off, off + k):
-        bit = (np.uint64(arr[i]) * np.uint64(0x9E3779B97F4A7C15)) >> np.uint64(57)
-        if bit < 64:
-            w0 |= np.uint64(1) << bit
-        else:
-            w1 |= np.uint64(1) << (bit - np.uint64(64))
-    return w0, w1
+def _store(pool, used, bits, lst, k, nw):
+    """Store a hypothesis set at ``pool[used:]`` as ``_step`` reads it; returns the new end."""
+    if k <= nw:
+        for q in range(k):
+            pool[used + q] = np.uint64(lst[q])
+        return used + k
+    pool[used : used + nw] = bits[:nw]
+    return used + nw
 
 
 @numba.njit(cache=True)
 def explore_one(
-    start,
-    h0,
-    indptr,
-    indices,
-    codes,
-    sizes,
-    question,
-    limit,
-    max_states,
-    band,
-    use_band,
-    mark,
-    stamp0,
-    head,
-    tail,
-    h2,
-    masks,
-    pair_ptr,
-    pair_idx,
-    pair_depth,
-    use_bound,
+    start, h0, question, limit, max_states, band, use_band, graph, bound, use_bound, scratch
 ):
-    """Search from ``start`` with initial hypotheses ``h0`` (sorted), up to ``limit`` steps.
+    """Search from ``start`` with initial hypotheses ``h0`` (class bits), up to ``limit`` steps.
+
+    ``graph`` is ``(indptr, indices, codes, sizes, class_ptr, class_areas, local, nwords)``:
+    the CSR adjacency, area classes and sizes, the areas of each class (``class_areas[
+    class_ptr[c]:class_ptr[c + 1]]``, sorted), each area's position among them and the 64-bit
+    words of each class's bit sets. A hypothesis set is the bits of its areas' positions.
 
     With ``use_bound`` (where-was-i only), a state is dropped when some hypothesis needs more
     moves to shake off (``pair_depths``) than ``limit`` leaves, or can never be shaken off. Such a
     state and all its successors could never localise within ``limit``, and no state that could
     is ever dominated by one of them, so the walks found within ``limit`` do not change.
-    ``head`` and ``tail`` (-1 per area) and ``h2`` are scratch arrays, left as they were found.
+    ``h0`` is ``(bits, positions, count)``. ``scratch`` is ``(head, tail, bits, positions)``: -1
+    per area twice, the bit words of the largest class (clear) and room for its positions; each is
+    left as it was found.
 
-    Returns (status, steps, area, walk, stamp, expanded, bounded): status 1 localised, 0 lost,
-    -1 budget exhausted; ``stamp`` is the next free marker stamp for ``mark`` (a scratch array
-    of the area count); ``bounded`` tells whether the bound dropped a state or the limit cut the
-    search short, so that a larger limit might localise.
+    Returns (status, steps, area, walk, expanded, bounded): status 1 localised, 0 lost, -1 budget
+    exhausted; ``bounded`` tells whether the bound dropped a state or the limit cut the search
+    short, so that a larger limit might localise.
     """
-    stamp = stamp0
+    indptr, indices, codes, sizes, _, _, local, nwords = graph
+    head, tail, h2, lst = scratch
+    h0_bits, h0_lst, n0 = h0
     walk_none = np.empty(0, dtype=np.int64)
     if limit < 1:
-        return 0, 0, 0.0, walk_none, stamp, 0, False
-    n0 = h0.shape[0]
+        return 0, 0, 0.0, walk_none, 0, False
+    c0 = codes[start]
+    nw0 = nwords[c0]
+    fold0 = np.uint64(0)
+    for q in range(n0):
+        fold0 |= np.uint64(1) << np.uint64(h0_lst[q] & 63)
     if (question == WHERE_WAS_I and n0 == 0) or (question == WHERE_AM_I and n0 == 1):
-        w = np.empty(1, dtype=np.int64)
-        w[0] = start
-        return 1, 1, sizes[start], w, stamp, 0, False
-    if use_bound and _bound_exceeds(
-        start, h0, 0, n0, limit - 1, masks, pair_ptr, pair_idx, pair_depth
-    ):
-        return 0, 0, 0.0, walk_none, stamp, 0, True
+        w1 = np.empty(1, dtype=np.int64)
+        w1[0] = start
+        return 1, 1, sizes[start], w1, 0, False
+    if use_bound and _bound_exceeds(start, h0_bits, h0_lst, n0, limit - 1, graph, bound):
+        return 0, 0, 0.0, walk_none, 0, True
     cap = 256
     area = np.empty(cap, dtype=np.int64)
     parent = np.empty(cap, dtype=np.int64)
@@ -345,14 +399,12 @@ def explore_one(
     ys = np.empty(cap, dtype=np.float64)
     hoff = np.empty(cap, dtype=np.int64)
     hlen = np.empty(cap, dtype=np.int64)
-    sig0 = np.empty(cap, dtype=np.uint64)
-    sig1 = np.empty(cap, dtype=np.uint64)
+    fold = np.empty(cap, dtype=np.uint64)
     nxt_same = np.full(cap, -1, dtype=np.int64)
-    pool = np.empty(max(1024, 4 * n0), dtype=np.int64)
-    pool[:n0] = h0
-    used = n0
+    pool = np.empty(max(1024, 4 * nw0), dtype=np.uint64)
+    used = _store(pool, 0, h0_bits, h0_lst, n0, nw0)
     area[0], parent[0], layer[0], ys[0], hoff[0], hlen[0] = start, -1, 1, sizes[start], 0, n0
-    sig0[0], sig1[0] = _signature(h0, 0, n0)
+    fold[0] = fold0
     head[start] = 0
     tail[start] = 0
     count = 1
@@ -360,6 +412,7 @@ def explore_one(
     expanded = 0
     bounded = False
     ran_out = False
+    k = 0
     status = 0
     n_steps = 0
     best_y = 0.0
@@ -376,32 +429,30 @@ def explore_one(
             a = area[s]
             for j in range(indptr[a], indptr[a + 1]):
                 b = indices[j]
-                stamp += 1
-                k = _step(pool, hoff[s], hlen[s], codes[b], indptr, indices, codes, mark, stamp, h2)
+                cb = codes[b]
+                _clear(h2, lst, k)
+                k, g = _step(pool, hoff[s], hlen[s], codes[a], cb, graph, h2, lst)
                 y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
                 if (question == WHERE_WAS_I and k == 0) or (question == WHERE_AM_I and k == 1):
                     sc = _score(y2, band, use_band)
                     if best_s < 0 or sc > best_score or (sc == best_score and y2 < best_y):
                         best_s, best_b, best_y, best_score = s, b, y2, sc
                     continue
-                if question == WHERE_WAS_I and _contains(h2, k, b):
+                if question == WHERE_WAS_I and _has(h2, 0, local[b]):
                     continue
                 if best_s >= 0:
                     continue
-                if use_bound and _bound_exceeds(
-                    b, h2, 0, k, limit - steps, masks, pair_ptr, pair_idx, pair_depth
-                ):
+                if use_bound and _bound_exceeds(b, h2, lst, k, limit - steps, graph, bound):
                     bounded = True
                     continue
-                g0, g1 = _signature(h2, 0, k)
+                nw = nwords[cb]
                 t = head[b]
                 pruned = False
                 while t >= 0:
                     if (
                         hlen[t] <= k
-                        and (sig0[t] & ~g0) == 0
-                        and (sig1[t] & ~g1) == 0
-                        and _subset(pool, hoff[t], hlen[t], h2, k)
+                        and (fold[t] & ~g) == 0
+                        and _subset(pool, hoff[t], hlen[t], nw, h2)
                     ):
                         if layer[t] == steps and hlen[t] == k:
                             st = _score(ys[t], band, use_band)
@@ -422,16 +473,13 @@ def explore_one(
                     ys = _grow(ys, cap, 0.0)
                     hoff = _grow(hoff, cap, 0)
                     hlen = _grow(hlen, cap, 0)
-                    sig0 = _grow(sig0, cap, np.uint64(0))
-                    sig1 = _grow(sig1, cap, np.uint64(0))
+                    fold = _grow(fold, cap, np.uint64(0))
                     nxt_same = _grow(nxt_same, cap, -1)
-                if used + k > pool.shape[0]:
-                    pool = _grow(pool, 2 * (used + k), 0)
-                pool[used : used + k] = h2[:k]
+                if used + nw > pool.shape[0]:
+                    pool = _grow(pool, 2 * (used + nw), np.uint64(0))
                 area[count], parent[count], layer[count], ys[count] = b, s, steps, y2
-                hoff[count], hlen[count] = used, k
-                sig0[count], sig1[count] = g0, g1
-                used += k
+                hoff[count], hlen[count], fold[count] = used, k, g
+                used = _store(pool, used, h2, lst, k, nw)
                 if head[b] < 0:
                     head[b] = count
                 else:
@@ -453,6 +501,7 @@ def explore_one(
             ran_out = True
             break
         lo, hi = hi, count
+    _clear(h2, lst, k)
     if status == 0 and not ran_out:
         bounded = True
     for i in range(count):
@@ -460,31 +509,11 @@ def explore_one(
         tail[area[i]] = -1
     if status != 1:
         best_y = 0.0
-    return status, n_steps, best_y, walk, stamp, expanded, bounded
+    return status, n_steps, best_y, walk, expanded, bounded
 
 
 @numba.njit(cache=True)
-def explore_bounded(
-    start,
-    h0,
-    indptr,
-    indices,
-    codes,
-    sizes,
-    max_steps,
-    max_states,
-    band,
-    use_band,
-    mark,
-    stamp,
-    head,
-    tail,
-    h2,
-    masks,
-    pair_ptr,
-    pair_idx,
-    pair_depth,
-):
+def explore_bounded(start, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch):
     """Where-was-i ``explore_one`` with the bound, under growing step limits up to ``max_steps``.
 
     A limit of at least the fewest localising steps finds the same walk as the full search, and
@@ -493,45 +522,41 @@ def explore_bounded(
     The limit starts at 1 + the start's largest pair depth (the step limit if that is over half of
     it) and grows by 1 while the work at least doubles per limit, else by a doubling stride.
     """
+    _, _, codes, _, class_ptr, class_areas, _, nwords = graph
+    masks, ptr, idx, depth = pairs
+    c = codes[start]
+    base = class_ptr[c]
     limit = 2
-    for i in range(h0.shape[0]):
-        d = _depth(start, h0[i], masks, pair_ptr, pair_idx, pair_depth)
+    h0_lst, n0 = h0[1], h0[2]
+    for q in range(n0):
+        d = _depth(start, class_areas[base + h0_lst[q]], masks, ptr, idx, depth)
         if d == 0:
-            return 0, 0, 0.0, np.empty(0, dtype=np.int64), stamp
+            return 0, 0, 0.0, np.empty(0, dtype=np.int64)
         limit = max(limit, d + 1)
     limit = max_steps if 2 * limit > max_steps else limit
     stride = 1
     previous = 0
     while True:
-        st, n_steps, y, walk, stamp, expanded, bounded = explore_one(
-            start,
-            h0,
-            indptr,
-            indices,
-            codes,
-            sizes,
-            WHERE_WAS_I,
-            limit,
-            max_states,
-            band,
-            use_band,
-            mark,
-            stamp,
-            head,
-            tail,
-            h2,
-            masks,
-            pair_ptr,
-            pair_idx,
-            pair_depth,
-            True,
+        st, n_steps, y, walk, expanded, bounded = explore_one(
+            start, h0, WHERE_WAS_I, limit, max_states, band, use_band, graph, bound, True, scratch
         )
         if st != 0 or not bounded or limit >= max_steps:
-            return st, n_steps, y, walk, stamp
+            return st, n_steps, y, walk
         if expanded < 2 * previous:
             stride *= 2
         previous = expanded
         limit = min(max_steps, limit + stride)
+
+
+@numba.njit(cache=True)
+def class_bits(codes, class_ptr, class_areas):
+    """Each area's position among the areas of its class, and each class's 64-bit word count."""
+    local = np.empty(codes.shape[0], dtype=np.int64)
+    for c in range(class_ptr.shape[0] - 1):
+        for i in range(class_ptr[c], class_ptr[c + 1]):
+            local[class_areas[i]] = i - class_ptr[c]
+    nwords = (np.diff(class_ptr) + 63) // 64
+    return local, nwords
 
 
 @numba.njit(cache=True)
@@ -561,85 +586,55 @@ def explore_many(
     """
     m = starts.shape[0]
     n = sizes.shape[0]
+    local, nwords = class_bits(codes, class_ptr, class_areas)
+    graph = (indptr, indices, codes, sizes, class_ptr, class_areas, local, nwords)
     status = np.zeros(m, dtype=np.int64)
     steps = np.zeros(m, dtype=np.int64)
     area = np.zeros(m, dtype=np.float64)
     walk_ptr = np.zeros(m + 1, dtype=np.int64)
     walks = np.empty(16 * m + 16, dtype=np.int64)
-    mark = np.zeros(n, dtype=np.int64)
-    head = np.full(n, -1, dtype=np.int64)
-    tail = np.full(n, -1, dtype=np.int64)
-    h2 = np.empty(n, dtype=np.int64)
-    masks = np.zeros((1, 1), dtype=np.uint64)
-    pair_ptr = np.zeros(1, dtype=np.int64)
-    pair_idx = np.zeros(0, dtype=np.int64)
-    pair_depth = np.zeros(0, dtype=np.int64)
+    largest = np.diff(class_ptr).max() if class_ptr.shape[0] > 1 else 0
+    width = max(1, (largest + 63) // 64)
+    scratch = (
+        np.full(n, -1, dtype=np.int64),
+        np.full(n, -1, dtype=np.int64),
+        np.zeros(width, np.uint64),
+        np.empty(max(1, largest), np.int64),
+    )
+    h0_bits = np.zeros(width, dtype=np.uint64)
+    h0_lst = np.empty(max(1, largest), np.int64)
+    pairs = (
+        np.zeros((1, 1), dtype=np.uint64),
+        np.zeros(1, dtype=np.int64),
+        np.zeros(0, dtype=np.int64),
+        np.zeros(0, dtype=np.int64),
+    )
+    bound = (pairs[0], pairs[1], pairs[2], pairs[3])
     have_pairs = False
     bounded = use_bound and question == WHERE_WAS_I
     quick = min(max_states, quick_states) if bounded else max_states
-    stamp = 0
     for i in range(m):
         s = starts[i]
         c = codes[s]
-        same = class_areas[class_ptr[c] : class_ptr[c + 1]]
-        if question == WHERE_WAS_I:
-            h0 = np.empty(same.shape[0] - 1, dtype=np.int64)
-            k = 0
-            for a in same:
-                if a != s:
-                    h0[k] = a
-                    k += 1
-        else:
-            h0 = same.copy()
-        st, n_steps, y, walk, stamp, _, _ = explore_one(
-            s,
-            h0,
-            indptr,
-            indices,
-            codes,
-            sizes,
-            question,
-            max_steps,
-            quick,
-            band,
-            use_band,
-            mark,
-            stamp,
-            head,
-            tail,
-            h2,
-            masks,
-            pair_ptr,
-            pair_idx,
-            pair_depth,
-            False,
+        n0 = 0
+        h0_bits[:] = 0
+        for q in range(class_ptr[c + 1] - class_ptr[c]):
+            if question == WHERE_AM_I or q != local[s]:
+                h0_bits[q >> 6] |= np.uint64(1) << np.uint64(q & 63)
+                h0_lst[n0] = q
+                n0 += 1
+        h0 = (h0_bits, h0_lst, n0)
+        st, n_steps, y, walk, _, _ = explore_one(
+            s, h0, question, max_steps, quick, band, use_band, graph, bound, False, scratch
         )
         if bounded and st < 0 and quick < max_states:
             if not have_pairs:
-                masks, pair_ptr, pair_idx, pair_depth = pair_depths(
-                    indptr, indices, codes, class_ptr, class_areas
-                )
+                pairs = pair_depths(indptr, indices, codes, class_ptr, class_areas)
+                pos, keys = bound_lists(pairs[1], pairs[2], pairs[3], local)
+                bound = (pairs[0], pairs[1], pos, keys)
                 have_pairs = True
-            st, n_steps, y, walk, stamp = explore_bounded(
-                s,
-                h0,
-                indptr,
-                indices,
-                codes,
-                sizes,
-                max_steps,
-                max_states,
-                band,
-                use_band,
-                mark,
-                stamp,
-                head,
-                tail,
-                h2,
-                masks,
-                pair_ptr,
-                pair_idx,
-                pair_depth,
+            st, n_steps, y, walk = explore_bounded(
+                s, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch
             )
         status[i], steps[i], area[i] = st, n_steps, y
         end = walk_ptr[i] + walk.shape[0]
