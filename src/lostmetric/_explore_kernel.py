@@ -17,7 +17,6 @@ from lostmetric.criteria import area_score
 
 WHERE_WAS_I = 0
 WHERE_AM_I = 1
-ALL = np.uint64(2**64 - 1)
 
 _area_score = numba.njit(cache=True)(area_score)
 """``lostmetric.criteria.area_score`` (equation 2), compiled. numba's cache does not see edits of
@@ -284,19 +283,6 @@ def _clear(bits, lst, k):
 
 
 @numba.njit(cache=True)
-def _gaps(bits, nw, size):
-    """The fold (see ``_step``) of the positions below ``size`` that are not set in ``bits``."""
-    out = np.uint64(0)
-    for w in range(nw - 1):
-        out |= ~bits[w]
-    rest = size - 64 * (nw - 1)
-    last = ~bits[nw - 1]
-    if rest < 64:
-        last &= (np.uint64(1) << np.uint64(rest)) - np.uint64(1)
-    return out | last
-
-
-@numba.njit(cache=True)
 def _subset(pool, off, length, nw, bits):
     """Whether the hypotheses ``pool[off:off + length]`` (see ``_step``) are all set in ``bits``."""
     if length <= nw:
@@ -389,7 +375,7 @@ def explore_one(
     exhausted; ``bounded`` tells whether the bound dropped a state or the limit cut the search
     short, so that a larger limit might localise.
     """
-    indptr, indices, codes, sizes, class_ptr, _, local, nwords = graph
+    indptr, indices, codes, sizes, _, _, local, nwords = graph
     head, tail, h2, lst = scratch
     h0_bits, h0_lst, n0 = h0
     walk_none = np.empty(0, dtype=np.int64)
@@ -414,13 +400,11 @@ def explore_one(
     hoff = np.empty(cap, dtype=np.int64)
     hlen = np.empty(cap, dtype=np.int64)
     fold = np.empty(cap, dtype=np.uint64)
-    gaps = np.empty(cap, dtype=np.uint64)
     nxt_same = np.full(cap, -1, dtype=np.int64)
     pool = np.empty(max(1024, 4 * nw0), dtype=np.uint64)
     used = _store(pool, 0, h0_bits, h0_lst, n0, nw0)
     area[0], parent[0], layer[0], ys[0], hoff[0], hlen[0] = start, -1, 1, sizes[start], 0, n0
     fold[0] = fold0
-    gaps[0] = _gaps(h0_bits, nw0, class_ptr[c0 + 1] - class_ptr[c0]) if n0 > nw0 else ALL
     head[start] = 0
     tail[start] = 0
     count = 1
@@ -462,14 +446,12 @@ def explore_one(
                     bounded = True
                     continue
                 nw = nwords[cb]
-                gap = _gaps(h2, nw, class_ptr[cb + 1] - class_ptr[cb]) if k > nw else np.uint64(0)
                 t = head[b]
                 pruned = False
                 while t >= 0:
                     if (
                         hlen[t] <= k
                         and (fold[t] & ~g) == 0
-                        and (gap & ~gaps[t]) == 0
                         and _subset(pool, hoff[t], hlen[t], nw, h2)
                     ):
                         if layer[t] == steps and hlen[t] == k:
@@ -492,13 +474,11 @@ def explore_one(
                     hoff = _grow(hoff, cap, 0)
                     hlen = _grow(hlen, cap, 0)
                     fold = _grow(fold, cap, np.uint64(0))
-                    gaps = _grow(gaps, cap, np.uint64(0))
                     nxt_same = _grow(nxt_same, cap, -1)
                 if used + nw > pool.shape[0]:
                     pool = _grow(pool, 2 * (used + nw), np.uint64(0))
                 area[count], parent[count], layer[count], ys[count] = b, s, steps, y2
                 hoff[count], hlen[count], fold[count] = used, k, g
-                gaps[count] = gap if k > nw else ALL
                 used = _store(pool, used, h2, lst, k, nw)
                 if head[b] < 0:
                     head[b] = count
