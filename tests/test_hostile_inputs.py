@@ -643,6 +643,8 @@ RUN_JSON = {
     "n-frames-bool": {"n_frames": True},
     "meta-list": {"meta": [1, 2]},
     "signature-params-list": {"signature_params": [1]},
+    "signature-params-per-type": {"signature_params": {"camera": {"sectors": 128}}},
+    "signature-params-partial": {"signature_params": {"sectors": 128}},
     "source-int": {"source": 3},
     "format-wrong": {"format": "something-else"},
     "version-2": {"version": 2},

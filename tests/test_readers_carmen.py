@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 
 from lostmetric.errors import InputError
-from lostmetric.signatures import DEFAULT_MAX_RANGE, range_signatures, sorted_range_signatures
+from lostmetric.signatures import (
+    DEFAULT_MAX_RANGE,
+    laser_params,
+    range_signatures,
+    sorted_range_signatures,
+)
 from lostmetric.sources.carmen import (
     clock_problems,
     no_return_value,
@@ -68,7 +73,9 @@ def test_intel_first_scan_and_poses():
         "4 scan timestamps did not increase: each set 1 ms after the previous"
     ]
     assert src["path"] == "intel-corrected.log.gz"  # no absolute path: fingerprints travel
-    mr = run.meta["signature_params"]["range"]["max_range"]
+    params = run.meta["signature_params"]
+    assert params == laser_params(DEFAULT_MAX_RANGE, 128, src["no_return_m"])
+    mr = params["max_range"]
     assert mr == DEFAULT_MAX_RANGE == 30.0
     nr = src["no_return_m"]
     assert nr == pytest.approx(81.83)  # the value this laser writes for "no return"

@@ -68,7 +68,7 @@ def test_signatures_of_a_folder(tmp_path, capsys):
             assert z[key].dtype == np.float32 and z[key].shape == (5, 32)
             np.testing.assert_array_equal(z[key], expect[key])
     run = Run.load(out)
-    assert run.frames is None and run.meta["signature_params"]["camera"]["sectors"] == 32
+    assert run.frames is None and run.meta["signature_params"] == cfg.to_dict()
     np.testing.assert_allclose(run.odom[:, 0], np.arange(5) * 0.3)
 
 

@@ -3,12 +3,20 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from lostmetric.errors import InputError
-from lostmetric.signatures import SignatureConfig, align_signatures, camera_signatures
+from lostmetric.signatures import (
+    SIGNATURE_PARAM_KEYS,
+    SignatureConfig,
+    align_signatures,
+    camera_signatures,
+    laser_params,
+    sign_run,
+)
 from lostmetric.sources.run import Dataset, Run
 
 
@@ -141,3 +149,90 @@ def test_dataset_needs_unique_names_and_training():
         Dataset("d", [run], [run])
     with pytest.raises(InputError, match="training"):
         Dataset("d", [], [run])
+
+
+# ------------------------------------------------------------------ signature_params
+def _laser_run(params: dict | None = None) -> Run:
+    rng = np.random.default_rng(3)
+    scans = rng.uniform(0.5, 40.0, (12, 90)).astype(np.float32)
+    meta = {} if params is None else {"signature_params": params}
+    return Run("laser", np.arange(12.0), np.zeros((12, 3)), scans=scans, kind="laser", meta=meta)
+
+
+def test_signature_params_are_flat_and_round_trip(tmp_path):
+    run = sign_run(_laser_run(laser_params(12.5, 128, 81.83)), SignatureConfig(sectors=16))
+    assert sorted(run.signatures) == ["range", "range-sorted"]
+    assert run.meta["signature_params"] == {"max_range": 12.5, "sectors": 16, "no_return": 81.83}
+    back = Run.load(run.save(tmp_path / "l"))
+    assert back.meta["signature_params"] == laser_params(12.5, 16, 81.83)
+    head = json.loads((tmp_path / "l" / "run.json").read_text())
+    assert head["signature_params"] == {"max_range": 12.5, "sectors": 16, "no_return": 81.83}
+    assert sign_run(back).meta["signature_params"]["max_range"] == 12.5  # the run's own range
+    cfg = SignatureConfig(radii=(5, 18), sectors=8, median_ksize=0)
+    camera = sign_run(make_run(), cfg)
+    assert camera.meta["signature_params"] == cfg.to_dict()  # replaced, not merged per type
+    again = Run.load(camera.save(tmp_path / "c"))
+    assert again.meta["signature_params"] == cfg.to_dict()
+    assert tuple(again.meta["signature_params"]) == SIGNATURE_PARAM_KEYS["camera"]
+
+
+def _head(tmp_path, run: Run, params) -> Path:
+    path = run.save(tmp_path / run.name)
+    head = json.loads((path / "run.json").read_text())
+    (path / "run.json").write_text(json.dumps(head | {"signature_params": params}))
+    return path
+
+
+CAMERA_PARAMS = SignatureConfig().to_dict()
+
+
+@pytest.mark.parametrize(
+    ("laser", "params", "message"),
+    [
+        (True, {"range": laser_params(30, 128, None)} | {"range-sorted": {}}, "per signature"),
+        (False, {"camera": CAMERA_PARAMS}, "one object per signature type"),
+        (True, {"max_range": 30.0, "sectors": 128}, "missing no_return"),
+        (True, laser_params(30, 128, None) | {"beams": 180}, "unexpected beams"),
+        (True, laser_params(-1, 128, None), "max_range must be > 0"),
+        (True, laser_params(30, 128, None) | {"sectors": True}, "sectors must be"),
+        (True, laser_params(30, 128, None) | {"no_return": "none"}, "no_return must be"),
+        (True, CAMERA_PARAMS, "must hold max_range"),
+        (False, laser_params(30, 128, None), "must hold centre"),
+        (False, CAMERA_PARAMS | {"radii": [130, 90]}, "r0 < r1"),
+        (False, CAMERA_PARAMS | {"gaussian_ksize": "5"}, "gaussian_ksize"),
+        (False, [CAMERA_PARAMS], "an object"),
+    ],
+)
+def test_wrong_signature_params_name_the_file(tmp_path, laser, params, message):
+    path = _head(tmp_path, _laser_run() if laser else make_run(frames=False), params)
+    with pytest.raises(InputError, match=message) as info:
+        Run.load(path)
+    assert info.value.source == str(path / "run.json")
+
+
+def test_old_per_type_shape_is_refused_when_made_or_read(tmp_path):
+    old = {k: laser_params(30, 128, None) for k in ("range", "range-sorted")}
+    with pytest.raises(InputError, match="earlier lostmetric versions"):
+        _laser_run(old)
+    with pytest.raises(InputError, match="must hold max_range"):
+        _laser_run().with_signatures({}, CAMERA_PARAMS)
+    path = _head(tmp_path, _laser_run(), old)
+    with pytest.raises(InputError, match="remake the run") as info:
+        Run.load(path)
+    assert "range, range-sorted" in info.value.what
+
+
+def test_recording_cache_entry_follows_its_version(monkeypatch, tmp_path):
+    from lostmetric.benchmark import datasets
+
+    def fake_build(paths, out, name, split):
+        Path(out).mkdir(parents=True)
+        (Path(out) / "dataset.json").write_text("{}")
+
+    monkeypatch.setattr(datasets, "build_dataset", fake_build)
+    log = tmp_path / "lab.log"
+    log.write_text("FLASER 0\n")
+    first = datasets.recording_dataset(log)
+    assert datasets.recording_dataset(log) == first
+    monkeypatch.setattr(datasets, "RECORDING_CACHE_VERSION", datasets.RECORDING_CACHE_VERSION + 1)
+    assert datasets.recording_dataset(log) != first

@@ -495,11 +495,95 @@ def sorted_range_signatures(
 
 
 def laser_params(max_range: float, sectors: int, no_return: float | None) -> dict:
-    """The ``signature_params`` entry of a laser signature type: how `laser_signatures` made it.
+    """A laser run's ``signature_params``: how `laser_signatures` made both its types.
 
     ``max_range`` in metres; ``no_return`` the range (metres) that meant no return, or None.
     """
     return {"max_range": float(max_range), "sectors": int(sectors), "no_return": no_return}
+
+
+SIGNATURE_PARAM_KEYS = {
+    "camera": tuple(f.name for f in dataclasses.fields(SignatureConfig)),
+    "laser": ("max_range", "sectors", "no_return"),
+}
+"""The keys of ``run.json``'s ``signature_params`` by run kind.
+
+``signature_params`` holds the flat parameters of the one way a run's signatures were made:
+``SignatureConfig.to_dict()`` for a camera run, `laser_params` for a laser run, or ``{}`` when
+they were not made by lostmetric. `check_signature_params` checks that shape."""
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value)
+
+
+def check_signature_params(params: Any, kind: str, source: str | os.PathLike | None = None) -> dict:
+    """``params`` if it is the ``signature_params`` of a run of ``kind``; else `InputError`.
+
+    Parameters
+    ----------
+    params : object
+        A camera run's ``SignatureConfig.to_dict()``, a laser run's `laser_params` (``max_range``
+        metres > 0, ``sectors`` a positive integer, ``no_return`` metres or None), or ``{}``.
+    kind : {"camera", "laser"}
+        The run's sensor kind.
+    source : path-like, optional
+        What errors name (the ``run.json`` read).
+
+    Raises
+    ------
+    InputError
+        Naming ``source`` for another shape, among them the per-signature-type objects
+        (``{"camera": {...}}``, ``{"range": {...}, "range-sorted": {...}}``) of earlier versions.
+    """
+    if not isinstance(params, dict):
+        raise InputError(f"signature_params must be an object, got {type(params).__name__}", source)
+    if not params:
+        return params
+    keys = SIGNATURE_PARAM_KEYS.get(kind)
+    if keys is None:
+        raise InputError(f"run kind must be one of {tuple(SIGNATURE_PARAM_KEYS)}, got {kind!r}")
+    if set(params) <= set(SIGNATURE_TYPES) | {"camera"}:
+        raise InputError(
+            f"signature_params holds one object per signature type ({', '.join(params)}), the "
+            "shape of earlier lostmetric versions; it is now the flat parameters of how the "
+            "signatures were made: remake the run or dataset (lostmetric signatures, "
+            "lostmetric dataset, or delete the cached dataset)",
+            source,
+        )
+    missing = [k for k in keys if k not in params]
+    extra = [k for k in params if k not in keys]
+    if missing or extra:
+        parts = ([f"missing {', '.join(missing)}"] if missing else []) + (
+            [f"unexpected {', '.join(map(str, extra))}"] if extra else []
+        )
+        raise InputError(
+            f"signature_params of a {kind} run must hold {', '.join(keys)}: {'; '.join(parts)}",
+            source,
+        )
+    if kind == "camera":
+        try:
+            SignatureConfig(**params)
+        except InputError as exc:
+            raise InputError(f"signature_params: {exc.what}", source) from None
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"signature_params: {exc}", source) from None
+        return params
+    max_range, sectors, no_return = (params[k] for k in keys)
+    if not _number(max_range) or max_range <= 0:
+        raise InputError(
+            f"signature_params max_range must be > 0 metres, got {max_range!r}", source
+        )
+    if isinstance(sectors, bool) or not isinstance(sectors, int) or sectors < 1:
+        raise InputError(
+            f"signature_params sectors must be a positive integer, got {sectors!r}", source
+        )
+    if no_return is not None and not _number(no_return):
+        raise InputError(
+            f"signature_params no_return must be a number of metres or null, got {no_return!r}",
+            source,
+        )
+    return params
 
 
 def laser_signatures(
@@ -548,12 +632,11 @@ def sign_run(
     if run.kind == "laser":
         if run.scans is None:
             raise InputError(f"laser run {run.name!r} has no scans", source)
-        params = run.meta.get("signature_params", {}).get("range", {})
+        params = run.meta.get("signature_params") or {}
         mr = max_range or params.get("max_range") or DEFAULT_MAX_RANGE
         nr = params.get("no_return")
         sigs = laser_signatures(run.scans, mr, cfg.sectors, no_return=nr, source=source)
-        p = laser_params(mr, cfg.sectors, nr)
-        return run.with_signatures(sigs, **{k: p for k in sigs})
+        return run.with_signatures(sigs, laser_params(mr, cfg.sectors, nr))
     if run.frames is None or len(run.frames) == 0:
         raise InputError(
             f"camera run {run.name!r} has no frames to compute signatures from", source
@@ -565,7 +648,7 @@ def sign_run(
         if progress is not None:
             progress(len(parts[-1]["red"]))
     sigs = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-    return run.with_signatures(sigs, camera=cfg.to_dict())
+    return run.with_signatures(sigs, cfg.to_dict())
 
 
 def run_signatures(

@@ -34,6 +34,11 @@ SIM_CACHE_VERSION = 2
 """Part of a cached simulated dataset's folder name; bumped when the simulated data change
 (2: ``hue`` is the arithmetic mean and ``hue-circular`` is stored beside it)."""
 
+RECORDING_CACHE_VERSION = 2
+"""Part of the hash that names a cached recording dataset (``carmen:NAME`` included); bumped
+when the datasets made from recordings change (2: ``run.json``'s ``signature_params`` is the
+flat parameters of how the signatures were made, no longer one object per signature type)."""
+
 CARMEN_TRAIN_FRACTION = 0.4
 """A single recording is split: its first 40% (by path length) trains the modules..."""
 CARMEN_TEST_PARTS = 3
@@ -395,14 +400,19 @@ def content_hash(path: str | os.PathLike) -> str:
 def recording_dataset(source, split: SplitOptions | None = None, name: str | None = None) -> Path:
     """The cached dataset of one recording, split with ``split`` (made on first use).
 
-    The cache entry is named by a hash of the recording's content and the options, never by
-    where the recording or the cache lives.
+    The cache entry is named by a hash of the recording's content, the options and
+    `RECORDING_CACHE_VERSION`, never by where the recording or the cache lives.
     """
     split = split or SplitOptions()
     path = source_path(source)
     key = hashlib.sha256(
         json.dumps(
-            {"content": content_hash(path), "split": split.key(), "name": name},
+            {
+                "content": content_hash(path),
+                "split": split.key(),
+                "name": name,
+                "version": RECORDING_CACHE_VERSION,
+            },
             sort_keys=True,
         ).encode()
     ).hexdigest()[:16]

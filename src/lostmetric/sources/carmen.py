@@ -351,7 +351,7 @@ def read_carmen(
                 "no_return_m": nr,
                 "warnings": warnings,
             },
-            "signature_params": {k: laser_params(mr, sectors, nr) for k in sigs},
+            "signature_params": laser_params(mr, sectors, nr),
         },
     )
 

@@ -3,7 +3,8 @@
 A run directory holds:
 
 - ``run.json``: ``{"format": "lostmetric-run", "version": 1, "name", "kind", "n_frames",
-  "signature_params", "source", "meta"}``;
+  "signature_params", "source", "meta"}``, ``signature_params`` the flat parameters of how the
+  signatures were made (``lostmetric.signatures.SIGNATURE_PARAM_KEYS``);
 - ``poses.npz``: ``t`` (n,) float64 seconds, strictly increasing; ``odom`` (n, 3) float64
   x, y (metres) and theta (radians); optional ``truth`` (n, 3);
 - ``signatures.npz``: one float32 (n, sectors) array per signature type, named by the type;
@@ -29,7 +30,7 @@ import numpy as np
 from lostmetric.atomic import atomic_dir
 from lostmetric.errors import InputError
 from lostmetric.jsonfile import read_json, require
-from lostmetric.signatures import STORED_CAMERA_TYPES, align_signatures
+from lostmetric.signatures import STORED_CAMERA_TYPES, align_signatures, check_signature_params
 from lostmetric.sources.common import check_increasing, encode_png, read_frames
 
 RUN_FORMAT = "lostmetric-run"
@@ -93,7 +94,8 @@ class Run:
     kind : {"camera", "laser"}
         Sensor kind.
     meta : dict
-        JSON-serialisable metadata; ``signature_params`` and ``source`` are stored at the top
+        JSON-serialisable metadata; ``signature_params`` (checked by
+        `lostmetric.signatures.check_signature_params`) and ``source`` are stored at the top
         level of ``run.json``.
     """
 
@@ -158,6 +160,7 @@ class Run:
             self.scans = scans
         if not isinstance(self.meta, dict):
             raise InputError("run meta must be a dict")
+        check_signature_params(self.meta.get("signature_params", {}), self.kind)
 
     @property
     def duration_s(self) -> float:
@@ -171,13 +174,20 @@ class Run:
             return 0.0
         return float(np.hypot(*np.diff(self.odom[:, :2], axis=0).T).sum())
 
-    def with_signatures(self, signatures: dict[str, np.ndarray], **params: Any) -> Run:
-        """Return a copy with ``signatures`` merged in and ``params`` added to its parameters.
+    def with_signatures(self, signatures: dict[str, np.ndarray], params: dict) -> Run:
+        """Return a copy with ``signatures`` merged in, made as ``params`` says.
 
-        ``params`` go into ``meta["signature_params"]`` (stored in ``run.json``).
+        Parameters
+        ----------
+        signatures : dict of str to ndarray
+            Signature type -> float32 array (n, sectors).
+        params : dict
+            How they were made: ``SignatureConfig.to_dict()`` for a camera run,
+            `lostmetric.signatures.laser_params` for a laser run. It replaces
+            ``meta["signature_params"]`` (stored in ``run.json``).
         """
         meta = dict(self.meta)
-        meta["signature_params"] = {**meta.get("signature_params", {}), **params}
+        meta["signature_params"] = params
         return replace(self, signatures={**self.signatures, **signatures}, meta=meta)
 
     def align(self, reference: dict[str, np.ndarray]) -> Run:
@@ -253,6 +263,8 @@ class Run:
         require(head, "n_frames", int, src, "an integer")
         require(head, "meta", dict, src, "an object", optional=True)
         require(head, "signature_params", dict, src, "an object", optional=True)
+        if head["kind"] in RUN_KINDS:
+            check_signature_params(head.get("signature_params") or {}, head["kind"], src)
         require(head, "source", (dict, str), src, "an object or a string", optional=True)
         poses = _read_npz(path / "poses.npz", required=("t", "odom"))
         sigs = _read_npz(path / "signatures.npz") if (path / "signatures.npz").exists() else {}
