@@ -71,6 +71,29 @@ def test_key_changes_with_every_input():
     assert len({base, *variants}) == len(variants) + 1
 
 
+def test_key_changes_with_the_results_version_but_the_fit_seed_does_not(monkeypatch):
+    from lostmetric.benchmark import config
+
+    m = Method("hue", "kmeans", make_params({"n_init": 3}))
+    c, s = Configuration(m, 10, 0), Settings()
+    key, seed = c.key("fp", s), c.fit_seed("fp", s)
+    assert isinstance(config.RESULTS_VERSION, int) and config.RESULTS_VERSION >= 1
+    monkeypatch.setattr(config, "RESULTS_VERSION", config.RESULTS_VERSION + 1)
+    assert c.key("fp", s) != key and config_key("fp", s, m, 10, 0) != key
+    assert c.fit_seed("fp", s) == seed
+
+
+def test_store_misses_rows_of_another_results_version(monkeypatch):
+    from lostmetric.benchmark import config
+
+    c, s = Configuration(Method("hue", "kmeans", make_params({"n_init": 3})), 10, 0), Settings()
+    with ResultStore(":memory:") as store:
+        store.put(_result(c.key("fp", s)))
+        assert c.key("fp", s) in store
+        monkeypatch.setattr(config, "RESULTS_VERSION", config.RESULTS_VERSION + 1)
+        assert c.key("fp", s) not in store
+
+
 def test_params_order_does_not_matter():
     a = Method("hue", "gcs", make_params({"a": 1, "b": 2}))
     b = Method("hue", "gcs", make_params({"b": 2, "a": 1}))

@@ -2,8 +2,8 @@
 
 A *configuration* is one point of the search: a method (signature type, perception module),
 the module's parameters, a number of classes ``N`` and a seed index. Its key is a SHA-256 hash of
-that together with the dataset fingerprint and the run settings, so a result stored under a key is
-valid for exactly those inputs.
+that together with the dataset fingerprint, the run settings and `RESULTS_VERSION`, so a result
+stored under a key is valid for exactly those inputs and that version of the code.
 """
 
 from __future__ import annotations
@@ -23,6 +23,14 @@ POSES = ("truth", "odometry")
 
 PAPER_CRITERIA = asdict(LostCriteria())
 """The paper's section 6.2 criteria (``LostCriteria``'s defaults); areas in robot-area units."""
+
+RESULTS_VERSION = 1
+"""Version of the results, part of every `config_key` (so of every results store row).
+
+Bump it in any commit that changes what a configuration computes from the same dataset, settings,
+method, ``N`` and seed (a module's fit, the inference map, localisation, scoring, the stored
+fields): the stores then miss every old row and compute afresh instead of serving stale
+numbers. It does not enter `Configuration.fit_seed`, so bumping it alone changes no number."""
 
 
 def canonical_json(value: Any) -> str:
@@ -249,8 +257,13 @@ class Configuration:
 
 
 def config_key(fingerprint: str, settings: Settings, method: Method, n: int, seed: int) -> str:
-    """Return the hex SHA-256 key identifying one configuration's result."""
+    """Return the hex SHA-256 key identifying one configuration's result.
+
+    It covers the dataset ``fingerprint``, every setting, the method and its parameters, ``n``,
+    the seed index and `RESULTS_VERSION`.
+    """
     payload = {
+        "results_version": RESULTS_VERSION,
         "dataset": fingerprint,
         "settings": settings.to_dict(),
         "signature": method.signature,
