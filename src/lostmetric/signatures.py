@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -514,7 +515,12 @@ they were not made by lostmetric. `check_signature_params` checks that shape."""
 
 
 def _number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
 
 
 def check_signature_params(params: Any, kind: str, source: str | os.PathLike | None = None) -> dict:
@@ -542,7 +548,9 @@ def check_signature_params(params: Any, kind: str, source: str | os.PathLike | N
         return params
     keys = SIGNATURE_PARAM_KEYS.get(kind)
     if keys is None:
-        raise InputError(f"run kind must be one of {tuple(SIGNATURE_PARAM_KEYS)}, got {kind!r}")
+        raise InputError(
+            f"run kind must be one of {tuple(SIGNATURE_PARAM_KEYS)}, got {kind!r}", source
+        )
     if set(params) <= set(SIGNATURE_TYPES) | {"camera"}:
         raise InputError(
             f"signature_params holds one object per signature type ({', '.join(params)}), the "
@@ -566,7 +574,7 @@ def check_signature_params(params: Any, kind: str, source: str | os.PathLike | N
             SignatureConfig(**params)
         except InputError as exc:
             raise InputError(f"signature_params: {exc.what}", source) from None
-        except (TypeError, ValueError) as exc:
+        except (TypeError, ValueError, OverflowError) as exc:
             raise InputError(f"signature_params: {exc}", source) from None
         return params
     max_range, sectors, no_return = (params[k] for k in keys)
