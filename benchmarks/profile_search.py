@@ -1,0 +1,149 @@
+"""Where one hard start's explore search spends its states (counters in a copy of the kernel).
+
+Run: .venv/bin/python benchmarks/profile_search.py LOCATIONS SIGMA START_AREA LIMIT [--scan-twice]
+
+Builds the scaling recipe's map (``bench_localisation.recipe``), copies the package to a
+temporary folder with counters patched into ``_explore_kernel.explore_one`` (numba's cache off),
+runs the bounded where-was-i search from ``START_AREA`` (an area index) with step limit
+``LIMIT`` and the 20,000-state budget, twice (the first compiles), and prints its time, the
+expanded states, the successors, the hypotheses stepped and made, the dominance checks, the
+earlier states they walked, the successors pruned and the start's largest pair depth (the
+bound's first step limit is one more). ``--scan-twice`` walks every dominance
+chain a second time: the time it adds is the chains' share.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+COUNTERS = (
+    "successors",
+    "hypotheses stepped",
+    "hypotheses made",
+    "dominance checks",
+    "states walked",
+    "pruned",
+)
+
+
+def patched_package(folder: Path, scan_twice: bool) -> None:
+    src = Path(__file__).resolve().parents[1] / "src" / "lostmetric"
+    shutil.copytree(src, folder / "lostmetric", ignore=shutil.ignore_patterns("__pycache__"))
+    path = folder / "lostmetric" / "_explore_kernel.py"
+    text = path.read_text().replace("cache=True", "cache=False")
+    twice = (
+        "                tt = head[b]\n"
+        "                while tt >= 0:\n"
+        "                    if hlen[tt] <= k and (fold[tt] & ~g) == 0 and _subset(\n"
+        "                        pool, hoff[tt], hlen[tt], nw, h2\n"
+        "                    ):\n"
+        "                        break\n"
+        "                    tt = nxt_same[tt]\n"
+    )
+    patches = [
+        ("    head, tail, h2, lst = scratch\n", "    head, tail, h2, lst, stats = scratch\n"),
+        (
+            "                k, g = _step(pool, hoff[s], hlen[s], codes[a], cb, graph, h2, lst)\n",
+            "                stats[0] += 1\n                stats[1] += hlen[s]\n"
+            "                k, g = _step(pool, hoff[s], hlen[s], codes[a], cb, graph, h2, lst)\n"
+            "                stats[2] += k\n",
+        ),
+        (
+            "                while t >= 0:\n",
+            "                stats[3] += 1\n"
+            + (twice if scan_twice else "")
+            + "                while t >= 0:\n                    stats[4] += 1\n",
+        ),
+        (
+            "                if pruned:\n                    continue\n",
+            "                if pruned:\n                    stats[5] += 1\n"
+            "                    continue\n",
+        ),
+    ]
+    for old, new in patches:
+        if text.count(old) < 1:
+            raise SystemExit(f"the kernel changed: cannot patch {old.strip()!r}")
+        text = text.replace(old, new, 1)
+    path.write_text(text)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("locations", type=int)
+    ap.add_argument("sigma", type=float)
+    ap.add_argument("start", type=int)
+    ap.add_argument("limit", type=int)
+    ap.add_argument("--scan-twice", action="store_true")
+    args = ap.parse_args()
+    folder = Path(tempfile.mkdtemp(prefix="lostmetric-profile-"))
+    try:
+        patched_package(folder, args.scan_twice)
+        sys.path.insert(0, str(folder))
+        from bench_localisation import recipe
+        from lostmetric import _explore_kernel as k
+        from lostmetric.inference_map import build_inference_map
+        from lostmetric.localisation import area_band
+        from lostmetric.metric import LostCriteria
+
+        assert Path(k.__file__).is_relative_to(folder)
+        g = build_inference_map(*recipe(args.locations, args.sigma)).graph
+        band = area_band(LostCriteria()).as_array()
+        indptr, indices = g.csr
+        order = np.argsort(g.codes, kind="stable")
+        class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
+        areas = order.astype(np.int64)
+        local, nwords = k.class_bits(g.codes, class_ptr, areas)
+        graph = (indptr, indices, g.codes, g.sizes, class_ptr, areas, local, nwords)
+        pairs = k.pair_depths(indptr, indices, g.codes, class_ptr, areas)
+        bound = (pairs[0], pairs[1], *k.bound_lists(pairs[1], pairs[2], pairs[3], local))
+        largest = int(np.diff(class_ptr).max())
+        width = (largest + 63) // 64
+        c = g.codes[args.start]
+        h0_lst = np.array(
+            [q for q in range(class_ptr[c + 1] - class_ptr[c]) if q != local[args.start]], np.int64
+        )
+        h0_bits = np.zeros(width, np.uint64)
+        for q in h0_lst:
+            h0_bits[q >> 6] |= np.uint64(1) << np.uint64(q & 63)
+        for _ in range(2):
+            stats = np.zeros(len(COUNTERS), np.int64)
+            scratch = (
+                np.full(g.n_areas, -1, np.int64),
+                np.full(g.n_areas, -1, np.int64),
+                np.zeros(width, np.uint64),
+                np.empty(largest, np.int64),
+                stats,
+            )
+            t = time.perf_counter()
+            status, steps, _, _, expanded, _ = k.explore_one(
+                args.start,
+                (h0_bits, h0_lst, len(h0_lst)),
+                k.WHERE_WAS_I,
+                args.limit,
+                20_000,
+                band,
+                True,
+                graph,
+                bound,
+                True,
+                scratch,
+            )
+            seconds = time.perf_counter() - t
+        depth = max(k._depth(args.start, areas[class_ptr[c] + q], *pairs) for q in h0_lst)
+        print(f"{seconds * 1e3:.1f} ms, status {status}, steps {steps}, {expanded} expanded")
+        print(f"  largest pair depth of the start: {depth} (0: never told apart)")
+        for name, value in zip(COUNTERS, stats.tolist(), strict=True):
+            print(f"  {name}: {value:,}")
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
