@@ -247,24 +247,24 @@ def _step(pool, off, length, c, code, graph, bits, lst):
     ``bits`` (all clear before) and listed in ``lst``. Returns their count and a 64-bit fold
     (bit ``i % 64`` for each position ``i``: a subset's fold is a subset of it).
     """
-    indptr, indices, codes, _, class_ptr, class_areas, local, nwords = graph
-    base = class_ptr[c]
+    eptr, ecode, epos = graph[8], graph[9], graph[10]
+    base = graph[4][c]
+    nwc = graph[7][c]
     k = 0
     fold = np.uint64(0)
-    sparse = length <= nwords[c]
-    n = length if sparse else nwords[c]
+    sparse = length <= nwc
+    n = length if sparse else nwc
     for w in range(n):
         word = pool[off + w]
         while sparse or word:
             if sparse:
-                h = class_areas[base + np.int64(word)]
+                h = base + np.int64(word)
             else:
-                h = class_areas[base + 64 * w + _lowest(word)]
+                h = base + 64 * w + _lowest(word)
                 word &= word - np.uint64(1)
-            for j in range(indptr[h], indptr[h + 1]):
-                b = indices[j]
-                if codes[b] == code:
-                    i = local[b]
+            for j in range(eptr[h], eptr[h + 1]):
+                if ecode[j] == code:
+                    i = epos[j]
                     bit = np.uint64(1) << np.uint64(i & 63)
                     if not bits[i >> 6] & bit:
                         bits[i >> 6] |= bit
@@ -358,10 +358,11 @@ def explore_one(
 ):
     """Search from ``start`` with initial hypotheses ``h0`` (class bits), up to ``limit`` steps.
 
-    ``graph`` is ``(indptr, indices, codes, sizes, class_ptr, class_areas, local, nwords)``:
-    the CSR adjacency, area classes and sizes, the areas of each class (``class_areas[
-    class_ptr[c]:class_ptr[c + 1]]``, sorted), each area's position among them and the 64-bit
-    words of each class's bit sets. A hypothesis set is the bits of its areas' positions.
+    ``graph`` is ``(indptr, indices, codes, sizes, class_ptr, class_areas, local, nwords, eptr,
+    ecode, epos)``: the CSR adjacency, area classes and sizes, the areas of each class
+    (``class_areas[class_ptr[c]:class_ptr[c + 1]]``, sorted), each area's position among them,
+    the 64-bit words of each class's bit sets and the adjacency in class order
+    (``class_edges``). A hypothesis set is the bits of its areas' positions.
 
     With ``use_bound`` (where-was-i only), a state is dropped when some hypothesis needs more
     moves to shake off (``pair_depths``) than ``limit`` leaves, or can never be shaken off. Such a
@@ -375,7 +376,7 @@ def explore_one(
     exhausted; ``bounded`` tells whether the bound dropped a state or the limit cut the search
     short, so that a larger limit might localise.
     """
-    indptr, indices, codes, sizes, _, _, local, nwords = graph
+    indptr, indices, codes, sizes, _, _, local, nwords = graph[:8]
     head, tail, h2, lst = scratch
     h0_bits, h0_lst, n0 = h0
     walk_none = np.empty(0, dtype=np.int64)
@@ -522,7 +523,7 @@ def explore_bounded(start, h0, max_steps, max_states, band, use_band, graph, bou
     The limit starts at 1 + the start's largest pair depth (the step limit if that is over half of
     it) and grows by 1 while the work at least doubles per limit, else by a doubling stride.
     """
-    _, _, codes, _, class_ptr, class_areas, _, nwords = graph
+    _, _, codes, _, class_ptr, class_areas, _, nwords = graph[:8]
     masks, ptr, idx, depth = pairs
     c = codes[start]
     base = class_ptr[c]
@@ -560,6 +561,27 @@ def class_bits(codes, class_ptr, class_areas):
 
 
 @numba.njit(cache=True)
+def class_edges(indptr, indices, codes, class_areas, local):
+    """The adjacency in class order: the ``i``-th area of ``class_areas`` has the neighbours
+    ``eptr[i]:eptr[i + 1]``, each as its class ``ecode`` and its position ``epos`` in that class
+    (read in sequence by ``_step``)."""
+    n = class_areas.shape[0]
+    eptr = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        a = class_areas[i]
+        eptr[i + 1] = eptr[i] + indptr[a + 1] - indptr[a]
+    ecode = np.empty(eptr[n], dtype=codes.dtype)
+    epos = np.empty(eptr[n], dtype=np.int64)
+    for i in range(n):
+        a = class_areas[i]
+        for q in range(indptr[a + 1] - indptr[a]):
+            b = indices[indptr[a] + q]
+            ecode[eptr[i] + q] = codes[b]
+            epos[eptr[i] + q] = local[b]
+    return eptr, ecode, epos
+
+
+@numba.njit(cache=True)
 def explore_many(
     starts,
     class_ptr,
@@ -587,7 +609,17 @@ def explore_many(
     m = starts.shape[0]
     n = sizes.shape[0]
     local, nwords = class_bits(codes, class_ptr, class_areas)
-    graph = (indptr, indices, codes, sizes, class_ptr, class_areas, local, nwords)
+    graph = (
+        indptr,
+        indices,
+        codes,
+        sizes,
+        class_ptr,
+        class_areas,
+        local,
+        nwords,
+        *class_edges(indptr, indices, codes, class_areas, local),
+    )
     status = np.zeros(m, dtype=np.int64)
     steps = np.zeros(m, dtype=np.int64)
     area = np.zeros(m, dtype=np.float64)
