@@ -155,16 +155,21 @@ def same_paths(new, old):
     st.sampled_from([20, 75]),
 )
 def test_compiled_search_equals_its_reference(seed, n, k, question, max_steps):
-    classes, sizes, edges = random_graph(seed, n, k)
-    g = AreaGraph(classes, sizes, edges)
+    g = AreaGraph(*random_graph(seed, n, k))
+    # the bounded search for every start, or after 50 plain states
+    compiled_equals_reference(g, list(range(n)), question, max_steps, 2000, (0, 50))
+
+
+def compiled_equals_reference(g, starts, question, max_steps, budget, quick_states):
+    """The compiled search, plain and bounded, gives the reference's walks and exhausted starts."""
     band = area_band(C)
-    plain = explore_paths(g, range(n), question, max_steps, band, 2000, bound=False)
-    ref = [explore_path_reference(g, s, question, max_steps, band, 2000) for s in range(n)]
+    ref = [explore_path_reference(g, s, question, max_steps, band, budget) for s in starts]
+    plain = explore_paths(g, starts, question, max_steps, band, budget, bound=False)
     for f, r in zip(plain, ref, strict=True):
         assert f.exhausted == r.exhausted
     same_paths(plain, ref)
-    for quick in (0, 50):  # the bounded search for every start, or after 50 plain states
-        same_paths(explore_paths(g, range(n), question, max_steps, band, 2000, True, quick), ref)
+    for quick in quick_states:
+        same_paths(explore_paths(g, starts, question, max_steps, band, budget, True, quick), ref)
 
 
 @settings(max_examples=15, deadline=None)
@@ -181,14 +186,8 @@ def test_compiled_search_equals_its_reference_on_classes_of_many_words(seed, n, 
     rng = np.random.default_rng(seed)
     classes = np.where(rng.random(n) < 0.5, 0, classes + 1)
     g = AreaGraph(classes, sizes, edges)
-    band = area_band(C)
     starts = rng.choice(np.flatnonzero(classes == 0), 12, replace=False).tolist()
-    ref = [explore_path_reference(g, s, question, 30, band, 300) for s in starts]
-    plain = explore_paths(g, starts, question, 30, band, 300, bound=False)
-    for f, r in zip(plain, ref, strict=True):
-        assert f.exhausted == r.exhausted
-    same_paths(plain, ref)
-    same_paths(explore_paths(g, starts, question, 30, band, 300, True, 0), ref)
+    compiled_equals_reference(g, starts, question, 30, 300, (0,))
 
 
 def test_a_small_hypothesis_set_of_a_large_class_keeps_its_first_area():
