@@ -95,37 +95,22 @@ def main() -> None:
         assert Path(k.__file__).is_relative_to(folder)
         g = build_inference_map(*recipe(args.locations, args.sigma)).graph
         band = area_band(LostCriteria()).as_array()
-        indptr, indices = g.csr
         order = np.argsort(g.codes, kind="stable")
         class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
         areas = order.astype(np.int64)
-        local, nwords = k.class_bits(g.codes, class_ptr, areas)
-        edges = k.class_edges(indptr, indices, g.codes, areas, local)
-        graph = (indptr, indices, g.codes, g.sizes, class_ptr, areas, local, nwords, *edges)
-        pairs = k.pair_depths(indptr, indices, g.codes, class_ptr, areas)
-        bound = (pairs[0], pairs[1], *k.bound_lists(pairs[1], pairs[2], pairs[3], local))
-        largest = int(np.diff(class_ptr).max())
-        width = (largest + 63) // 64
-        c = g.codes[args.start]
-        h0_lst = np.array(
-            [q for q in range(class_ptr[c + 1] - class_ptr[c]) if q != local[args.start]], np.int64
-        )
-        h0_bits = np.zeros(width, np.uint64)
-        for q in h0_lst:
-            h0_bits[q >> 6] |= np.uint64(1) << np.uint64(q & 63)
+        graph = k.search_graph(*g.csr, g.codes, g.sizes, class_ptr, areas)
+        pairs = k.pair_depths(*g.csr, g.codes, class_ptr, areas)
+        bound = k.bound_arrays(pairs, graph[6])
+        scratch = k.search_scratch(graph)
+        h0_bits, h0_lst = np.zeros_like(scratch[2]), np.empty_like(scratch[3])
+        n0 = k.start_hypotheses(args.start, k.WHERE_WAS_I, graph, h0_bits, h0_lst)
         for _ in range(2):
             stats = np.zeros(len(COUNTERS), np.int64)
-            scratch = (
-                np.full(g.n_areas, -1, np.int64),
-                np.full(g.n_areas, -1, np.int64),
-                np.zeros(width, np.uint64),
-                np.empty(largest, np.int64),
-                stats,
-            )
+            counted = (*k.search_scratch(graph), stats)
             t = time.perf_counter()
             status, steps, _, _, expanded, _ = k.explore_one(
                 args.start,
-                (h0_bits, h0_lst, len(h0_lst)),
+                (h0_bits, h0_lst, n0),
                 k.WHERE_WAS_I,
                 args.limit,
                 20_000,
@@ -134,10 +119,11 @@ def main() -> None:
                 graph,
                 bound,
                 True,
-                scratch,
+                counted,
             )
             seconds = time.perf_counter() - t
-        depth = max(k._depth(args.start, areas[class_ptr[c] + q], *pairs) for q in h0_lst)
+        c = g.codes[args.start]
+        depth = max(k._depth(args.start, areas[class_ptr[c] + q], *pairs) for q in h0_lst[:n0])
         print(f"{seconds * 1e3:.1f} ms, status {status}, steps {steps}, {expanded} expanded")
         print(f"  largest pair depth of the start: {depth} (0: never told apart)")
         for name, value in zip(COUNTERS, stats.tolist(), strict=True):

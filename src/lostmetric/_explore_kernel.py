@@ -234,8 +234,8 @@ def _lowest(word):
 
 
 @numba.njit(cache=True)
-def _has(pool, off, i):
-    return (pool[off + (i >> 6)] >> np.uint64(i & 63)) & np.uint64(1) != 0
+def _has(bits, i):
+    return (bits[i >> 6] >> np.uint64(i & 63)) & np.uint64(1) != 0
 
 
 @numba.njit(cache=True)
@@ -287,7 +287,7 @@ def _subset(pool, off, length, nw, bits):
     """Whether the hypotheses ``pool[off:off + length]`` (see ``_step``) are all set in ``bits``."""
     if length <= nw:
         for q in range(off, off + length):
-            if not _has(bits, 0, np.int64(pool[q])):
+            if not _has(bits, np.int64(pool[q])):
                 return False
         return True
     for w in range(nw):
@@ -336,7 +336,7 @@ def _bound_exceeds(b, bits, lst, k, remaining, graph, bound):
     for q in range(ptr[b], ptr[b + 1]):
         if keys[q] <= remaining:
             break
-        if _has(bits, 0, pos[q]):
+        if _has(bits, pos[q]):
             return True
     return False
 
@@ -439,7 +439,7 @@ def explore_one(
                     if best_s < 0 or sc > best_score or (sc == best_score and y2 < best_y):
                         best_s, best_b, best_y, best_score = s, b, y2, sc
                     continue
-                if question == WHERE_WAS_I and _has(h2, 0, local[b]):
+                if question == WHERE_WAS_I and _has(h2, local[b]):
                     continue
                 if best_s >= 0:
                     continue
@@ -582,6 +582,60 @@ def class_edges(indptr, indices, codes, class_areas, local):
 
 
 @numba.njit(cache=True)
+def search_graph(indptr, indices, codes, sizes, class_ptr, class_areas):
+    """The ``graph`` tuple of ``explore_one`` from the CSR adjacency and the class lists."""
+    local, nwords = class_bits(codes, class_ptr, class_areas)
+    return (
+        indptr,
+        indices,
+        codes,
+        sizes,
+        class_ptr,
+        class_areas,
+        local,
+        nwords,
+        *class_edges(indptr, indices, codes, class_areas, local),
+    )
+
+
+@numba.njit(cache=True)
+def search_scratch(graph):
+    """The ``scratch`` tuple of ``explore_one`` for ``graph`` (sized by its largest class)."""
+    class_ptr = graph[4]
+    largest = np.diff(class_ptr).max() if class_ptr.shape[0] > 1 else 0
+    n = graph[3].shape[0]
+    return (
+        np.full(n, -1, dtype=np.int64),
+        np.full(n, -1, dtype=np.int64),
+        np.zeros(max(1, (largest + 63) // 64), np.uint64),
+        np.empty(max(1, largest), np.int64),
+    )
+
+
+@numba.njit(cache=True)
+def start_hypotheses(start, question, graph, bits, lst):
+    """Write the initial hypotheses of ``start`` (its class, without it for where-was-i) into
+    ``bits`` and ``lst``, as ``explore_one`` takes them; returns their count."""
+    local, class_ptr = graph[6], graph[4]
+    c = graph[2][start]
+    bits[:] = 0
+    n0 = 0
+    for q in range(class_ptr[c + 1] - class_ptr[c]):
+        if question == WHERE_AM_I or q != local[start]:
+            bits[q >> 6] |= np.uint64(1) << np.uint64(q & 63)
+            lst[n0] = q
+            n0 += 1
+    return n0
+
+
+@numba.njit(cache=True)
+def bound_arrays(pairs, local):
+    """The ``bound`` tuple of ``explore_one`` from ``pair_depths``' output."""
+    pos, keys = bound_lists(pairs[1], pairs[2], pairs[3], local)
+    return (pairs[0], pairs[1], pos, keys)
+
+
+@numba.njit(cache=True)
 def explore_many(
     starts,
     class_ptr,
@@ -607,34 +661,16 @@ def explore_many(
     Returns status, steps, area per start, and the walks concatenated with their offsets.
     """
     m = starts.shape[0]
-    n = sizes.shape[0]
-    local, nwords = class_bits(codes, class_ptr, class_areas)
-    graph = (
-        indptr,
-        indices,
-        codes,
-        sizes,
-        class_ptr,
-        class_areas,
-        local,
-        nwords,
-        *class_edges(indptr, indices, codes, class_areas, local),
-    )
+    graph = search_graph(indptr, indices, codes, sizes, class_ptr, class_areas)
+    local = graph[6]
     status = np.zeros(m, dtype=np.int64)
     steps = np.zeros(m, dtype=np.int64)
     area = np.zeros(m, dtype=np.float64)
     walk_ptr = np.zeros(m + 1, dtype=np.int64)
     walks = np.empty(16 * m + 16, dtype=np.int64)
-    largest = np.diff(class_ptr).max() if class_ptr.shape[0] > 1 else 0
-    width = max(1, (largest + 63) // 64)
-    scratch = (
-        np.full(n, -1, dtype=np.int64),
-        np.full(n, -1, dtype=np.int64),
-        np.zeros(width, np.uint64),
-        np.empty(max(1, largest), np.int64),
-    )
-    h0_bits = np.zeros(width, dtype=np.uint64)
-    h0_lst = np.empty(max(1, largest), np.int64)
+    scratch = search_scratch(graph)
+    h0_bits = np.zeros_like(scratch[2])
+    h0_lst = np.empty_like(scratch[3])
     pairs = (
         np.zeros((1, 1), dtype=np.uint64),
         np.zeros(1, dtype=np.int64),
@@ -647,23 +683,14 @@ def explore_many(
     quick = min(max_states, quick_states) if bounded else max_states
     for i in range(m):
         s = starts[i]
-        c = codes[s]
-        n0 = 0
-        h0_bits[:] = 0
-        for q in range(class_ptr[c + 1] - class_ptr[c]):
-            if question == WHERE_AM_I or q != local[s]:
-                h0_bits[q >> 6] |= np.uint64(1) << np.uint64(q & 63)
-                h0_lst[n0] = q
-                n0 += 1
-        h0 = (h0_bits, h0_lst, n0)
+        h0 = (h0_bits, h0_lst, start_hypotheses(s, question, graph, h0_bits, h0_lst))
         st, n_steps, y, walk, _, _ = explore_one(
             s, h0, question, max_steps, quick, band, use_band, graph, bound, False, scratch
         )
         if bounded and st < 0 and quick < max_states:
             if not have_pairs:
                 pairs = pair_depths(indptr, indices, codes, class_ptr, class_areas)
-                pos, keys = bound_lists(pairs[1], pairs[2], pairs[3], local)
-                bound = (pairs[0], pairs[1], pos, keys)
+                bound = bound_arrays(pairs, local)
                 have_pairs = True
             st, n_steps, y, walk = explore_bounded(
                 s, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch
