@@ -25,7 +25,7 @@ import numpy as np
 
 COUNTERS = (
     "successors",
-    "hypotheses stepped",
+    "hypotheses stepped (once per expanded state)",
     "hypotheses made",
     "dominance checks",
     "states walked",
@@ -48,12 +48,12 @@ def patched_package(folder: Path, scan_twice: bool) -> None:
         "                    tt = nxt_same[tt]\n"
     )
     patches = [
-        ("    head, tail, h2, lst = scratch\n", "    head, tail, h2, lst, stats = scratch\n"),
+        (" = scratch\n", " = scratch[:8]\n    stats = scratch[8]\n"),
+        ("            _step(\n", "            stats[1] += hlen[s]\n            _step(\n"),
         (
-            "                k, g = _step(pool, hoff[s], hlen[s], codes[a], cb, graph, h2, lst)\n",
-            "                stats[0] += 1\n                stats[1] += hlen[s]\n"
-            "                k, g = _step(pool, hoff[s], hlen[s], codes[a], cb, graph, h2, lst)\n"
-            "                stats[2] += k\n",
+            "                h2, lst, k, g = slot_bits[q], slot_lst[q], counts[q], folds[q]\n",
+            "                h2, lst, k, g = slot_bits[q], slot_lst[q], counts[q], folds[q]\n"
+            "                stats[0] += 1\n                stats[2] += k\n",
         ),
         (
             "                while t >= 0:\n",
@@ -102,7 +102,7 @@ def main() -> None:
         pairs = k.pair_depths(*g.csr, g.codes, class_ptr, areas)
         bound = k.bound_arrays(pairs, graph[6])
         scratch = k.search_scratch(graph)
-        h0_bits, h0_lst = np.zeros_like(scratch[2]), np.empty_like(scratch[3])
+        h0_bits, h0_lst = np.zeros_like(scratch[2][0]), np.empty_like(scratch[3][0])
         n0 = k.start_hypotheses(args.start, k.WHERE_WAS_I, graph, h0_bits, h0_lst)
         for _ in range(2):
             stats = np.zeros(len(COUNTERS), np.int64)

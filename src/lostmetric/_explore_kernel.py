@@ -239,19 +239,18 @@ def _has(bits, i):
 
 
 @numba.njit(cache=True)
-def _step(pool, off, length, c, code, graph, bits, lst):
-    """The class-``code`` neighbours of the class-``c`` hypotheses of one state.
+def _step(pool, off, length, c, graph, slot_of, bits, lst, counts, folds):
+    """The neighbours of the class-``c`` hypotheses of one state, sorted by class, in one pass.
 
     The state's hypotheses are ``pool[off:off + length]``: their positions when ``length`` is
-    at most the class's word count, else its bit words. The neighbours' positions are set in
-    ``bits`` (all clear before) and listed in ``lst``. Returns their count and a 64-bit fold
-    (bit ``i % 64`` for each position ``i``: a subset's fold is a subset of it).
+    at most the class's word count, else its bit words. A neighbour of class ``x`` with
+    ``slot_of[x] = q >= 0`` has its position set in ``bits[q]`` (all clear before) and listed in
+    ``lst[q, :counts[q]]``; ``folds[q]`` is their 64-bit fold (bit ``i % 64`` for each position
+    ``i``: a subset's fold is a subset of it). Other classes are skipped.
     """
     eptr, ecode, epos = graph[8], graph[9], graph[10]
     base = graph[4][c]
     nwc = graph[7][c]
-    k = 0
-    fold = np.uint64(0)
     sparse = length <= nwc
     n = length if sparse else nwc
     for w in range(n):
@@ -263,17 +262,17 @@ def _step(pool, off, length, c, code, graph, bits, lst):
                 h = base + 64 * w + _lowest(word)
                 word &= word - np.uint64(1)
             for j in range(eptr[h], eptr[h + 1]):
-                if ecode[j] == code:
+                q = slot_of[ecode[j]]
+                if q >= 0:
                     i = epos[j]
                     bit = np.uint64(1) << np.uint64(i & 63)
-                    if not bits[i >> 6] & bit:
-                        bits[i >> 6] |= bit
-                        fold |= bit
-                        lst[k] = i
-                        k += 1
+                    if not bits[q, i >> 6] & bit:
+                        bits[q, i >> 6] |= bit
+                        folds[q] |= bit
+                        lst[q, counts[q]] = i
+                        counts[q] += 1
             if sparse:
                 break
-    return k, fold
 
 
 @numba.njit(cache=True)
@@ -368,8 +367,7 @@ def explore_one(
     moves to shake off (``pair_depths``) than ``limit`` leaves, or can never be shaken off. Such a
     state and all its successors could never localise within ``limit``, and no state that could
     is ever dominated by one of them, so the walks found within ``limit`` do not change.
-    ``h0`` is ``(bits, positions, count)``. ``scratch`` is ``(head, tail, bits, positions)``: -1
-    per area twice, the bit words of the largest class (clear) and room for its positions; each is
+    ``h0`` is ``(bits, positions, count)``. ``scratch`` is ``search_scratch``'s: each part is
     left as it was found.
 
     Returns (status, steps, area, walk, expanded, bounded): status 1 localised, 0 lost, -1 budget
@@ -377,7 +375,7 @@ def explore_one(
     short, so that a larger limit might localise.
     """
     indptr, indices, codes, sizes, _, _, local, nwords = graph[:8]
-    head, tail, h2, lst = scratch
+    head, tail, slot_bits, slot_lst, slot_of, slot_class, counts, folds = scratch
     h0_bits, h0_lst, n0 = h0
     walk_none = np.empty(0, dtype=np.int64)
     if limit < 1:
@@ -413,7 +411,6 @@ def explore_one(
     expanded = 0
     bounded = False
     ran_out = False
-    k = 0
     status = 0
     n_steps = 0
     best_y = 0.0
@@ -428,11 +425,21 @@ def explore_one(
                 status = -1
                 break
             a = area[s]
+            n_slots = 0
+            for j in range(indptr[a], indptr[a + 1]):
+                cb = codes[indices[j]]
+                if slot_of[cb] < 0:
+                    slot_of[cb] = n_slots
+                    slot_class[n_slots] = cb
+                    n_slots += 1
+            _step(
+                pool, hoff[s], hlen[s], codes[a], graph, slot_of, slot_bits, slot_lst, counts, folds
+            )
             for j in range(indptr[a], indptr[a + 1]):
                 b = indices[j]
                 cb = codes[b]
-                _clear(h2, lst, k)
-                k, g = _step(pool, hoff[s], hlen[s], codes[a], cb, graph, h2, lst)
+                q = slot_of[cb]
+                h2, lst, k, g = slot_bits[q], slot_lst[q], counts[q], folds[q]
                 y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
                 if (question == WHERE_WAS_I and k == 0) or (question == WHERE_AM_I and k == 1):
                     sc = _score(y2, band, use_band)
@@ -487,6 +494,11 @@ def explore_one(
                     nxt_same[tail[b]] = count
                 tail[b] = count
                 count += 1
+            for q in range(n_slots):
+                _clear(slot_bits[q], slot_lst[q], counts[q])
+                counts[q] = 0
+                folds[q] = 0
+                slot_of[slot_class[q]] = -1
         if status < 0:
             break
         if best_s >= 0:
@@ -502,7 +514,6 @@ def explore_one(
             ran_out = True
             break
         lo, hi = hi, count
-    _clear(h2, lst, k)
     if status == 0 and not ran_out:
         bounded = True
     for i in range(count):
@@ -600,15 +611,23 @@ def search_graph(indptr, indices, codes, sizes, class_ptr, class_areas):
 
 @numba.njit(cache=True)
 def search_scratch(graph):
-    """The ``scratch`` tuple of ``explore_one`` for ``graph`` (sized by its largest class)."""
-    class_ptr = graph[4]
+    """The ``scratch`` tuple of ``explore_one`` for ``graph``: ``(head, tail, bits, positions,
+    slot_of, slot_class, counts, folds)``, -1 per area twice (the states at an area), then per
+    neighbour class of the expanded area (a slot, ``slot_of`` -1 for other classes) the bit words
+    and positions of its hypotheses (sized by the largest class), their count and fold."""
+    indptr, class_ptr = graph[0], graph[4]
     largest = np.diff(class_ptr).max() if class_ptr.shape[0] > 1 else 0
+    slots = max(1, np.diff(indptr).max()) if indptr.shape[0] > 1 else 1
     n = graph[3].shape[0]
     return (
         np.full(n, -1, dtype=np.int64),
         np.full(n, -1, dtype=np.int64),
-        np.zeros(max(1, (largest + 63) // 64), np.uint64),
-        np.empty(max(1, largest), np.int64),
+        np.zeros((slots, max(1, (largest + 63) // 64)), np.uint64),
+        np.empty((slots, max(1, largest)), np.int64),
+        np.full(max(1, class_ptr.shape[0] - 1), -1, dtype=np.int64),
+        np.zeros(slots, dtype=np.int64),
+        np.zeros(slots, dtype=np.int64),
+        np.zeros(slots, dtype=np.uint64),
     )
 
 
@@ -669,8 +688,8 @@ def explore_many(
     walk_ptr = np.zeros(m + 1, dtype=np.int64)
     walks = np.empty(16 * m + 16, dtype=np.int64)
     scratch = search_scratch(graph)
-    h0_bits = np.zeros_like(scratch[2])
-    h0_lst = np.empty_like(scratch[3])
+    h0_bits = np.zeros_like(scratch[2][0])
+    h0_lst = np.empty_like(scratch[3][0])
     pairs = (
         np.zeros((1, 1), dtype=np.uint64),
         np.zeros(1, dtype=np.int64),
