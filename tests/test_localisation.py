@@ -170,6 +170,12 @@ def compiled_equals_reference(g, starts, question, max_steps, budget, quick_stat
     same_paths(plain, ref)
     for quick in quick_states:
         same_paths(explore_paths(g, starts, question, max_steps, band, budget, True, quick), ref)
+        # refinement of a subset of the hypotheses for every start, deciding or giving up early
+        for allowance in (budget, 20):
+            new = explore_paths(
+                g, starts, question, max_steps, band, budget, True, quick, allowance, 0
+            )
+            same_paths(new, ref)
 
 
 @settings(max_examples=15, deadline=None)
@@ -188,6 +194,34 @@ def test_compiled_search_equals_its_reference_on_classes_of_many_words(seed, n, 
     g = AreaGraph(classes, sizes, edges)
     starts = rng.choice(np.flatnonzero(classes == 0), 12, replace=False).tolist()
     compiled_equals_reference(g, starts, question, 30, 300, (0,))
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 100_000), st.integers(80, 300), st.integers(65, 200))
+def test_compiled_search_equals_its_reference_with_over_64_classes(seed, n, k):
+    # class masks of two to four 64-bit words (the one- and two-move tests, the free classes)
+    g = AreaGraph(*random_graph(seed, n, k, degree=4))
+    compiled_equals_reference(g, list(range(0, n, 3)), "where-was-i", 30, 500, (0,))
+
+
+def test_followers_of_a_walk_by_hand():
+    # a path A0 - B0 - C0 and A1 - B1 - D, A2 - B2: of class A, only A0 follows A-B-C
+    from lostmetric import _explore_kernel as kernel
+
+    classes = ["A", "A", "A", "B", "B", "B", "C", "D"]
+    edges = [[0, 3], [3, 6], [1, 4], [4, 7], [2, 5]]
+    g = AreaGraph(classes, [1.0] * 8, edges)
+    codes = g.codes
+    order = np.argsort(codes, kind="stable").astype(np.int64)
+    class_ptr = np.searchsorted(codes[order], np.arange(len(g.class_values) + 1))
+    graph = kernel.search_graph(*g.csr, codes, g.sizes, class_ptr, order)
+    now, before = np.zeros(8, dtype=bool), np.zeros(8, dtype=bool)
+    can = kernel.followers(np.array([0, 3, 6]), graph, now, before)
+    assert can[:3].tolist() == [True, False, False]
+    can = kernel.followers(np.array([1, 4]), graph, now, before)
+    assert can[:3].tolist() == [True, True, True]
+    can = kernel.followers(np.array([1, 4, 7]), graph, now, before)
+    assert can[:3].tolist() == [False, True, False]
 
 
 def test_a_small_hypothesis_set_of_a_large_class_keeps_its_first_area():
@@ -338,6 +372,10 @@ def test_bound_keeps_the_walks_on_the_scaling_recipe(n, sigma):
     old = explore_paths(imap.graph, starts, "where-was-i", limit, band, bound=False)
     same_paths(new, old)
     same_paths(explore_paths(imap.graph, starts, "where-was-i", limit, band), old)
+    refined = explore_paths(
+        imap.graph, starts, "where-was-i", limit, band, quick_states=0, refine_depth=0
+    )
+    same_paths(refined, old)
     assert sum(p.walk is not None for p in new) > 20
     for i in range(0, len(starts), 12):
         ref = explore_path_reference(imap.graph, starts[i], "where-was-i", limit, band)

@@ -315,29 +315,69 @@ def bound_lists(ptr, idx, depth, local):
 
 @numba.njit(cache=True)
 def _bound_exceeds(b, bits, lst, k, remaining, graph, bound):
-    """Whether some hypothesis (set in ``bits``, listed in ``lst[:k]``) needs more than
-    ``remaining`` further moves from ``b`` to shake off, or can never be shaken off.
+    """Whether the hypotheses (set in ``bits``, listed in ``lst[:k]``) cannot all be shaken off
+    within ``remaining`` further moves from ``b``.
 
-    ``d(b, h)`` is 1 when ``h`` lacks a neighbour class of ``b``, else 2 unless the pair is
-    stored; stored pairs (``bound_lists``) have ``d = 0`` or ``d > 2``.
+    With one move left this is exact: no neighbour class of ``b`` is missing from every
+    hypothesis's neighbour classes. With more, some hypothesis ``h`` needs more moves than are left
+    (``d(b, h)``: 1 when ``h`` lacks a neighbour class of ``b``, else 2 unless the pair is
+    stored; stored pairs (``bound_lists``) have ``d = 0`` or ``d > 2``).
     """
     if k == 0:
         return False
     if remaining < 1:
         return True
-    masks, ptr, pos, keys = bound
+    masks, ptr, pos, keys = bound[:4]
     if remaining < 2:
         base = graph[4][graph[2][b]]
-        for q in range(k):
-            if _covers(masks, graph[5][base + lst[q]], b):
-                return True
-        return False
+        for word in range(masks.shape[1]):
+            free = masks[b, word]
+            for q in range(k):
+                free &= ~masks[graph[5][base + lst[q]], word]
+                if not free:
+                    break
+            if free:
+                return False
+        return True
     for q in range(ptr[b], ptr[b + 1]):
         if keys[q] <= remaining:
             break
         if _has(bits, pos[q]):
             return True
     return False
+
+
+@numba.njit(cache=True)
+def _free_classes(pool, off, length, a, graph, masks, free):
+    """Set ``free`` to the neighbour classes of area ``a`` that none of the state's hypotheses
+    (``pool[off:off + length]``, as ``_step`` reads them) has as a neighbour class: the moves
+    after which no hypothesis is left."""
+    c = graph[2][a]
+    base = graph[4][c]
+    nwc = graph[7][c]
+    class_areas = graph[5]
+    left = np.uint64(0)
+    for word in range(masks.shape[1]):
+        free[word] = masks[a, word]
+        left |= free[word]
+    sparse = length <= nwc
+    n = length if sparse else nwc
+    for w in range(n):
+        bits = pool[off + w]
+        while sparse or bits:
+            if sparse:
+                h = class_areas[base + np.int64(bits)]
+            else:
+                h = class_areas[base + 64 * w + _lowest(bits)]
+                bits &= bits - np.uint64(1)
+            left = np.uint64(0)
+            for word in range(masks.shape[1]):
+                free[word] &= ~masks[h, word]
+                left |= free[word]
+            if not left:
+                return
+            if sparse:
+                break
 
 
 @numba.njit(cache=True)
@@ -375,7 +415,7 @@ def explore_one(
     short, so that a larger limit might localise.
     """
     indptr, indices, codes, sizes, _, _, local, nwords = graph[:8]
-    head, tail, slot_bits, slot_lst, slot_of, slot_class, counts, folds = scratch
+    head, tail, slot_bits, slot_lst, slot_of, slot_class, counts, folds, two_of, need = scratch
     h0_bits, h0_lst, n0 = h0
     walk_none = np.empty(0, dtype=np.int64)
     if limit < 1:
@@ -414,6 +454,8 @@ def explore_one(
     status = 0
     n_steps = 0
     best_y = 0.0
+    last = use_bound and question == WHERE_WAS_I
+    free = np.zeros(bound[0].shape[1], dtype=np.uint64)
     walk = walk_none
     for steps in range(2, limit + 1):
         best_s = -1
@@ -425,6 +467,19 @@ def explore_one(
                 status = -1
                 break
             a = area[s]
+            if last and steps == limit:
+                _free_classes(pool, hoff[s], hlen[s], a, graph, bound[0], free)
+                for j in range(indptr[a], indptr[a + 1]):
+                    b = indices[j]
+                    cb = codes[b]
+                    if free[cb >> 6] & (np.uint64(1) << np.uint64(cb & 63)):
+                        y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
+                        sc = _score(y2, band, use_band)
+                        if best_s < 0 or sc > best_score or (sc == best_score and y2 < best_y):
+                            best_s, best_b, best_y, best_score = s, b, y2, sc
+                    else:
+                        bounded = True
+                continue
             n_slots = 0
             for j in range(indptr[a], indptr[a + 1]):
                 cb = codes[indices[j]]
@@ -440,8 +495,8 @@ def explore_one(
                 cb = codes[b]
                 q = slot_of[cb]
                 h2, lst, k, g = slot_bits[q], slot_lst[q], counts[q], folds[q]
-                y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
                 if (question == WHERE_WAS_I and k == 0) or (question == WHERE_AM_I and k == 1):
+                    y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
                     sc = _score(y2, band, use_band)
                     if best_s < 0 or sc > best_score or (sc == best_score and y2 < best_y):
                         best_s, best_b, best_y, best_score = s, b, y2, sc
@@ -450,9 +505,17 @@ def explore_one(
                     continue
                 if best_s >= 0:
                     continue
-                if use_bound and _bound_exceeds(b, h2, lst, k, limit - steps, graph, bound):
+                if use_bound and (
+                    _bound_exceeds(b, h2, lst, k, limit - steps, graph, bound)
+                    or (
+                        limit - steps == 2
+                        and question == WHERE_WAS_I
+                        and _two_moves_exceed(b, lst, k, graph, bound, two_of, need)
+                    )
+                ):
                     bounded = True
                     continue
+                y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
                 nw = nwords[cb]
                 t = head[b]
                 pruned = False
@@ -525,14 +588,17 @@ def explore_one(
 
 
 @numba.njit(cache=True)
-def explore_bounded(start, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch):
+def explore_bounded(
+    start, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch, lower
+):
     """Where-was-i ``explore_one`` with the bound, under growing step limits up to ``max_steps``.
 
     A limit of at least the fewest localising steps finds the same walk as the full search, and
     a smaller one finds none, so the first limit that localises gives the full search's answer.
     Each limit is searched with the whole budget (its states are a subset of the full search's).
-    The limit starts at 1 + the start's largest pair depth (the step limit if that is over half of
-    it) and grows by 1 while the work at least doubles per limit, else by a doubling stride.
+    The limit starts at 1 + the start's largest pair depth or at ``lower`` (a lower bound on the
+    fewest localising steps), whichever is larger (the step limit if that is over half of it), and
+    grows by 1 while the work at least doubles per limit, else by a doubling stride.
     """
     _, _, codes, _, class_ptr, class_areas, _, nwords = graph[:8]
     masks, ptr, idx, depth = pairs
@@ -543,21 +609,155 @@ def explore_bounded(start, h0, max_steps, max_states, band, use_band, graph, bou
     for q in range(n0):
         d = _depth(start, class_areas[base + h0_lst[q]], masks, ptr, idx, depth)
         if d == 0:
-            return 0, 0, 0.0, np.empty(0, dtype=np.int64)
+            return 0, 0, 0.0, np.empty(0, dtype=np.int64), 0
         limit = max(limit, d + 1)
+    limit = max(limit, lower)
     limit = max_steps if 2 * limit > max_steps else limit
     stride = 1
     previous = 0
+    spent = 0
     while True:
         st, n_steps, y, walk, expanded, bounded = explore_one(
             start, h0, WHERE_WAS_I, limit, max_states, band, use_band, graph, bound, True, scratch
         )
+        spent += expanded
         if st != 0 or not bounded or limit >= max_steps:
-            return st, n_steps, y, walk
+            return st, n_steps, y, walk, spent
         if expanded < 2 * previous:
             stride *= 2
         previous = expanded
         limit = min(max_steps, limit + stride)
+
+
+@numba.njit(cache=True)
+def followers(walk, graph, now, before):
+    """Which areas of the class of ``walk[0]`` have a walk with the same classes as ``walk``.
+
+    Marks them by their position in that class in ``now`` or ``before`` (each as long as the
+    largest class; both overwritten) and returns that one. Computed backwards: an area can follow
+    the walk from step ``t`` when one of its neighbours of the next step's class can from ``t + 1``.
+    """
+    codes, class_ptr = graph[2], graph[4]
+    eptr, ecode, epos = graph[8], graph[9], graph[10]
+    n = walk.shape[0]
+    c = codes[walk[n - 1]]
+    now[: class_ptr[c + 1] - class_ptr[c]] = True
+    for t in range(n - 2, -1, -1):
+        after = c
+        c = codes[walk[t]]
+        base = class_ptr[c]
+        for i in range(class_ptr[c + 1] - base):
+            ok = False
+            for j in range(eptr[base + i], eptr[base + i + 1]):
+                if ecode[j] == after and now[epos[j]]:
+                    ok = True
+                    break
+            before[i] = ok
+        now, before = before, now
+    return now
+
+
+@numba.njit(cache=True)
+def explore_refined(
+    start,
+    h0,
+    max_steps,
+    max_states,
+    band,
+    use_band,
+    graph,
+    bound,
+    pairs,
+    scratch,
+    allowance,
+    min_depth,
+):
+    """Where-was-i search by refining a subset ``K`` of the initial hypotheses ``H``.
+
+    A walk that tells the start apart from ``H`` tells it apart from any ``K`` within ``H`` as
+    soon or sooner, so ``K``'s fewest localising steps are a lower bound of ``H``'s, and no walk
+    for ``K`` within the step limit means none for ``H``. ``K`` starts as the hypothesis with the
+    largest pair depth. Each round searches ``K`` up to ``max_steps`` (``explore_one`` with the
+    bound); when it finds a walk, every hypothesis of ``H`` that can follow that walk
+    (``followers``) joins ``K``. When none can, the walk tells the start apart from ``H`` too, so
+    its length is ``H``'s fewest localising steps, and ``H`` is searched with that step limit
+    (the full search's answer, as in ``explore_bounded``).
+
+    Returns ``(decided, status, steps, area, walk, lower)``: ``decided`` False when the rounds
+    spent ``allowance`` expanded states first, with ``lower`` the lower bound found so far.
+    """
+    _, _, codes, _, class_ptr, class_areas, _, nwords = graph[:8]
+    masks, ptr, idx, depth = pairs
+    h0_bits, h0_lst, n0 = h0
+    c = codes[start]
+    base = class_ptr[c]
+    nw = nwords[c]
+    k_bits = np.zeros(nw, dtype=np.uint64)
+    k_lst = np.empty(max(1, n0), dtype=np.int64)
+    largest = np.diff(class_ptr).max()
+    now = np.empty(largest, dtype=np.bool_)
+    before = np.empty(largest, dtype=np.bool_)
+    walk_none = np.empty(0, dtype=np.int64)
+    first, first_d = -1, -1
+    for q in range(n0):
+        d = _depth(start, class_areas[base + h0_lst[q]], masks, ptr, idx, depth)
+        if d == 0:
+            return True, 0, 0, 0.0, walk_none, 0
+        if d > first_d:
+            first, first_d = q, d
+    if first_d < min_depth:
+        return False, 0, 0, 0.0, walk_none, 0
+    p = h0_lst[first]
+    k_bits[p >> 6] |= np.uint64(1) << np.uint64(p & 63)
+    k_lst[0] = p
+    nk = 1
+    lower = 0
+    spent = 0
+    while spent < allowance:
+        st, n_steps, y, walk, expanded = explore_bounded(
+            start,
+            (k_bits, k_lst, nk),
+            max_steps,
+            allowance - spent,
+            band,
+            use_band,
+            graph,
+            bound,
+            pairs,
+            scratch,
+            lower,
+        )
+        spent += expanded
+        if st == 0:
+            return True, 0, 0, 0.0, walk_none, 0
+        if st < 0:
+            break
+        lower = n_steps
+        can = followers(walk, graph, now, before)
+        added = 0
+        for q in range(n0):
+            p = h0_lst[q]
+            if can[p] and not _has(k_bits, p):
+                k_bits[p >> 6] |= np.uint64(1) << np.uint64(p & 63)
+                k_lst[nk] = p
+                nk += 1
+                added += 1
+        if added == 0:
+            st, n_steps, y, walk, _, _ = explore_one(
+                start,
+                h0,
+                WHERE_WAS_I,
+                n_steps,
+                max_states,
+                band,
+                use_band,
+                graph,
+                bound,
+                True,
+                scratch,
+            )
+            return True, st, n_steps, y, walk, lower
+    return False, 0, 0, 0.0, walk_none, lower
 
 
 @numba.njit(cache=True)
@@ -612,9 +812,10 @@ def search_graph(indptr, indices, codes, sizes, class_ptr, class_areas):
 @numba.njit(cache=True)
 def search_scratch(graph):
     """The ``scratch`` tuple of ``explore_one`` for ``graph``: ``(head, tail, bits, positions,
-    slot_of, slot_class, counts, folds)``, -1 per area twice (the states at an area), then per
-    neighbour class of the expanded area (a slot, ``slot_of`` -1 for other classes) the bit words
-    and positions of its hypotheses (sized by the largest class), their count and fold."""
+    slot_of, slot_class, counts, folds, two_of, need)``, -1 per area twice (the states at an
+    area), then per neighbour class of the expanded area (a slot, ``slot_of`` -1 for other
+    classes) the bit words and positions of its hypotheses (sized by the largest class), their
+    count and fold; then the same slots and class masks for ``_two_moves_exceed``."""
     indptr, class_ptr = graph[0], graph[4]
     largest = np.diff(class_ptr).max() if class_ptr.shape[0] > 1 else 0
     slots = max(1, np.diff(indptr).max()) if indptr.shape[0] > 1 else 1
@@ -628,6 +829,8 @@ def search_scratch(graph):
         np.zeros(slots, dtype=np.int64),
         np.zeros(slots, dtype=np.int64),
         np.zeros(slots, dtype=np.uint64),
+        np.full(max(1, class_ptr.shape[0] - 1), -1, dtype=np.int64),
+        np.zeros((slots, max(1, (class_ptr.shape[0] + 62) // 64)), dtype=np.uint64),
     )
 
 
@@ -648,10 +851,93 @@ def start_hypotheses(start, question, graph, bits, lst):
 
 
 @numba.njit(cache=True)
-def bound_arrays(pairs, local):
-    """The ``bound`` tuple of ``explore_one`` from ``pair_depths``' output."""
-    pos, keys = bound_lists(pairs[1], pairs[2], pairs[3], local)
-    return (pairs[0], pairs[1], pos, keys)
+def bound_arrays(pairs, graph):
+    """The ``bound`` tuple of ``explore_one`` from ``pair_depths``' output: the class masks, the
+    pair lists of ``bound_lists`` and the two-move table of ``two_moves``."""
+    pos, keys = bound_lists(pairs[1], pairs[2], pairs[3], graph[6])
+    return (pairs[0], pairs[1], pos, keys, *two_moves(graph, pairs[0]))
+
+
+@numba.njit(cache=True)
+def two_moves(graph, masks):
+    """For each area (in class order, as ``class_edges``), its neighbour classes ``x`` (entries
+    ``tptr[i]:tptr[i + 1]``, in ``tcode``) and, for each, the class mask ``tmask`` of the
+    neighbours of its class-``x`` neighbours: the class pairs of its walks of two moves."""
+    eptr, ecode = graph[8], graph[9]
+    indptr, indices, codes, class_areas = graph[0], graph[1], graph[2], graph[5]
+    n = class_areas.shape[0]
+    tptr = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        d = 0
+        for j in range(eptr[i], eptr[i + 1]):
+            first = True
+            for jj in range(eptr[i], j):
+                if ecode[jj] == ecode[j]:
+                    first = False
+                    break
+            if first:
+                d += 1
+        tptr[i + 1] = tptr[i] + d
+    tcode = np.empty(tptr[n], dtype=np.int64)
+    tmask = np.zeros((tptr[n], masks.shape[1]), dtype=np.uint64)
+    for i in range(n):
+        a = class_areas[i]
+        m = tptr[i]
+        for j in range(indptr[a], indptr[a + 1]):
+            x = codes[indices[j]]
+            e = tptr[i]
+            while e < m and tcode[e] != x:
+                e += 1
+            if e == m:
+                tcode[m] = x
+                m += 1
+            tmask[e] |= masks[indices[j]]
+    return tptr, tcode, tmask
+
+
+@numba.njit(cache=True)
+def _two_moves_exceed(b, lst, k, graph, bound, slot_of, need):
+    """Whether no walk of two moves from ``b`` shakes off all the hypotheses ``lst[:k]``: every
+    class pair of ``b``'s two-move walks is one of some hypothesis's (``two_moves``). Exact but
+    for merges, which only make shaking off harder. ``slot_of`` is -1 per class (left so)."""
+    tptr, tcode, tmask = bound[4], bound[5], bound[6]
+    base = graph[4][graph[2][b]]
+    ib = base + graph[6][b]
+    w = tmask.shape[1]
+    n = 0
+    for e in range(tptr[ib], tptr[ib + 1]):
+        slot_of[tcode[e]] = n
+        need[n, :w] = tmask[e]
+        n += 1
+    live = n
+    for q in range(n):
+        empty = True
+        for word in range(w):
+            if need[q, word]:
+                empty = False
+        if empty:
+            live -= 1
+    q = 0
+    while q < k and live > 0:
+        ih = base + lst[q]
+        for e in range(tptr[ih], tptr[ih + 1]):
+            x = slot_of[tcode[e]]
+            if x < 0:
+                continue
+            was = False
+            now = False
+            for word in range(w):
+                if need[x, word]:
+                    was = True
+                need[x, word] &= ~tmask[e, word]
+                if need[x, word]:
+                    now = True
+            if was and not now:
+                live -= 1
+        q += 1
+    for e in range(tptr[ib], tptr[ib + 1]):
+        slot_of[tcode[e]] = -1
+    return live == 0
 
 
 @numba.njit(cache=True)
@@ -670,6 +956,8 @@ def explore_many(
     use_band,
     use_bound,
     quick_states,
+    refine_states,
+    refine_depth,
 ):
     """``explore_one`` for each distinct start; initial hypotheses from the class lists.
 
@@ -681,7 +969,6 @@ def explore_many(
     """
     m = starts.shape[0]
     graph = search_graph(indptr, indices, codes, sizes, class_ptr, class_areas)
-    local = graph[6]
     status = np.zeros(m, dtype=np.int64)
     steps = np.zeros(m, dtype=np.int64)
     area = np.zeros(m, dtype=np.float64)
@@ -696,24 +983,59 @@ def explore_many(
         np.zeros(0, dtype=np.int64),
         np.zeros(0, dtype=np.int64),
     )
-    bound = (pairs[0], pairs[1], pairs[2], pairs[3])
+    bound = (
+        pairs[0],
+        pairs[1],
+        pairs[2],
+        pairs[3],
+        np.zeros(1, dtype=np.int64),
+        np.zeros(0, dtype=np.int64),
+        np.zeros((0, 1), dtype=np.uint64),
+    )
     have_pairs = False
     bounded = use_bound and question == WHERE_WAS_I
     quick = min(max_states, quick_states) if bounded else max_states
     for i in range(m):
         s = starts[i]
         h0 = (h0_bits, h0_lst, start_hypotheses(s, question, graph, h0_bits, h0_lst))
-        st, n_steps, y, walk, _, _ = explore_one(
-            s, h0, question, max_steps, quick, band, use_band, graph, bound, False, scratch
-        )
+        st, n_steps, y, walk = -1, 0, 0.0, np.empty(0, dtype=np.int64)
+        if not have_pairs:
+            st, n_steps, y, walk, _, _ = explore_one(
+                s, h0, question, max_steps, quick, band, use_band, graph, bound, False, scratch
+            )
         if bounded and st < 0 and quick < max_states:
             if not have_pairs:
                 pairs = pair_depths(indptr, indices, codes, class_ptr, class_areas)
-                bound = bound_arrays(pairs, local)
+                bound = bound_arrays(pairs, graph)
                 have_pairs = True
-            st, n_steps, y, walk = explore_bounded(
-                s, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch
+            decided, st, n_steps, y, walk, lower = explore_refined(
+                s,
+                h0,
+                max_steps,
+                max_states,
+                band,
+                use_band,
+                graph,
+                bound,
+                pairs,
+                scratch,
+                refine_states,
+                refine_depth,
             )
+            if not decided:
+                st, n_steps, y, walk, _ = explore_bounded(
+                    s,
+                    h0,
+                    max_steps,
+                    max_states,
+                    band,
+                    use_band,
+                    graph,
+                    bound,
+                    pairs,
+                    scratch,
+                    lower,
+                )
         status[i], steps[i], area[i] = st, n_steps, y
         end = walk_ptr[i] + walk.shape[0]
         if end > walks.shape[0]:

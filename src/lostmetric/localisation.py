@@ -23,7 +23,10 @@ two walks reach the same state at the same step, the one with the better area sc
 kept. A search that expands more than ``MAX_STATES`` states gives up and scores the start as lost,
 flagged ``exhausted``. For where-was-i, a start whose search passes ``QUICK_STATES`` states is
 searched again with a lower bound on the moves left (``bound=True``, see ``explore_paths``): the
-same walks, fewer states. The search is compiled with numba (``_explore_kernel``);
+same walks, fewer states; a start whose hypotheses need at least ``REFINE_DEPTH`` moves to be told
+apart one at a time is first searched on a growing subset of its hypotheses, which proves most
+lost starts lost and finds the fewest localising steps of the others cheaply. The search is
+compiled with numba (``_explore_kernel``);
 ``explore_path_reference`` is its plain-Python twin and test oracle.
 ``recorded`` mode follows the robot's own onward path instead.
 """
@@ -44,6 +47,11 @@ QUESTIONS = ("where-was-i", "where-am-i")
 MODES = ("explore", "recorded")
 MAX_STATES = 20_000
 QUICK_STATES = 200
+REFINE_STATES = MAX_STATES
+"""States the subset searches of one start may expand before the plain bounded search takes over."""
+REFINE_DEPTH = 6
+"""Largest pair depth from which a start is searched on a subset of its hypotheses first: measured
+on the scaling recipe (docs/core.md), it pays on long walks and costs on short ones."""
 _EMPTY: frozenset[int] = frozenset()
 
 
@@ -159,14 +167,20 @@ def explore_paths(
     max_states: int = MAX_STATES,
     bound: bool = True,
     quick_states: int = QUICK_STATES,
+    refine_states: int = REFINE_STATES,
+    refine_depth: int = REFINE_DEPTH,
 ) -> list[LocalisationPath]:
     """Explore-mode paths for many start areas; each distinct start is searched once.
 
     ``bound`` (where-was-i): a start whose search expands more than ``quick_states`` states is
     searched again under growing step limits, dropping states that cannot localise within the
-    limit by the moves each hypothesis needs to be shaken off (``_explore_kernel.pair_depths``).
-    The walks found are the same either way; fewer states are expanded, so fewer starts exhaust
-    the budget.
+    limit by the moves each hypothesis needs to be shaken off (``_explore_kernel.pair_depths``)
+    or, with one or two moves left, by the classes all hypotheses can still follow. Once the pair
+    depths exist, later starts skip the quick search. A start whose largest pair depth is at
+    least ``refine_depth`` is first searched on a growing subset of its hypotheses
+    (``_explore_kernel.explore_refined``, at most ``refine_states`` states; 0 turns it off). The
+    walks found are the same either way; fewer states are expanded, so fewer starts exhaust the
+    budget.
     """
     _check(question)
     q = k.WHERE_WAS_I if question == "where-was-i" else k.WHERE_AM_I
@@ -196,6 +210,8 @@ def explore_paths(
         band is not None,
         bool(bound),
         int(quick_states),
+        int(refine_states),
+        int(refine_depth),
     )
     found: list[tuple[int, tuple[int, ...] | None, int | None, float | None, bool]] = []
     for i, s in enumerate(distinct.tolist()):
