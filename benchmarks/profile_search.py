@@ -101,12 +101,12 @@ def main() -> None:
         graph = k.search_graph(*g.csr, g.codes, g.sizes, class_ptr, areas)
         pairs = k.pair_depths(*g.csr, g.codes, class_ptr, areas)
         bound = k.bound_arrays(pairs, graph)
-        scratch = k.search_scratch(graph)
+        scratch = k.search_scratch(graph, len(class_ptr) ** 2)
         h0_bits, h0_lst = np.zeros_like(scratch[2][0]), np.empty_like(scratch[3][0])
         n0 = k.start_hypotheses(args.start, k.WHERE_WAS_I, graph, h0_bits, h0_lst)
         for _ in range(2):
             stats = np.zeros(len(COUNTERS), np.int64)
-            counted = (*k.search_scratch(graph), stats)
+            counted = (*k.search_scratch(graph, len(class_ptr) ** 2), stats)
             t = time.perf_counter()
             status, steps, _, _, expanded, _ = k.explore_one(
                 args.start,

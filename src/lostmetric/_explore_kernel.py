@@ -415,7 +415,7 @@ def explore_one(
     short, so that a larger limit might localise.
     """
     indptr, indices, codes, sizes, _, _, local, nwords = graph[:8]
-    head, tail, slot_bits, slot_lst, slot_of, slot_class, counts, folds, two_of, need = scratch
+    head, tail, slot_bits, slot_lst, slot_of, slot_class, counts, folds, key_slot, need = scratch
     h0_bits, h0_lst, n0 = h0
     walk_none = np.empty(0, dtype=np.int64)
     if limit < 1:
@@ -508,9 +508,17 @@ def explore_one(
                 if use_bound and (
                     _bound_exceeds(b, h2, lst, k, limit - steps, graph, bound)
                     or (
-                        limit - steps == 2
-                        and question == WHERE_WAS_I
-                        and _two_moves_exceed(b, lst, k, graph, bound, two_of, need)
+                        question == WHERE_WAS_I
+                        and (limit - steps == 2 or limit - steps == 3)
+                        and _moves_exceed(
+                            b,
+                            lst,
+                            k,
+                            graph,
+                            bound[4] if limit - steps == 2 else bound[5],
+                            key_slot,
+                            need,
+                        )
                     )
                 ):
                     bounded = True
@@ -810,12 +818,14 @@ def search_graph(indptr, indices, codes, sizes, class_ptr, class_areas):
 
 
 @numba.njit(cache=True)
-def search_scratch(graph):
+def search_scratch(graph, keys):
     """The ``scratch`` tuple of ``explore_one`` for ``graph``: ``(head, tail, bits, positions,
-    slot_of, slot_class, counts, folds, two_of, need)``, -1 per area twice (the states at an
+    slot_of, slot_class, counts, folds, key_slot, need)``, -1 per area twice (the states at an
     area), then per neighbour class of the expanded area (a slot, ``slot_of`` -1 for other
     classes) the bit words and positions of its hypotheses (sized by the largest class), their
-    count and fold; then the same slots and class masks for ``_two_moves_exceed``."""
+    count and fold; then -1 per key of ``move_table`` (``keys``: the number of classes squared,
+    or 1 for a search without the bound) and room for an area's entries, for
+    ``_moves_exceed``."""
     indptr, class_ptr = graph[0], graph[4]
     largest = np.diff(class_ptr).max() if class_ptr.shape[0] > 1 else 0
     slots = max(1, np.diff(indptr).max()) if indptr.shape[0] > 1 else 1
@@ -829,8 +839,8 @@ def search_scratch(graph):
         np.zeros(slots, dtype=np.int64),
         np.zeros(slots, dtype=np.int64),
         np.zeros(slots, dtype=np.uint64),
-        np.full(max(1, class_ptr.shape[0] - 1), -1, dtype=np.int64),
-        np.zeros((slots, max(1, (class_ptr.shape[0] + 62) // 64)), dtype=np.uint64),
+        np.full(max(1, keys), -1, dtype=np.int64),
+        np.zeros((slots * slots, max(1, (class_ptr.shape[0] + 62) // 64)), dtype=np.uint64),
     )
 
 
@@ -853,75 +863,82 @@ def start_hypotheses(start, question, graph, bits, lst):
 @numba.njit(cache=True)
 def bound_arrays(pairs, graph):
     """The ``bound`` tuple of ``explore_one`` from ``pair_depths``' output: the class masks, the
-    pair lists of ``bound_lists`` and the two-move table of ``two_moves``."""
+    pair lists of ``bound_lists`` and the ``move_table`` of two and of three moves."""
     pos, keys = bound_lists(pairs[1], pairs[2], pairs[3], graph[6])
-    return (pairs[0], pairs[1], pos, keys, *two_moves(graph, pairs[0]))
+    two = move_table(graph, pairs[0], 2)
+    three = move_table(graph, pairs[0], 3)
+    return (pairs[0], pairs[1], pos, keys, two, three)
 
 
 @numba.njit(cache=True)
-def two_moves(graph, masks):
-    """For each area (in class order, as ``class_edges``), its neighbour classes ``x`` (entries
-    ``tptr[i]:tptr[i + 1]``, in ``tcode``) and, for each, the class mask ``tmask`` of the
-    neighbours of its class-``x`` neighbours: the class pairs of its walks of two moves."""
-    eptr, ecode = graph[8], graph[9]
+def move_table(graph, masks, moves):
+    """The class sequences of each area's walks of ``moves`` (2 or 3) moves.
+
+    For the area at ``class_areas[i]``, entries ``tptr[i]:tptr[i + 1]`` hold a key, the classes
+    of the first ``moves - 1`` moves (``x`` or ``x * n_classes + x2``), and the class mask
+    ``tmask`` of the last move's classes after them.
+    """
     indptr, indices, codes, class_areas = graph[0], graph[1], graph[2], graph[5]
+    n_classes = graph[4].shape[0] - 1
     n = class_areas.shape[0]
-    tptr = np.zeros(n + 1, dtype=np.int64)
-    for i in range(n):
-        d = 0
-        for j in range(eptr[i], eptr[i + 1]):
-            first = True
-            for jj in range(eptr[i], j):
-                if ecode[jj] == ecode[j]:
-                    first = False
-                    break
-            if first:
-                d += 1
-        tptr[i + 1] = tptr[i] + d
-    tcode = np.empty(tptr[n], dtype=np.int64)
-    tmask = np.zeros((tptr[n], masks.shape[1]), dtype=np.uint64)
+    most = 0
     for i in range(n):
         a = class_areas[i]
-        m = tptr[i]
+        m = 0
         for j in range(indptr[a], indptr[a + 1]):
-            x = codes[indices[j]]
-            e = tptr[i]
-            while e < m and tcode[e] != x:
-                e += 1
-            if e == m:
-                tcode[m] = x
-                m += 1
-            tmask[e] |= masks[indices[j]]
-    return tptr, tcode, tmask
+            m += 1 if moves == 2 else indptr[indices[j] + 1] - indptr[indices[j]]
+        most += m
+    tptr = np.zeros(n + 1, dtype=np.int64)
+    tkey = np.empty(most, dtype=np.int64)
+    tmask = np.zeros((most, masks.shape[1]), dtype=np.uint64)
+    used = 0
+    for i in range(n):
+        a = class_areas[i]
+        for j in range(indptr[a], indptr[a + 1]):
+            a1 = indices[j]
+            lo = indptr[a1] if moves == 3 else 0
+            hi = indptr[a1 + 1] if moves == 3 else 1
+            for jj in range(lo, hi):
+                last = indices[jj] if moves == 3 else a1
+                key = codes[a1] if moves == 2 else codes[a1] * n_classes + codes[last]
+                e = tptr[i]
+                while e < used and tkey[e] != key:
+                    e += 1
+                if e == used:
+                    tkey[used] = key
+                    used += 1
+                tmask[e] |= masks[last]
+        tptr[i + 1] = used
+    return tptr, tkey[:used].copy(), tmask[:used].copy()
 
 
 @numba.njit(cache=True)
-def _two_moves_exceed(b, lst, k, graph, bound, slot_of, need):
-    """Whether no walk of two moves from ``b`` shakes off all the hypotheses ``lst[:k]``: every
-    class pair of ``b``'s two-move walks is one of some hypothesis's (``two_moves``). Exact but
-    for merges, which only make shaking off harder. ``slot_of`` is -1 per class (left so)."""
-    tptr, tcode, tmask = bound[4], bound[5], bound[6]
+def _moves_exceed(b, lst, k, graph, table, slot_of, need):
+    """Whether no walk of ``table``'s moves (``move_table``) from ``b`` shakes off all the
+    hypotheses ``lst[:k]``: each class sequence of ``b``'s walks is one of some hypothesis's.
+    Exact but for merges, which only make shaking off harder. ``slot_of`` is -1 per key (left
+    so); ``need`` has a row per entry of ``b``."""
+    tptr, tkey, tmask = table
     base = graph[4][graph[2][b]]
     ib = base + graph[6][b]
     w = tmask.shape[1]
     n = 0
+    live = 0
     for e in range(tptr[ib], tptr[ib + 1]):
-        slot_of[tcode[e]] = n
-        need[n, :w] = tmask[e]
-        n += 1
-    live = n
-    for q in range(n):
-        empty = True
+        slot_of[tkey[e]] = n
+        some = False
         for word in range(w):
-            if need[q, word]:
-                empty = False
-        if empty:
-            live -= 1
+            need[n, word] = tmask[e, word]
+            if tmask[e, word]:
+                some = True
+        if some:
+            live += 1
+        n += 1
     q = 0
     while q < k and live > 0:
         ih = base + lst[q]
         for e in range(tptr[ih], tptr[ih + 1]):
-            x = slot_of[tcode[e]]
+            x = slot_of[tkey[e]]
             if x < 0:
                 continue
             was = False
@@ -936,7 +953,7 @@ def _two_moves_exceed(b, lst, k, graph, bound, slot_of, need):
                 live -= 1
         q += 1
     for e in range(tptr[ib], tptr[ib + 1]):
-        slot_of[tcode[e]] = -1
+        slot_of[tkey[e]] = -1
     return live == 0
 
 
@@ -974,7 +991,7 @@ def explore_many(
     area = np.zeros(m, dtype=np.float64)
     walk_ptr = np.zeros(m + 1, dtype=np.int64)
     walks = np.empty(16 * m + 16, dtype=np.int64)
-    scratch = search_scratch(graph)
+    scratch = search_scratch(graph, 1)
     h0_bits = np.zeros_like(scratch[2][0])
     h0_lst = np.empty_like(scratch[3][0])
     pairs = (
@@ -983,15 +1000,8 @@ def explore_many(
         np.zeros(0, dtype=np.int64),
         np.zeros(0, dtype=np.int64),
     )
-    bound = (
-        pairs[0],
-        pairs[1],
-        pairs[2],
-        pairs[3],
-        np.zeros(1, dtype=np.int64),
-        np.zeros(0, dtype=np.int64),
-        np.zeros((0, 1), dtype=np.uint64),
-    )
+    table = (np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros((0, 1), np.uint64))
+    bound = (pairs[0], pairs[1], pairs[2], pairs[3], table, table)
     have_pairs = False
     bounded = use_bound and question == WHERE_WAS_I
     quick = min(max_states, quick_states) if bounded else max_states
@@ -1007,6 +1017,7 @@ def explore_many(
             if not have_pairs:
                 pairs = pair_depths(indptr, indices, codes, class_ptr, class_areas)
                 bound = bound_arrays(pairs, graph)
+                scratch = search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
                 have_pairs = True
             decided, st, n_steps, y, walk, lower = explore_refined(
                 s,

@@ -49,9 +49,10 @@ MAX_STATES = 20_000
 QUICK_STATES = 200
 REFINE_STATES = MAX_STATES
 """States the subset searches of one start may expand before the plain bounded search takes over."""
-REFINE_DEPTH = 6
-"""Largest pair depth from which a start is searched on a subset of its hypotheses first: measured
-on the scaling recipe (docs/core.md), it pays on long walks and costs on short ones."""
+REFINE_DEPTH = 9
+"""Largest pair depth from which a start is searched on a subset of its hypotheses first. Measured
+on the scaling recipe (docs/core.md, Localisation at scale): it pays on long walks and costs on
+short ones; it never changes a walk."""
 _EMPTY: frozenset[int] = frozenset()
 
 
