@@ -222,6 +222,10 @@ def _depth(b, h, masks, ptr, idx, depth):
     return 2 if q < 0 else depth[q]
 
 
+MOVE_ENTRIES = 64
+"""Most walks of three moves from one area that ``move_table`` lists (bounds its cost on areas
+with many neighbours)."""
+
 _DE_BRUIJN = 0x03F79D71B4CB0A89
 _LOWEST = np.zeros(64, dtype=np.int64)
 _LOWEST[[((_DE_BRUIJN << i) & (2**64 - 1)) >> 58 for i in range(64)]] = np.arange(64)
@@ -876,24 +880,34 @@ def move_table(graph, masks, moves):
 
     For the area at ``class_areas[i]``, entries ``tptr[i]:tptr[i + 1]`` hold a key, the classes
     of the first ``moves - 1`` moves (``x`` or ``x * n_classes + x2``), and the class mask
-    ``tmask`` of the last move's classes after them.
+    ``tmask`` of the last move's classes after them. An area with more than ``MOVE_ENTRIES``
+    walks of three moves gets none (``full`` False): it is skipped as a hypothesis and not tested
+    as the robot's area, which only weakens the test.
     """
     indptr, indices, codes, class_areas = graph[0], graph[1], graph[2], graph[5]
     n_classes = graph[4].shape[0] - 1
     n = class_areas.shape[0]
     most = 0
+    full = np.ones(n, dtype=np.bool_)
     for i in range(n):
         a = class_areas[i]
         m = 0
         for j in range(indptr[a], indptr[a + 1]):
             m += 1 if moves == 2 else indptr[indices[j] + 1] - indptr[indices[j]]
-        most += m
+        if moves == 3 and m > MOVE_ENTRIES:
+            full[i] = False
+        else:
+            most += m
     tptr = np.zeros(n + 1, dtype=np.int64)
     tkey = np.empty(most, dtype=np.int64)
     tmask = np.zeros((most, masks.shape[1]), dtype=np.uint64)
+    entry = np.full(n_classes if moves == 2 else n_classes**2, -1, dtype=np.int64)
     used = 0
     for i in range(n):
         a = class_areas[i]
+        if not full[i]:
+            tptr[i + 1] = used
+            continue
         for j in range(indptr[a], indptr[a + 1]):
             a1 = indices[j]
             lo = indptr[a1] if moves == 3 else 0
@@ -901,15 +915,15 @@ def move_table(graph, masks, moves):
             for jj in range(lo, hi):
                 last = indices[jj] if moves == 3 else a1
                 key = codes[a1] if moves == 2 else codes[a1] * n_classes + codes[last]
-                e = tptr[i]
-                while e < used and tkey[e] != key:
-                    e += 1
-                if e == used:
+                if entry[key] < 0:
+                    entry[key] = used
                     tkey[used] = key
                     used += 1
-                tmask[e] |= masks[last]
+                tmask[entry[key]] |= masks[last]
         tptr[i + 1] = used
-    return tptr, tkey[:used].copy(), tmask[:used].copy()
+        for e in range(tptr[i], used):
+            entry[tkey[e]] = -1
+    return tptr, tkey[:used].copy(), tmask[:used].copy(), full
 
 
 @numba.njit(cache=True)
@@ -918,9 +932,11 @@ def _moves_exceed(b, lst, k, graph, table, slot_of, need):
     hypotheses ``lst[:k]``: each class sequence of ``b``'s walks is one of some hypothesis's.
     Exact but for merges, which only make shaking off harder. ``slot_of`` is -1 per key (left
     so); ``need`` has a row per entry of ``b``."""
-    tptr, tkey, tmask = table
+    tptr, tkey, tmask, full = table
     base = graph[4][graph[2][b]]
     ib = base + graph[6][b]
+    if not full[ib]:
+        return False
     w = tmask.shape[1]
     n = 0
     live = 0
@@ -1000,7 +1016,12 @@ def explore_many(
         np.zeros(0, dtype=np.int64),
         np.zeros(0, dtype=np.int64),
     )
-    table = (np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros((0, 1), np.uint64))
+    table = (
+        np.zeros(1, dtype=np.int64),
+        np.zeros(0, dtype=np.int64),
+        np.zeros((0, 1), np.uint64),
+        np.zeros(0, dtype=np.bool_),
+    )
     bound = (pairs[0], pairs[1], pairs[2], pairs[3], table, table)
     have_pairs = False
     bounded = use_bound and question == WHERE_WAS_I
