@@ -844,7 +844,7 @@ def search_scratch(graph, keys):
         np.zeros(slots, dtype=np.int64),
         np.zeros(slots, dtype=np.uint64),
         np.full(max(1, keys), -1, dtype=np.int64),
-        np.zeros((slots * slots, max(1, (class_ptr.shape[0] + 62) // 64)), dtype=np.uint64),
+        np.zeros((max(slots, MOVE_ENTRIES), max(1, (class_ptr.shape[0] + 62) // 64)), np.uint64),
     )
 
 
