@@ -41,6 +41,18 @@ def _visited(parent, area, s, b):
 
 
 @numba.njit(cache=True)
+def _offer(s, b, parent, area, ys, sizes, band, use_band, best):
+    """``best`` (state, area, area so far, score) after a localising move from state ``s`` to
+    ``b``: the higher area score wins, then the smaller area, then the first found."""
+    best_s, best_b, best_y, best_score = best
+    y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
+    sc = _score(y2, band, use_band)
+    if best_s < 0 or sc > best_score or (sc == best_score and y2 < best_y):
+        return s, b, y2, sc
+    return best
+
+
+@numba.njit(cache=True)
 def _grow(arr, size, fill):
     out = np.full(size, fill, dtype=arr.dtype)
     out[: arr.shape[0]] = arr
@@ -477,10 +489,10 @@ def explore_one(
                     b = indices[j]
                     cb = codes[b]
                     if free[cb >> 6] & (np.uint64(1) << np.uint64(cb & 63)):
-                        y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
-                        sc = _score(y2, band, use_band)
-                        if best_s < 0 or sc > best_score or (sc == best_score and y2 < best_y):
-                            best_s, best_b, best_y, best_score = s, b, y2, sc
+                        best = (best_s, best_b, best_y, best_score)
+                        best_s, best_b, best_y, best_score = _offer(
+                            s, b, parent, area, ys, sizes, band, use_band, best
+                        )
                     else:
                         bounded = True
                 continue
@@ -500,10 +512,10 @@ def explore_one(
                 q = slot_of[cb]
                 h2, lst, k, g = slot_bits[q], slot_lst[q], counts[q], folds[q]
                 if (question == WHERE_WAS_I and k == 0) or (question == WHERE_AM_I and k == 1):
-                    y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
-                    sc = _score(y2, band, use_band)
-                    if best_s < 0 or sc > best_score or (sc == best_score and y2 < best_y):
-                        best_s, best_b, best_y, best_score = s, b, y2, sc
+                    best = (best_s, best_b, best_y, best_score)
+                    best_s, best_b, best_y, best_score = _offer(
+                        s, b, parent, area, ys, sizes, band, use_band, best
+                    )
                     continue
                 if question == WHERE_WAS_I and _has(h2, local[b]):
                     continue
@@ -600,6 +612,25 @@ def explore_one(
 
 
 @numba.njit(cache=True)
+def _largest_depth(start, h0, graph, pairs):
+    """The largest pair depth ``d(start, h)`` over the hypotheses ``h0`` and the position in
+    ``h0`` of the first with it; ``(0, q)`` for the first ``h`` never shaken off, ``(-1, -1)``
+    when there are none."""
+    codes, class_ptr, class_areas = graph[2], graph[4], graph[5]
+    masks, ptr, idx, depth = pairs
+    base = class_ptr[codes[start]]
+    h0_lst, n0 = h0[1], h0[2]
+    most, first = -1, -1
+    for q in range(n0):
+        d = _depth(start, class_areas[base + h0_lst[q]], masks, ptr, idx, depth)
+        if d == 0:
+            return 0, q
+        if d > most:
+            most, first = d, q
+    return most, first
+
+
+@numba.njit(cache=True)
 def explore_bounded(
     start, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch, lower
 ):
@@ -612,18 +643,10 @@ def explore_bounded(
     fewest localising steps), whichever is larger (the step limit if that is over half of it), and
     grows by 1 while the work at least doubles per limit, else by a doubling stride.
     """
-    _, _, codes, _, class_ptr, class_areas, _, nwords = graph[:8]
-    masks, ptr, idx, depth = pairs
-    c = codes[start]
-    base = class_ptr[c]
-    limit = 2
-    h0_lst, n0 = h0[1], h0[2]
-    for q in range(n0):
-        d = _depth(start, class_areas[base + h0_lst[q]], masks, ptr, idx, depth)
-        if d == 0:
-            return 0, 0, 0.0, np.empty(0, dtype=np.int64), 0
-        limit = max(limit, d + 1)
-    limit = max(limit, lower)
+    d, _ = _largest_depth(start, h0, graph, pairs)
+    if d == 0:
+        return 0, 0, 0.0, np.empty(0, dtype=np.int64), 0
+    limit = max(2, d + 1, lower)
     limit = max_steps if 2 * limit > max_steps else limit
     stride = 1
     previous = 0
@@ -698,27 +721,19 @@ def explore_refined(
     Returns ``(decided, status, steps, area, walk, lower)``: ``decided`` False when the rounds
     spent ``allowance`` expanded states first, with ``lower`` the lower bound found so far.
     """
-    _, _, codes, _, class_ptr, class_areas, _, nwords = graph[:8]
-    masks, ptr, idx, depth = pairs
+    codes, class_ptr, nwords = graph[2], graph[4], graph[7]
     h0_bits, h0_lst, n0 = h0
-    c = codes[start]
-    base = class_ptr[c]
-    nw = nwords[c]
-    k_bits = np.zeros(nw, dtype=np.uint64)
+    walk_none = np.empty(0, dtype=np.int64)
+    first_d, first = _largest_depth(start, h0, graph, pairs)
+    if first_d == 0:
+        return True, 0, 0, 0.0, walk_none, 0
+    if first_d < min_depth:
+        return False, 0, 0, 0.0, walk_none, 0
+    k_bits = np.zeros(nwords[codes[start]], dtype=np.uint64)
     k_lst = np.empty(max(1, n0), dtype=np.int64)
     largest = np.diff(class_ptr).max()
     now = np.empty(largest, dtype=np.bool_)
     before = np.empty(largest, dtype=np.bool_)
-    walk_none = np.empty(0, dtype=np.int64)
-    first, first_d = -1, -1
-    for q in range(n0):
-        d = _depth(start, class_areas[base + h0_lst[q]], masks, ptr, idx, depth)
-        if d == 0:
-            return True, 0, 0, 0.0, walk_none, 0
-        if d > first_d:
-            first, first_d = q, d
-    if first_d < min_depth:
-        return False, 0, 0, 0.0, walk_none, 0
     p = h0_lst[first]
     k_bits[p >> 6] |= np.uint64(1) << np.uint64(p & 63)
     k_lst[0] = p
