@@ -6,7 +6,8 @@ centre of a 40 m x 40 m box, reflected at its walls, ``numpy.random.default_rng(
 the 50 quantile bins of sin(1.3 x) + cos(0.9 y) + sigma N(0, 1); 2% of locations are starts
 (seed 0, drawn as ``evaluate_maps`` draws them); where-was-i, explore mode, default Lost Criteria.
 Prints the map building and the localisation times separately, the areas, ms per path, exhausted
-and lost starts, the RMSE and the growth of ms per path for each doubling of the map.
+and lost starts, the RMSE and the growth of ms per path for each doubling of the map, for each
+thread count of ``--threads`` (default 1 and 2; the paths do not depend on it).
 ``--no-bound`` searches without the lower bound; ``--compare`` runs both and counts the starts
 whose walks differ where neither search exhausted its budget.
 """
@@ -45,6 +46,7 @@ def main() -> None:
     ap.add_argument("--sizes", default="32000,64000,128000,256000")
     ap.add_argument("--sigmas", default="0.3,0")
     ap.add_argument("--fraction", type=float, default=0.02)
+    ap.add_argument("--threads", default="1,2", help="search thread counts, comma-separated")
     ap.add_argument("--no-bound", action="store_true", help="search without the lower bound")
     ap.add_argument(
         "--compare", action="store_true", help="also search without the bound; compare the walks"
@@ -52,7 +54,7 @@ def main() -> None:
     args = ap.parse_args()
     criteria = LostCriteria()
 
-    def localise(imap, bound=not args.no_bound):
+    def localise(imap, bound=not args.no_bound, threads=1):
         starts = choose_starts(imap.n_locations, args.fraction, np.random.default_rng(0))
         paths = explore_paths(
             imap.graph,
@@ -61,36 +63,41 @@ def main() -> None:
             criteria.max_steps(),
             area_band(criteria),
             bound=bound,
+            threads=threads,
         )
         return score_paths(paths, criteria, imap.n_areas)
 
-    localise(build_inference_map(*recipe(2000, 0.3)))  # compile
+    warm = build_inference_map(*recipe(2000, 0.3))
+    for threads in (1, 2):  # compile, the pair depths included
+        explore_paths(warm.graph, range(50), quick_states=0, threads=threads)
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
     print(
-        f"{'locations':>9} {'sigma':>5} {'areas':>7} {'map s':>7} {'paths':>6} {'paths s':>8} "
+        f"{'locations':>9} {'sigma':>5} {'areas':>7} {'map s':>7} {'threads':>7} {'paths':>6} "
+        f"{'paths s':>8} "
         f"{'ms/path':>8} {'growth':>6} {'exhausted':>9} {'lost':>6} {'rmse':>6}"
     )
     for sigma in [float(s) for s in args.sigmas.split(",")]:
-        previous = None
+        previous: dict[int, float] = {}
         for n in [int(v) for v in args.sizes.split(",")]:
             xy, labels = recipe(n, sigma)
             t = time.perf_counter()
             imap = build_inference_map(xy, labels)
             t_map = time.perf_counter() - t
-            t = time.perf_counter()
-            result = localise(imap)
-            t_loc = time.perf_counter() - t
-            ms = 1e3 * t_loc / result.n_paths
-            growth = "" if previous is None else f"{ms / previous:.2f}"
-            previous = ms
-            exhausted = sum(p.exhausted for p in result.paths)
-            lost = result.n_paths - int(result.localised.sum())
-            print(
-                f"{n:>9} {sigma:>5} {imap.n_areas:>7} {t_map:>7.2f} {result.n_paths:>6} "
-                f"{t_loc:>8.2f} {ms:>8.2f} {growth:>6} {exhausted:>9} {lost:>6} "
-                f"{result.rmse:>6.3f}",
-                flush=True,
-            )
+            for threads in [int(v) for v in args.threads.split(",")]:
+                t = time.perf_counter()
+                result = localise(imap, threads=threads)
+                t_loc = time.perf_counter() - t
+                ms = 1e3 * t_loc / result.n_paths
+                growth = f"{ms / previous[threads]:.2f}" if threads in previous else ""
+                previous[threads] = ms
+                exhausted = sum(p.exhausted for p in result.paths)
+                lost = result.n_paths - int(result.localised.sum())
+                print(
+                    f"{n:>9} {sigma:>5} {imap.n_areas:>7} {t_map:>7.2f} {threads:>7} "
+                    f"{result.n_paths:>6} {t_loc:>8.2f} {ms:>8.2f} {growth:>6} {exhausted:>9} "
+                    f"{lost:>6} {result.rmse:>6.3f}",
+                    flush=True,
+                )
             if args.compare:
                 t = time.perf_counter()
                 plain = localise(imap, bound=False)

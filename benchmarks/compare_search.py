@@ -11,6 +11,7 @@ Run each checkout's code on the same maps, then compare:
 ``band`` the default criteria's area band or ``none``) and saves, per start, the status, steps,
 area and walk, printing the time and the exhausted and localised counts. ``compare`` prints, per
 map, the exhausted starts of each and how many starts differ where neither exhausted.
+``--threads`` sets the search threads of ``dump`` (a checkout from before 2026-12-15 has none).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ MAPS = (
 )
 
 
-def dump(out: str, maps: str) -> None:
+def dump(out: str, maps: str, threads: int | None) -> None:
     criteria = LostCriteria()
     saved: dict[str, np.ndarray] = {}
     for spec in maps.split(","):
@@ -46,6 +47,7 @@ def dump(out: str, maps: str) -> None:
             question,
             criteria.max_steps(),
             area_band(criteria) if band == "band" else None,
+            **({} if threads is None else {"threads": threads}),
         )
         seconds = time.perf_counter() - t
         status = np.array([1 if p.walk else (-1 if p.exhausted else 0) for p in paths])
@@ -90,12 +92,13 @@ def main() -> None:
     d = sub.add_parser("dump")
     d.add_argument("out")
     d.add_argument("--maps", default=MAPS)
+    d.add_argument("--threads", type=int, help="search threads (checkouts from 2026-12-15 on)")
     c = sub.add_parser("compare")
     c.add_argument("a")
     c.add_argument("b")
     args = ap.parse_args()
     if args.command == "dump":
-        dump(args.out, args.maps)
+        dump(args.out, args.maps, args.threads)
     else:
         compare(args.a, args.b)
 

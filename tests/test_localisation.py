@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from lostmetric.errors import InputError
 from lostmetric.formats import starmaze_graph
 from lostmetric.inference_map import AreaGraph, build_inference_map
 from lostmetric.localisation import (
@@ -380,3 +381,63 @@ def test_bound_keeps_the_walks_on_the_scaling_recipe(n, sigma):
     for i in range(0, len(starts), 12):
         ref = explore_path_reference(imap.graph, starts[i], "where-was-i", limit, band)
         same_paths([new[i]], [ref])
+
+
+def path_fields(paths):
+    return [(p.start_area, p.walk, p.steps, p.area, p.exhausted) for p in paths]
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.integers(0, 100_000),
+    st.integers(3, 80),
+    st.integers(1, 6),
+    st.sampled_from([0, 3, 50]),
+    st.sampled_from([2, 3, 5]),
+)
+def test_threads_never_change_the_paths(seed, n, k, quick, threads):
+    # quick 0 sends every start to the threads, 3 and 50 some: those are searched first in order
+    g = AreaGraph(*random_graph(seed, n, k))
+    starts = [int(s) for s in np.random.default_rng(seed).integers(0, n, 2 * n)]
+    band = area_band(C)
+    one = explore_paths(g, starts, "where-was-i", 75, band, 2000, True, quick, threads=1)
+    many = explore_paths(g, starts, "where-was-i", 75, band, 2000, True, quick, threads=threads)
+    assert path_fields(many) == path_fields(one)
+    same_paths(one, explore_paths(g, starts, "where-was-i", 75, band, 2000, False, threads=1))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 100_000), st.integers(2, 120), st.integers(1, 5), st.integers(2, 4))
+def test_pair_depths_and_bound_in_threads_equal_the_serial_ones(seed, n, k, threads):
+    from lostmetric import _explore_kernel as kernel
+    from lostmetric.localisation import _bound_arrays, _pair_depths
+
+    def flat(parts):
+        return [a for p in parts for a in (flat(p) if isinstance(p, tuple) else [p])]
+
+    g = AreaGraph(*random_graph(seed, n, k, degree=1.5))
+    order = np.argsort(g.codes, kind="stable").astype(np.int64)
+    class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
+    args = (*g.csr, g.codes, class_ptr, order)
+    pairs = kernel.pair_depths(*args)
+    search = kernel.search_graph(*g.csr, g.codes, g.sizes, class_ptr, order)
+    for a, b in zip(flat(_pair_depths(*args, threads)), flat(pairs), strict=True):
+        np.testing.assert_array_equal(a, b)
+    serial = kernel.bound_arrays(pairs, search)
+    for a, b in zip(flat(_bound_arrays(pairs, search, threads)), flat(serial), strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_threads_on_the_scaling_recipe_and_their_check():
+    from bench_localisation import recipe
+
+    imap = build_inference_map(*recipe(6000, 0.3))
+    starts = np.unique(imap.location_area[::40]).tolist()
+    band, limit = area_band(C), C.max_steps()
+    one = explore_paths(imap.graph, starts, "where-was-i", limit, band, quick_states=0, threads=1)
+    two = explore_paths(imap.graph, starts, "where-was-i", limit, band, quick_states=0, threads=2)
+    assert path_fields(two) == path_fields(one)
+    assert sum(p.walk is not None for p in one) > 20
+    for bad in (0, -1):
+        with pytest.raises(InputError, match="threads must be at least 1"):
+            explore_paths(imap.graph, starts[:1], threads=bad)

@@ -97,20 +97,12 @@ def _follows_twice(b, h, masks, indptr, indices, codes):
     return True
 
 
-@numba.njit(cache=True)
-def pair_depths(indptr, indices, codes, class_ptr, class_areas):
-    """How many moves from area ``b`` it takes to shake off a hypothesis ``h`` of its class.
-
-    ``d(b, h)`` is the fewest moves of a walk from ``b`` that no walk from ``h`` with the same
-    classes can follow without merging into it; 0 when ``h`` follows every walk of ``b`` (``h``
-    simulates ``b``). ``d = 1`` when some neighbour class of ``b`` is not one of ``h`` (see the
-    class bit ``masks``), ``d = 2`` when one move settles it; only pairs with ``d`` 0 or above 2
-    are listed: those of ``b`` are ``idx[ptr[b]:ptr[b + 1]]`` (sorted), with ``d`` in ``depth``.
-    Computed as simulation refinement with witness counts: a pair leaves in the round after one
-    of its moves loses its last following move, so each removal is propagated once.
-
-    Returns ``(masks, ptr, idx, depth)``; ``_depth`` reads ``d`` of any pair from them.
-    """
+@numba.njit(cache=True, nogil=True)
+def pair_masks(indptr, indices, codes, class_ptr, class_areas):
+    """Phase one of ``pair_depths``: each area's neighbour classes one move (``masks``) and two
+    moves (``masks2``) away as bits, and per key ``c * 2 n_classes + x`` the areas of class ``c``
+    with class ``x`` one move away (``x < n_classes``) or ``x - n_classes`` two moves away:
+    ``bucket[bucket_ptr[key]:bucket_ptr[key + 1]]``."""
     n = codes.shape[0]
     n_classes = class_ptr.shape[0] - 1
     w = (n_classes + 63) // 64
@@ -119,17 +111,16 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
         for j in range(indptr[a], indptr[a + 1]):
             c = codes[indices[j]]
             masks[a, c // 64] |= np.uint64(1) << np.uint64(c % 64)
-    # two steps away: the classes of the neighbours' neighbours (kept by h if d(b, h) > 2)
     masks2 = np.zeros((n, w), dtype=np.uint64)
     for a in range(n):
         for j in range(indptr[a], indptr[a + 1]):
             masks2[a] |= masks[indices[j]]
-    # bucket (c, x): the areas of class c with class x one (x < n_classes) or two steps away
     n_keys = 2 * n_classes
-    bucket_ptr = np.zeros(n_classes * n_keys + 1, dtype=np.int64)
+    counts = np.zeros(n_classes * n_keys, dtype=np.int64)
     for fill in range(2):
         if fill:
-            bucket_ptr = np.cumsum(bucket_ptr)
+            bucket_ptr = np.zeros(counts.shape[0] + 1, dtype=np.int64)
+            bucket_ptr[1:] = np.cumsum(counts)
             bucket = np.empty(bucket_ptr[-1], dtype=np.int64)
             pos = bucket_ptr[:-1].copy()
         for i in range(n):
@@ -143,11 +134,25 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
                         bucket[pos[key]] = a
                         pos[key] += 1
                     else:
-                        bucket_ptr[key + 1] += 1
-    ptr = np.zeros(n + 1, dtype=np.int64)
+                        counts[key] += 1
+    return masks, masks2, bucket_ptr, bucket
+
+
+@numba.njit(cache=True, nogil=True)
+def pair_candidates(lo_b, hi_b, indptr, indices, codes, class_ptr, class_areas, phase1):
+    """Phase two of ``pair_depths`` for the areas ``lo_b:hi_b``: the hypotheses ``h`` of each area
+    ``b`` that have all its neighbour classes one and two moves away and follow each of its moves
+    by one that merges or covers it (the pairs with ``d`` 0 or above 2).
+
+    Returns the count per area and the ``h``, area after area, each area's sorted.
+    """
+    masks, masks2, bucket_ptr, bucket = phase1
+    n_classes = class_ptr.shape[0] - 1
+    n_keys = 2 * n_classes
+    counts = np.zeros(max(0, hi_b - lo_b), dtype=np.int64)
     idx = np.empty(16, dtype=np.int64)
     m = 0
-    for b in range(n):
+    for b in range(lo_b, hi_b):
         c = codes[b]
         lo, hi = class_ptr[c], class_ptr[c + 1]
         cands = class_areas
@@ -158,6 +163,7 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
                 key = c * n_keys + x
                 if bucket_ptr[key + 1] - bucket_ptr[key] < hi - lo or cands is class_areas:
                     lo, hi, cands = bucket_ptr[key], bucket_ptr[key + 1], bucket
+        before = m
         for i in range(lo, hi):
             h = cands[i]
             if h == b or not _covers(masks, h, b) or not _covers(masks2, h, b):
@@ -167,8 +173,16 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
                     idx = _grow(idx, 2 * m, 0)
                 idx[m] = h
                 m += 1
-        ptr[b + 1] = m
-    idx = idx[:m].copy()
+        counts[b - lo_b] = m - before
+    return counts, idx[:m].copy()
+
+
+@numba.njit(cache=True, nogil=True)
+def pair_slots(ptr, idx, indptr):
+    """Phase three of ``pair_depths``: each stored pair's area ``owner`` and the start ``slot`` of
+    its witness counts (one per move of the area)."""
+    n = ptr.shape[0] - 1
+    m = idx.shape[0]
     owner = np.empty(m, dtype=np.int64)
     slot = np.empty(m + 1, dtype=np.int64)
     slot[0] = 0
@@ -176,12 +190,15 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
         owner[ptr[b] : ptr[b + 1]] = b
         for q in range(ptr[b], ptr[b + 1]):
             slot[q + 1] = slot[q] + indptr[b + 1] - indptr[b]
-    # witnesses[slot[q] + i]: moves of h that follow the i-th move of b, for pair q = (b, h)
-    witnesses = np.zeros(slot[m], dtype=np.int32)
-    depth = np.zeros(m, dtype=np.int64)
-    wave = np.empty(16, dtype=np.int64)
-    size = 0
-    for q in range(m):
+    return owner, slot
+
+
+@numba.njit(cache=True, nogil=True)
+def pair_witnesses(lo_q, hi_q, indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth):
+    """Phase four of ``pair_depths`` for the pairs ``lo_q:hi_q``: ``witnesses[slot[q] + i]``, the
+    moves of ``h`` that follow the ``i``-th move of ``b`` (merging into it or to a stored pair),
+    for pair ``q = (b, h)``; ``depth[q] = 3`` when a move of ``b`` has none."""
+    for q in range(lo_q, hi_q):
         b, h = owner[q], idx[q]
         for i in range(indptr[b + 1] - indptr[b]):
             b2 = indices[indptr[b] + i]
@@ -192,15 +209,26 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
                 if h2 == b2 or (codes[h2] == c and _find(idx, ptr[b2], ptr[b2 + 1], h2) >= 0):
                     count += 1
             witnesses[slot[q] + i] = count
-            if count == 0 and depth[q] == 0:
+            if count == 0:
                 depth[q] = 3
-                if size == wave.shape[0]:
-                    wave = _grow(wave, 2 * size, 0)
-                wave[size] = q
-                size += 1
+
+
+@numba.njit(cache=True, nogil=True)
+def pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth):
+    """Phase five of ``pair_depths``: from the pairs of depth 3, in order, each removed pair takes
+    a witness from each pair one move before it; a pair whose move loses its last witness leaves
+    in the next round (``depth``, set in place)."""
+    m = idx.shape[0]
+    wave = np.empty(16, dtype=np.int64)
+    size = 0
+    for q in range(m):
+        if depth[q] == 3:
+            if size == wave.shape[0]:
+                wave = _grow(wave, 2 * size, 0)
+            wave[size] = q
+            size += 1
     done = 0
     while done < size:
-        # pairs removed in round depth[p] take a witness from each pair one move before them
         p = wave[done]
         done += 1
         b2, h2 = owner[p], idx[p]
@@ -222,7 +250,35 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
                         wave = _grow(wave, 2 * size, 0)
                     wave[size] = q
                     size += 1
-    return masks, ptr, idx, depth
+
+
+@numba.njit(cache=True, nogil=True)
+def pair_depths(indptr, indices, codes, class_ptr, class_areas):
+    """How many moves from area ``b`` it takes to shake off a hypothesis ``h`` of its class.
+
+    ``d(b, h)`` is the fewest moves of a walk from ``b`` that no walk from ``h`` with the same
+    classes can follow without merging into it; 0 when ``h`` follows every walk of ``b`` (``h``
+    simulates ``b``). ``d = 1`` when some neighbour class of ``b`` is not one of ``h`` (see the
+    class bit ``masks``), ``d = 2`` when one move settles it; only pairs with ``d`` 0 or above 2
+    are listed: those of ``b`` are ``idx[ptr[b]:ptr[b + 1]]`` (sorted), with ``d`` in ``depth``.
+    Computed as simulation refinement with witness counts: a pair leaves in the round after one
+    of its moves loses its last following move, so each removal is propagated once. The phases
+    (``pair_masks`` to ``pair_rounds``) are separate so that ``localisation`` can run the second
+    and fourth on ranges in threads.
+
+    Returns ``(masks, ptr, idx, depth)``; ``_depth`` reads ``d`` of any pair from them.
+    """
+    n = codes.shape[0]
+    phase1 = pair_masks(indptr, indices, codes, class_ptr, class_areas)
+    counts, idx = pair_candidates(0, n, indptr, indices, codes, class_ptr, class_areas, phase1)
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum(counts)
+    owner, slot = pair_slots(ptr, idx, indptr)
+    witnesses = np.zeros(slot[-1], dtype=np.int32)
+    depth = np.zeros(idx.shape[0], dtype=np.int64)
+    pair_witnesses(0, idx.shape[0], indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth)
+    pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth)
+    return phase1[0], ptr, idx, depth
 
 
 @numba.njit(cache=True)
@@ -311,7 +367,7 @@ def _subset(pool, off, length, nw, bits):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def bound_lists(ptr, idx, depth, local):
     """The stored pairs of ``pair_depths`` for the bound: per area ``b``, the class bits of its
     hypotheses ``h`` and a key, ``d(b, h)`` or a large number for ``d = 0``, largest key first.
@@ -889,7 +945,7 @@ def bound_arrays(pairs, graph):
     return (pairs[0], pairs[1], pos, keys, two, three)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def move_table(graph, masks, moves):
     """The class sequences of each area's walks of ``moves`` (2 or 3) moves.
 
@@ -988,73 +1044,48 @@ def _moves_exceed(b, lst, k, graph, table, slot_of, need):
     return live == 0
 
 
-@numba.njit(cache=True)
-def explore_many(
+@numba.njit(cache=True, nogil=True)
+def explore_span(
     starts,
-    class_ptr,
-    class_areas,
-    indptr,
-    indices,
-    codes,
-    sizes,
+    graph,
     question,
     max_steps,
     max_states,
     band,
     use_band,
-    use_bound,
+    bounded,
     quick_states,
     refine_states,
     refine_depth,
+    pairs,
+    bound,
+    scratch,
+    have_pairs,
 ):
-    """``explore_one`` for each distinct start; initial hypotheses from the class lists.
+    """``explore_one`` for each start of ``starts`` in order; initial hypotheses from the classes.
 
-    ``class_areas[class_ptr[c]:class_ptr[c + 1]]`` are the areas of class ``c``, sorted.
-    With ``use_bound`` (where-was-i), a start whose plain search expands more than
-    ``quick_states`` states is searched again by ``explore_bounded``, with the pair depths
-    computed once, when first needed.
-    Returns status, steps, area per start, and the walks concatenated with their offsets.
+    With ``bounded`` (where-was-i with the bound) and ``have_pairs`` (``pairs``: ``pair_depths``'
+    output, ``bound``: ``bound_arrays``'), each start is searched by ``explore_refined`` and, when
+    that does not decide, by ``explore_bounded``. With ``bounded`` but no pair depths yet, each
+    start has a plain search of at most ``quick_states`` states, and the span stops before the
+    first start that needs more. ``scratch`` is ``search_scratch``'s for ``graph`` (one per thread).
+
+    Returns ``(done, status, steps, area, walks, walk_ptr)`` for ``starts[:done]``, the walks
+    concatenated with their offsets.
     """
     m = starts.shape[0]
-    graph = search_graph(indptr, indices, codes, sizes, class_ptr, class_areas)
     status = np.zeros(m, dtype=np.int64)
     steps = np.zeros(m, dtype=np.int64)
     area = np.zeros(m, dtype=np.float64)
     walk_ptr = np.zeros(m + 1, dtype=np.int64)
     walks = np.empty(16 * m + 16, dtype=np.int64)
-    scratch = search_scratch(graph, 1)
     h0_bits = np.zeros_like(scratch[2][0])
     h0_lst = np.empty_like(scratch[3][0])
-    pairs = (
-        np.zeros((1, 1), dtype=np.uint64),
-        np.zeros(1, dtype=np.int64),
-        np.zeros(0, dtype=np.int64),
-        np.zeros(0, dtype=np.int64),
-    )
-    table = (
-        np.zeros(1, dtype=np.int64),
-        np.zeros(0, dtype=np.int64),
-        np.zeros((0, 1), np.uint64),
-        np.zeros(0, dtype=np.bool_),
-    )
-    bound = (pairs[0], pairs[1], pairs[2], pairs[3], table, table)
-    have_pairs = False
-    bounded = use_bound and question == WHERE_WAS_I
     quick = min(max_states, quick_states) if bounded else max_states
     for i in range(m):
         s = starts[i]
         h0 = (h0_bits, h0_lst, start_hypotheses(s, question, graph, h0_bits, h0_lst))
-        st, n_steps, y, walk = -1, 0, 0.0, np.empty(0, dtype=np.int64)
-        if not have_pairs:
-            st, n_steps, y, walk, _, _ = explore_one(
-                s, h0, question, max_steps, quick, band, use_band, graph, bound, False, scratch
-            )
-        if bounded and st < 0 and quick < max_states:
-            if not have_pairs:
-                pairs = pair_depths(indptr, indices, codes, class_ptr, class_areas)
-                bound = bound_arrays(pairs, graph)
-                scratch = search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
-                have_pairs = True
+        if bounded and have_pairs:
             decided, st, n_steps, y, walk, lower = explore_refined(
                 s,
                 h0,
@@ -1083,10 +1114,35 @@ def explore_many(
                     scratch,
                     lower,
                 )
+        else:
+            st, n_steps, y, walk, _, _ = explore_one(
+                s, h0, question, max_steps, quick, band, use_band, graph, bound, False, scratch
+            )
+            if bounded and st < 0 and quick < max_states:
+                return i, status, steps, area, walks, walk_ptr
         status[i], steps[i], area[i] = st, n_steps, y
         end = walk_ptr[i] + walk.shape[0]
         if end > walks.shape[0]:
             walks = _grow(walks, 2 * end, 0)
         walks[walk_ptr[i] : end] = walk
         walk_ptr[i + 1] = end
-    return status, steps, area, walks, walk_ptr
+    return m, status, steps, area, walks, walk_ptr
+
+
+@numba.njit(cache=True)
+def no_pairs():
+    """Placeholders for ``pairs`` and ``bound`` of a search without the bound (or before the pair
+    depths exist)."""
+    pairs = (
+        np.zeros((1, 1), dtype=np.uint64),
+        np.zeros(1, dtype=np.int64),
+        np.zeros(0, dtype=np.int64),
+        np.zeros(0, dtype=np.int64),
+    )
+    table = (
+        np.zeros(1, dtype=np.int64),
+        np.zeros(0, dtype=np.int64),
+        np.zeros((0, 1), np.uint64),
+        np.zeros(0, dtype=np.bool_),
+    )
+    return pairs, (pairs[0], pairs[1], pairs[2], pairs[3], table, table)

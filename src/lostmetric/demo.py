@@ -83,6 +83,7 @@ def evaluate_demo(
     mode: str = "explore",
     start_seed: int = 0,
     max_steps: int | None = None,
+    threads: int | None = None,
 ) -> LostMetricResult:
     """The Lost Metric of a demo wander, as ``lostmetric demo`` reports it.
 
@@ -100,6 +101,8 @@ def evaluate_demo(
         Seed of the start locations (a `DEMO_START_FRACTION` share of the locations).
     max_steps : int, optional
         Step limit; default where ``f_steps`` falls below 1e-3.
+    threads : int, optional
+        Threads of the explore search (default: the CPUs this process may use).
 
     Returns
     -------
@@ -115,4 +118,5 @@ def evaluate_demo(
         DEMO_START_FRACTION,
         start_seed,
         max_steps,
+        threads=threads,
     )

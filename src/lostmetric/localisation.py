@@ -33,8 +33,12 @@ compiled with numba (``_explore_kernel``);
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import os
+import threading
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
@@ -54,6 +58,12 @@ REFINE_DEPTH = 9
 on the scaling recipe (docs/core.md, Localisation at scale): it pays on long walks and costs on
 short ones; it never changes a walk."""
 _EMPTY: frozenset[int] = frozenset()
+CHUNKS_PER_THREAD = 32
+"""Pieces of work per thread in a parallel search, so that a few hard starts do not leave a
+thread idle (noisy 256,000-location recipe map, 2 threads: 17.2 s with 8, 16.5 s with 32, 16.4 s
+with 128; `docs/core.md`)."""
+_T = TypeVar("_T")
+_R = TypeVar("_R")
 
 
 @dataclass
@@ -129,6 +139,89 @@ def _band_score(y: float, band: AreaBand | None) -> float:
     return -y if band is None else band.score(y)
 
 
+def usable_threads(threads: int | None = None) -> int:
+    """``threads``, or the CPUs this process may use when ``None``; at least 1."""
+    if threads is not None:
+        if int(threads) < 1:
+            raise InputError(f"threads must be at least 1, got {threads}")
+        return int(threads)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _n_chunks(n: int, threads: int) -> int:
+    return 1 if threads == 1 else max(1, min(n, threads * CHUNKS_PER_THREAD))
+
+
+def _in_threads(fn: Callable[[_T], _R], pieces: Sequence[_T], threads: int) -> list[_R]:
+    """``fn`` of each piece, in order; in ``threads`` threads (the kernels release the GIL)."""
+    if threads == 1 or len(pieces) < 2:
+        return [fn(p) for p in pieces]
+    with ThreadPoolExecutor(max_workers=min(threads, len(pieces))) as pool:
+        futures = [pool.submit(fn, p) for p in pieces]
+        try:
+            return [f.result() for f in futures]
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+
+
+def _first(done: int, status, steps, area, walks, walk_ptr) -> tuple[np.ndarray, ...]:
+    """The results of the first ``done`` starts of an ``explore_span``."""
+    return status[:done], steps[:done], area[:done], walks, walk_ptr[: done + 1]
+
+
+def _bound_arrays(pairs: tuple, search: tuple, threads: int) -> tuple:
+    """``_explore_kernel.bound_arrays``, its three parts in threads."""
+    if threads == 1:
+        return k.bound_arrays(pairs, search)
+    lists, two, three = _in_threads(
+        lambda part: (
+            k.bound_lists(pairs[1], pairs[2], pairs[3], search[6])
+            if part == 0
+            else k.move_table(search, pairs[0], part)
+        ),
+        [0, 2, 3],
+        threads,
+    )
+    return (pairs[0], pairs[1], *lists, two, three)
+
+
+def _pair_depths(indptr, indices, codes, class_ptr, class_areas, threads: int) -> tuple:
+    """``_explore_kernel.pair_depths``, its second and fourth phases on ranges in threads."""
+    if threads == 1:
+        return k.pair_depths(indptr, indices, codes, class_ptr, class_areas)
+    n = codes.shape[0]
+    phase1 = k.pair_masks(indptr, indices, codes, class_ptr, class_areas)
+    cuts = np.linspace(0, n, _n_chunks(n, threads) + 1).astype(np.int64)
+    found = _in_threads(
+        lambda r: k.pair_candidates(
+            r[0], r[1], indptr, indices, codes, class_ptr, class_areas, phase1
+        ),
+        list(zip(cuts[:-1], cuts[1:], strict=True)),
+        threads,
+    )
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum(np.concatenate([f[0] for f in found]))
+    idx = np.concatenate([f[1] for f in found])
+    owner, slot = k.pair_slots(ptr, idx, indptr)
+    witnesses = np.zeros(slot[-1], dtype=np.int32)
+    depth = np.zeros(idx.shape[0], dtype=np.int64)
+    cuts = np.linspace(0, idx.shape[0], _n_chunks(idx.shape[0], threads) + 1).astype(np.int64)
+    _in_threads(
+        lambda r: k.pair_witnesses(
+            r[0], r[1], indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth
+        ),
+        list(zip(cuts[:-1], cuts[1:], strict=True)),
+        threads,
+    )
+    k.pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth)
+    return phase1[0], ptr, idx, depth
+
+
 def explore_path(
     graph: AreaGraph,
     start: int,
@@ -170,6 +263,7 @@ def explore_paths(
     quick_states: int = QUICK_STATES,
     refine_states: int = REFINE_STATES,
     refine_depth: int = REFINE_DEPTH,
+    threads: int | None = None,
 ) -> list[LocalisationPath]:
     """Explore-mode paths for many start areas; each distinct start is searched once.
 
@@ -182,38 +276,60 @@ def explore_paths(
     (``_explore_kernel.explore_refined``, at most ``refine_states`` states; 0 turns it off). The
     walks found are the same either way; fewer states are expanded, so fewer starts exhaust the
     budget.
+
+    ``threads`` (default: the CPUs this process may use) compute the pair depths and search the
+    starts that need them in parallel, each start independently: the paths do not depend on it.
     """
     _check(question)
     q = k.WHERE_WAS_I if question == "where-was-i" else k.WHERE_AM_I
+    n_threads = usable_threads(threads)
     indptr, indices = graph.csr
     codes = graph.codes
-    sizes = graph.sizes
     band_arr = band.as_array() if band is not None else np.zeros(4)
     starts = np.asarray(list(starts), dtype=np.int64).reshape(-1)
     if starts.size and (starts.min() < 0 or starts.max() >= graph.n_areas):
         bad = starts[(starts < 0) | (starts >= graph.n_areas)][0]
         raise InputError(f"start area {bad} is not in the map")
     distinct, inverse = np.unique(starts, return_inverse=True)
-    order = np.argsort(codes, kind="stable")
+    order = np.argsort(codes, kind="stable").astype(np.int64)
     class_ptr = np.searchsorted(codes[order], np.arange(len(graph.class_values) + 1))
-    status, steps, area, walks, walk_ptr = k.explore_many(
-        distinct,
-        class_ptr,
-        order.astype(np.int64),
-        indptr,
-        indices,
-        codes,
-        sizes,
+    search = k.search_graph(indptr, indices, codes, graph.sizes, class_ptr, order)
+    bounded = bool(bound) and q == k.WHERE_WAS_I
+    settings = (
         q,
         int(max_steps),
         int(max_states),
         band_arr,
         band is not None,
-        bool(bound),
+        bounded,
         int(quick_states),
         int(refine_states),
         int(refine_depth),
     )
+    pairs, bounds = k.no_pairs()
+    done, *first = k.explore_span(
+        distinct, search, *settings, pairs, bounds, k.search_scratch(search, 1), False
+    )
+    parts = [_first(done, *first)]
+    if done < distinct.size:
+        pairs = _pair_depths(indptr, indices, codes, class_ptr, order, n_threads)
+        bounds = _bound_arrays(pairs, search, n_threads)
+        keys = (class_ptr.shape[0] - 1) ** 2
+        local = threading.local()
+
+        def span(chunk: np.ndarray) -> tuple[np.ndarray, ...]:
+            if not hasattr(local, "scratch"):
+                local.scratch = k.search_scratch(search, keys)
+            _, *out = k.explore_span(chunk, search, *settings, pairs, bounds, local.scratch, True)
+            return tuple(out)
+
+        rest = distinct[done:]
+        parts += _in_threads(span, np.array_split(rest, _n_chunks(rest.size, n_threads)), n_threads)
+    status = np.concatenate([p[0] for p in parts])
+    steps = np.concatenate([p[1] for p in parts])
+    area = np.concatenate([p[2] for p in parts])
+    walks = np.concatenate([p[3][: p[4][-1]] for p in parts])
+    walk_ptr = np.concatenate([[0], np.cumsum(np.concatenate([np.diff(p[4]) for p in parts]))])
     found: list[tuple[int, tuple[int, ...] | None, int | None, float | None, bool]] = []
     for i, s in enumerate(distinct.tolist()):
         if status[i] == 1:
@@ -336,6 +452,7 @@ def localisation_paths(
     mode: str = "explore",
     max_steps: int = 75,
     band: AreaBand | None = None,
+    threads: int | None = None,
 ) -> list[LocalisationPath]:
     """Localisation paths from start locations of an inference map.
 
@@ -349,6 +466,8 @@ def localisation_paths(
     max_steps : int
     band : AreaBand, optional
         Area tie-break preference (``criteria.band()``), explore mode.
+    threads : int, optional
+        Threads of the explore search (``explore_paths``).
     """
     _check(question, mode)
     starts = np.asarray(list(start_locations), dtype=np.int64)
@@ -356,7 +475,9 @@ def localisation_paths(
         raise InputError("a start location index is outside the path")
     areas = imap.location_area
     if mode == "explore":
-        paths = explore_paths(imap.graph, areas[starts].tolist(), question, max_steps, band)
+        paths = explore_paths(
+            imap.graph, areas[starts].tolist(), question, max_steps, band, threads=threads
+        )
     else:
         seq, where = _collapsed(areas)
         paths = [

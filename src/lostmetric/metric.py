@@ -151,6 +151,7 @@ def evaluate_graphs(
     mode: str = "explore",
     starts: Sequence[Sequence[int]] | None = None,
     max_steps: int | None = None,
+    threads: int | None = None,
 ) -> LostMetricResult:
     """The Lost Metric of explicit area graphs, every area a start once unless ``starts`` is given.
 
@@ -165,6 +166,9 @@ def evaluate_graphs(
         Start area indices per graph.
     max_steps : int, optional
         Step limit; defaults to ``criteria.max_steps()``.
+    threads : int, optional
+        Threads of the explore search (default: the CPUs this process may use); the paths do not
+        depend on it.
     """
     if mode != "explore":
         raise InputError(f"mode {mode!r} needs a recorded path; area graphs support 'explore' only")
@@ -173,7 +177,12 @@ def evaluate_graphs(
     for g, graph in enumerate(graphs):
         start_areas = range(graph.n_areas) if starts is None else starts[g]
         found = explore_paths(
-            graph, start_areas, question=question, max_steps=limit, band=criteria.band()
+            graph,
+            start_areas,
+            question=question,
+            max_steps=limit,
+            band=criteria.band(),
+            threads=threads,
         )
         for p in found:
             p.map = g
@@ -201,6 +210,7 @@ def evaluate_maps(
     seed: int | None = 0,
     max_steps: int | None = None,
     min_starts: int = 0,
+    threads: int | None = None,
 ) -> LostMetricResult:
     """The Lost Metric benchmark of inference maps (paper section 6.1), pooled over the maps.
 
@@ -223,6 +233,9 @@ def evaluate_maps(
     min_starts : int
         Fewest starts over all maps (all locations when they hold fewer), shared out in
         proportion to the maps' location counts.
+    threads : int, optional
+        Threads of the explore search (default: the CPUs this process may use); the paths do not
+        depend on it.
 
     Returns
     -------
@@ -237,9 +250,7 @@ def evaluate_maps(
     for m, imap in enumerate(maps):
         need = math.ceil(min_starts * imap.n_locations / total) if min_starts > 0 else 1
         starts = choose_starts(imap.n_locations, start_fraction, rng, need)
-        found = localisation_paths(
-            imap, starts, question=question, mode=mode, max_steps=limit, band=criteria.band()
-        )
+        found = localisation_paths(imap, starts, question, mode, limit, criteria.band(), threads)
         for p in found:
             p.map = m
         paths.extend(found)

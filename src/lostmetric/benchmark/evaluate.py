@@ -165,6 +165,7 @@ def run_task(task: Task) -> ConfigResult:
         start_fraction=settings.start_fraction,
         seed=settings.eval_seed,
         min_starts=settings.min_starts,
+        threads=1,
     )
     return ConfigResult(
         key=task.key,

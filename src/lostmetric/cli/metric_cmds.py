@@ -49,6 +49,13 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
         default=None,
         help="step limit (default: where f_steps falls below 1e-3)",
     )
+    p.add_argument(
+        "--threads",
+        type=options.count,
+        default=None,
+        help="threads of the explore search (default: the CPUs this process may use); "
+        "the results do not depend on it",
+    )
     options.add_json(p)
 
 
@@ -164,6 +171,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         args.start_fraction,
         args.start_seed,
         args.max_steps,
+        threads=args.threads,
     )
     if args.json:
         print_json(result_record(result, list(args.paths), True))
@@ -175,7 +183,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_evaluate_map(args: argparse.Namespace) -> int:
     graph = read_area_graph(args.map, args.robot_area)
     result = evaluate_graphs(
-        [graph], _criteria(args), args.question, "explore", max_steps=args.max_steps
+        [graph],
+        _criteria(args),
+        args.question,
+        "explore",
+        max_steps=args.max_steps,
+        threads=args.threads,
     )
     if args.json:
         print_json(result_record(result, None, False, [graph.ids]))
@@ -188,7 +201,8 @@ def cmd_starmaze(args: argparse.Namespace) -> int:
     graph = starmaze_graph(args.arms)
     criteria = _criteria(args)
     results = {
-        q: evaluate_graphs([graph], criteria, q, max_steps=args.max_steps) for q in QUESTIONS
+        q: evaluate_graphs([graph], criteria, q, max_steps=args.max_steps, threads=args.threads)
+        for q in QUESTIONS
     }
     if args.json:
         print_json(
@@ -252,7 +266,14 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if args.out:
         write_path_csv(args.out, t, xy, theta, labels)
     result = evaluate_demo(
-        xy, labels, _criteria(args), args.question, args.mode, start_seed, args.max_steps
+        xy,
+        labels,
+        _criteria(args),
+        args.question,
+        args.mode,
+        start_seed,
+        args.max_steps,
+        args.threads,
     )
     if args.json:
         print_json(result_record(result, ["demo"], True))
