@@ -686,6 +686,13 @@ def _largest_depth(start, h0, graph, pairs):
     return most, first
 
 
+STEPWISE_LIMITS = 10
+"""The step limits of ``explore_bounded`` grow by 1 at least up to this one. A limit above a
+start's fewest steps finds the same walk but prunes less (the exact tests and the last-layer
+shortcut act on the wrong layers): on the noisy 256,000-location recipe map, 65% of the states of
+the searches that localised were in searches whose limit was one step too large."""
+
+
 @numba.njit(cache=True)
 def explore_bounded(
     start, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch, lower
@@ -697,7 +704,8 @@ def explore_bounded(
     Each limit is searched with the whole budget (its states are a subset of the full search's).
     The limit starts at 1 + the start's largest pair depth or at ``lower`` (a lower bound on the
     fewest localising steps), whichever is larger (the step limit if that is over half of it), and
-    grows by 1 while the work at least doubles per limit, else by a doubling stride.
+    grows by 1 up to ``STEPWISE_LIMITS`` and while the work at least doubles per limit, else by a
+    doubling stride.
     """
     d, _ = _largest_depth(start, h0, graph, pairs)
     if d == 0:
@@ -714,7 +722,7 @@ def explore_bounded(
         spent += expanded
         if st != 0 or not bounded or limit >= max_steps:
             return st, n_steps, y, walk, spent
-        if expanded < 2 * previous:
+        if expanded < 2 * previous and limit >= STEPWISE_LIMITS:
             stride *= 2
         previous = expanded
         limit = min(max_steps, limit + stride)
