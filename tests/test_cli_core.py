@@ -100,6 +100,18 @@ def test_starmaze(capsys):
     assert code == 0 and "20% of starts" in out
 
 
+def test_threads_option(capsys, demo_csv):
+    # the search threads never change a result; a count below 1 is a one-line error
+    outs = []
+    for threads in ("1", "3"):
+        code, out, _ = run(capsys, "evaluate", str(demo_csv), "--json", "--threads", threads)
+        assert code == 0
+        outs.append(json.loads(out))
+    assert outs[0] == outs[1] and outs[0]["n_paths"] > 10
+    code, _, err = run(capsys, "starmaze", "--threads", "0")
+    assert code == 2 and "--threads" in err and ">= 1" in err
+
+
 @pytest.mark.parametrize("suffix", [".png", ".svg"])
 def test_plots(capsys, tmp_path, demo_csv, suffix):
     fig = tmp_path / f"crit{suffix}"
