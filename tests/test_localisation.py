@@ -403,7 +403,14 @@ def test_threads_never_change_the_paths(seed, n, k, quick, threads):
     one = explore_paths(g, starts, "where-was-i", 75, band, 2000, True, quick, threads=1)
     many = explore_paths(g, starts, "where-was-i", 75, band, 2000, True, quick, threads=threads)
     assert path_fields(many) == path_fields(one)
-    same_paths(one, explore_paths(g, starts, "where-was-i", 75, band, 2000, False, threads=1))
+    plain = explore_paths(g, starts, "where-was-i", 75, band, 2000, False, threads=1)
+    same_paths(one, plain)
+    # searches without the bound go to the threads whole
+    many = explore_paths(g, starts, "where-was-i", 75, band, 2000, False, threads=threads)
+    assert path_fields(many) == path_fields(plain)
+    am_i = [explore_paths(g, starts, "where-am-i", 75, band, 2000, threads=t) for t in (1, threads)]
+    assert path_fields(am_i[1]) == path_fields(am_i[0])
+    assert explore_paths(g, [], threads=threads) == []
 
 
 @settings(max_examples=30, deadline=None)
@@ -438,6 +445,6 @@ def test_threads_on_the_scaling_recipe_and_their_check():
     two = explore_paths(imap.graph, starts, "where-was-i", limit, band, quick_states=0, threads=2)
     assert path_fields(two) == path_fields(one)
     assert sum(p.walk is not None for p in one) > 20
-    for bad in (0, -1):
-        with pytest.raises(InputError, match="threads must be at least 1"):
+    for bad in (0, -1, 2.5, "2", True):
+        with pytest.raises(InputError, match="threads must be an integer >= 1"):
             explore_paths(imap.graph, starts[:1], threads=bad)

@@ -38,6 +38,7 @@ import threading
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from numbers import Integral
 from typing import TypeVar
 
 import numpy as np
@@ -140,10 +141,10 @@ def _band_score(y: float, band: AreaBand | None) -> float:
 
 
 def usable_threads(threads: int | None = None) -> int:
-    """``threads``, or the CPUs this process may use when ``None``; at least 1."""
+    """``threads`` (an integer >= 1), or the CPUs this process may use when ``None``."""
     if threads is not None:
-        if int(threads) < 1:
-            raise InputError(f"threads must be at least 1, got {threads}")
+        if isinstance(threads, bool) or not isinstance(threads, Integral) or threads < 1:
+            raise InputError(f"threads must be an integer >= 1, got {threads!r}")
         return int(threads)
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -307,23 +308,25 @@ def explore_paths(
         int(refine_depth),
     )
     pairs, bounds = k.no_pairs()
-    done, *first = k.explore_span(
-        distinct, search, *settings, pairs, bounds, k.search_scratch(search, 1), False
-    )
-    parts = [_first(done, *first)]
-    if done < distinct.size:
-        pairs = _pair_depths(indptr, indices, codes, class_ptr, order, n_threads)
-        bounds = _bound_arrays(pairs, search, n_threads)
-        keys = (class_ptr.shape[0] - 1) ** 2
-        local = threading.local()
+    keys, have_pairs = 1, False
+    local = threading.local()
 
-        def span(chunk: np.ndarray) -> tuple[np.ndarray, ...]:
-            if not hasattr(local, "scratch"):
-                local.scratch = k.search_scratch(search, keys)
-            _, *out = k.explore_span(chunk, search, *settings, pairs, bounds, local.scratch, True)
-            return tuple(out)
+    def span(chunk: np.ndarray) -> tuple[np.ndarray, ...]:
+        if getattr(local, "keys", None) != keys:
+            local.scratch, local.keys = k.search_scratch(search, keys), keys
+        done, *out = k.explore_span(
+            chunk, search, *settings, pairs, bounds, local.scratch, have_pairs
+        )
+        return _first(done, *out)
 
-        rest = distinct[done:]
+    # bounded: the plain searches first, in order, until a start needs the pair depths
+    parts = [span(distinct)] if bounded or distinct.size == 0 else []
+    rest = distinct[sum(p[0].size for p in parts) :]
+    if rest.size:
+        if bounded:
+            pairs = _pair_depths(indptr, indices, codes, class_ptr, order, n_threads)
+            bounds = _bound_arrays(pairs, search, n_threads)
+            keys, have_pairs = (class_ptr.shape[0] - 1) ** 2, True
         parts += _in_threads(span, np.array_split(rest, _n_chunks(rest.size, n_threads)), n_threads)
     status = np.concatenate([p[0] for p in parts])
     steps = np.concatenate([p[1] for p in parts])
