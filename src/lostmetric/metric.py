@@ -250,7 +250,15 @@ def evaluate_maps(
     for m, imap in enumerate(maps):
         need = math.ceil(min_starts * imap.n_locations / total) if min_starts > 0 else 1
         starts = choose_starts(imap.n_locations, start_fraction, rng, need)
-        found = localisation_paths(imap, starts, question, mode, limit, criteria.band(), threads)
+        found = localisation_paths(
+            imap,
+            starts,
+            question=question,
+            mode=mode,
+            max_steps=limit,
+            band=criteria.band(),
+            threads=threads,
+        )
         for p in found:
             p.map = m
         paths.extend(found)
