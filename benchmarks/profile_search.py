@@ -48,7 +48,7 @@ def patched_package(folder: Path, scan_twice: bool) -> None:
         "                    tt = nxt_same[tt]\n"
     )
     patches = [
-        (" = scratch\n", " = scratch[:10]\n    stats = scratch[10]\n"),
+        (" = scratch\n", " = scratch[:12]\n    stats = scratch[12]\n"),
         ("            _step(\n", "            stats[1] += hlen[s]\n            _step(\n"),
         (
             "                h2, lst, k, g = slot_bits[q], slot_lst[q], counts[q], folds[q]\n",
@@ -102,7 +102,7 @@ def main() -> None:
         pairs = k.pair_depths(*g.csr, g.codes, class_ptr, areas)
         bound = k.bound_arrays(pairs, graph)
         scratch = k.search_scratch(graph, len(class_ptr) ** 2)
-        h0_bits, h0_lst = np.zeros_like(scratch[2][0]), np.empty_like(scratch[3][0])
+        h0_bits, h0_lst = np.zeros_like(scratch[4][0]), np.empty_like(scratch[5][0])
         n0 = k.start_hypotheses(args.start, k.WHERE_WAS_I, graph, h0_bits, h0_lst)
         for _ in range(2):
             stats = np.zeros(len(COUNTERS), np.int64)

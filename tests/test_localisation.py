@@ -305,6 +305,56 @@ def test_pair_depths_match_their_definition(seed, n, k):
     assert kernel_pair_depths(g) == naive_pair_depths(g)
 
 
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 100_000), st.integers(100, 220), st.integers(65, 80))
+def test_pair_depths_match_their_definition_with_over_64_classes(seed, n, k):
+    # class masks of two words; the candidates of a pair are the bits of its keys, ANDed
+    g = AreaGraph(*random_graph(seed, n, k, degree=3.0))
+    assert kernel_pair_depths(g) == naive_pair_depths(g)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.integers(0, 100_000),
+    st.integers(20, 120),
+    st.integers(1, 4),
+    st.sampled_from(["where-was-i", "where-am-i"]),
+)
+def test_indexed_dominance_drops_the_states_the_chain_drops(seed, n, k, question):
+    """The dominance test reads indexed states smallest first, then the chain: the same states
+    are expanded, with the same walks, as when every earlier state is read in insertion order
+    (``REINDEX_STATES`` too large to index), and as the compiled search. With 1, every layer
+    starts with an index."""
+    from lostmetric import _explore_kernel as kernel
+
+    g = AreaGraph(*random_graph(seed, n, k, degree=3.0))
+    order = np.argsort(g.codes, kind="stable").astype(np.int64)
+    class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
+    graph = kernel.search_graph(*g.csr, g.codes, g.sizes, class_ptr, order)
+    q = kernel.WHERE_WAS_I if question == "where-was-i" else kernel.WHERE_AM_I
+    bounds = [(False, kernel.no_pairs()[1])]
+    if q == kernel.WHERE_WAS_I:
+        pairs = kernel.pair_depths(*g.csr, g.codes, class_ptr, order)
+        bounds.append((True, kernel.bound_arrays(pairs, graph)))
+    band = area_band(C).as_array()
+    scratch = kernel.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
+    bits, lst = np.zeros_like(scratch[4][0]), np.empty_like(scratch[5][0])
+    for start in range(0, n, max(1, n // 6)):
+        h0 = (bits, lst, kernel.start_hypotheses(start, q, graph, bits, lst))
+        for use_bound, bound in bounds:
+            args = (start, h0, q, 12, 3000, band, True, graph, bound, use_bound, scratch)
+            found = {}
+            for every in (1, 10**9):
+                kernel.REINDEX_STATES = every
+                try:
+                    out = kernel.explore_one.py_func(*args)
+                finally:
+                    kernel.REINDEX_STATES = 32
+                found[every] = (*out[:3], out[3].tolist(), *out[4:])
+            compiled = kernel.explore_one(*args)
+            assert found[1] == found[10**9] == (*compiled[:3], compiled[3].tolist(), *compiled[4:])
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     st.integers(0, 100_000),

@@ -4,8 +4,17 @@
 A hypothesis set holds areas of one class (the robot's current one): it is kept as bits of
 their positions among that class's areas, 64 to a word, in one growing pool, so a subset test
 costs the class's size / 64 words and a step the hypotheses' neighbours. A state's visited areas
-are those on its chain of parents. States at the same area are chained in insertion order for
-dominance checks.
+are those on its chain of parents.
+
+A new state is dropped when an earlier state at its area has a subset of its hypotheses; when
+that state has the same set and is in the same layer, it takes the better of the two paths. The
+earlier states are indexed by area and hypothesis count from time to time (``REINDEX_STATES``);
+the states added since are chained per area in insertion order. The indexed states, all from
+earlier layers, are read first, smallest sets first, then the chain in order. That gives the
+same answer as reading all in insertion order: a state is never preceded by a proper subset of
+its set (that would have dropped it), so the first subset in insertion order is the equal set
+whenever one exists, and when an indexed state is a subset, the first one is an indexed state
+from an earlier layer.
 """
 
 from __future__ import annotations
@@ -101,8 +110,9 @@ def _follows_twice(b, h, masks, indptr, indices, codes):
 def pair_masks(indptr, indices, codes, class_ptr, class_areas):
     """Phase one of ``pair_depths``: each area's neighbour classes one move (``masks``) and two
     moves (``masks2``) away as bits, and per key ``c * 2 n_classes + x`` the areas of class ``c``
-    with class ``x`` one move away (``x < n_classes``) or ``x - n_classes`` two moves away:
-    ``bucket[bucket_ptr[key]:bucket_ptr[key + 1]]``."""
+    with class ``x`` one move away (``x < n_classes``) or ``x - n_classes`` two moves away, as
+    bits of their positions in the class: ``key_bits[key_off[key]:]``, the class's word count
+    long (``key_off`` -1 where there are none)."""
     n = codes.shape[0]
     n_classes = class_ptr.shape[0] - 1
     w = (n_classes + 63) // 64
@@ -116,63 +126,79 @@ def pair_masks(indptr, indices, codes, class_ptr, class_areas):
         for j in range(indptr[a], indptr[a + 1]):
             masks2[a] |= masks[indices[j]]
     n_keys = 2 * n_classes
-    counts = np.zeros(n_classes * n_keys, dtype=np.int64)
+    key_off = np.full(n_classes * n_keys, -1, dtype=np.int64)
+    used = 0
     for fill in range(2):
         if fill:
-            bucket_ptr = np.zeros(counts.shape[0] + 1, dtype=np.int64)
-            bucket_ptr[1:] = np.cumsum(counts)
-            bucket = np.empty(bucket_ptr[-1], dtype=np.int64)
-            pos = bucket_ptr[:-1].copy()
-        for i in range(n):
-            a = class_areas[i]
-            for x in range(n_keys):
-                mk = masks if x < n_classes else masks2
-                y = x % n_classes
-                if mk[a, y // 64] & (np.uint64(1) << np.uint64(y % 64)):
-                    key = codes[a] * n_keys + x
-                    if fill:
-                        bucket[pos[key]] = a
-                        pos[key] += 1
-                    else:
-                        counts[key] += 1
-    return masks, masks2, bucket_ptr, bucket
+            key_bits = np.zeros(used, dtype=np.uint64)
+        for c in range(n_classes):
+            for i in range(class_ptr[c], class_ptr[c + 1]):
+                a = class_areas[i]
+                p = i - class_ptr[c]
+                for two in range(2):
+                    mk = masks2 if two else masks
+                    for word in range(w):
+                        v = mk[a, word]
+                        while v:
+                            key = c * n_keys + two * n_classes + 64 * word + _lowest(v)
+                            v &= v - np.uint64(1)
+                            if fill:
+                                key_bits[key_off[key] + (p >> 6)] |= np.uint64(1) << np.uint64(
+                                    p & 63
+                                )
+                            elif key_off[key] < 0:
+                                key_off[key] = used
+                                used += (class_ptr[c + 1] - class_ptr[c] + 63) // 64
+    return masks, masks2, key_off, key_bits
 
 
 @numba.njit(cache=True, nogil=True)
 def pair_candidates(lo_b, hi_b, indptr, indices, codes, class_ptr, class_areas, phase1):
     """Phase two of ``pair_depths`` for the areas ``lo_b:hi_b``: the hypotheses ``h`` of each area
-    ``b`` that have all its neighbour classes one and two moves away and follow each of its moves
-    by one that merges or covers it (the pairs with ``d`` 0 or above 2).
+    ``b`` that have all its neighbour classes one and two moves away (the bits of all its keys
+    of ``pair_masks``) and follow each of its moves by one that merges or covers it (the pairs
+    with ``d`` 0 or above 2).
 
     Returns the count per area and the ``h``, area after area, each area's sorted.
     """
-    masks, masks2, bucket_ptr, bucket = phase1
+    masks, masks2, key_off, key_bits = phase1
     n_classes = class_ptr.shape[0] - 1
     n_keys = 2 * n_classes
+    w = masks.shape[1]
     counts = np.zeros(max(0, hi_b - lo_b), dtype=np.int64)
+    offs = np.empty(max(1, n_keys), dtype=np.int64)
     idx = np.empty(16, dtype=np.int64)
     m = 0
     for b in range(lo_b, hi_b):
         c = codes[b]
-        lo, hi = class_ptr[c], class_ptr[c + 1]
-        cands = class_areas
-        for x in range(n_keys):
-            mk = masks if x < n_classes else masks2
-            y = x % n_classes
-            if mk[b, y // 64] & (np.uint64(1) << np.uint64(y % 64)):
-                key = c * n_keys + x
-                if bucket_ptr[key + 1] - bucket_ptr[key] < hi - lo or cands is class_areas:
-                    lo, hi, cands = bucket_ptr[key], bucket_ptr[key + 1], bucket
+        base = class_ptr[c]
+        size = class_ptr[c + 1] - base
+        nk = 0
+        for two in range(2):
+            mk = masks2 if two else masks
+            for word in range(w):
+                v = mk[b, word]
+                while v:
+                    offs[nk] = key_off[c * n_keys + two * n_classes + 64 * word + _lowest(v)]
+                    v &= v - np.uint64(1)
+                    nk += 1
         before = m
-        for i in range(lo, hi):
-            h = cands[i]
-            if h == b or not _covers(masks, h, b) or not _covers(masks2, h, b):
-                continue
-            if _follows_twice(b, h, masks, indptr, indices, codes):
-                if m == idx.shape[0]:
-                    idx = _grow(idx, 2 * m, 0)
-                idx[m] = h
-                m += 1
+        for word in range((size + 63) // 64):
+            v = ~np.uint64(0)
+            if 64 * word + 64 > size:
+                v = (np.uint64(1) << np.uint64(size - 64 * word)) - np.uint64(1)
+            for q in range(nk):
+                v &= key_bits[offs[q] + word]
+                if not v:
+                    break
+            while v:
+                h = class_areas[base + 64 * word + _lowest(v)]
+                v &= v - np.uint64(1)
+                if h != b and _follows_twice(b, h, masks, indptr, indices, codes):
+                    if m == idx.shape[0]:
+                        idx = _grow(idx, 2 * m, 0)
+                    idx[m] = h
+                    m += 1
         counts[b - lo_b] = m - before
     return counts, idx[:m].copy()
 
@@ -463,6 +489,27 @@ def _store(pool, used, bits, lst, k, nw):
     return used + nw
 
 
+REINDEX_STATES = 32
+"""``explore_one`` indexes its earlier states by area and hypothesis count (``_by_area``) at the
+start of a layer once at least this many, and half the indexed ones, have been added since the
+last index. The dominance test then reads each area's indexed states in one run, smallest sets
+first, up to the new state's count, before the states added since, which it walks in order."""
+
+
+@numba.njit(cache=True)
+def _by_area(area, hlen, n, seg_lo, seg_hi):
+    """The states ``0:n`` sorted by area, then by hypothesis count, then in order; the states at
+    area ``b`` are ``seg_lo[b]:seg_hi[b]`` of it."""
+    key = (area[:n] << np.int64(32)) | hlen[:n]
+    order = np.argsort(key, kind="mergesort")
+    for q in range(n):
+        b = area[order[q]]
+        if q == 0 or area[order[q - 1]] != b:
+            seg_lo[b] = q
+        seg_hi[b] = q + 1
+    return order
+
+
 @numba.njit(cache=True)
 def explore_one(
     start, h0, question, limit, max_states, band, use_band, graph, bound, use_bound, scratch
@@ -487,7 +534,20 @@ def explore_one(
     short, so that a larger limit might localise.
     """
     indptr, indices, codes, sizes, _, _, local, nwords = graph[:8]
-    head, tail, slot_bits, slot_lst, slot_of, slot_class, counts, folds, key_slot, need = scratch
+    (
+        head,
+        tail,
+        seg_lo,
+        seg_hi,
+        slot_bits,
+        slot_lst,
+        slot_of,
+        slot_class,
+        counts,
+        folds,
+        key_slot,
+        need,
+    ) = scratch
     h0_bits, h0_lst, n0 = h0
     walk_none = np.empty(0, dtype=np.int64)
     if limit < 1:
@@ -519,6 +579,10 @@ def explore_one(
     head[start] = 0
     tail[start] = 0
     count = 1
+    built = 0
+    old_len = np.zeros(0, dtype=np.int64)
+    old_fold = np.zeros(0, dtype=np.uint64)
+    old_off = np.zeros(0, dtype=np.int64)
     lo, hi = 0, 1
     expanded = 0
     bounded = False
@@ -530,6 +594,13 @@ def explore_one(
     free = np.zeros(bound[0].shape[1], dtype=np.uint64)
     walk = walk_none
     for steps in range(2, limit + 1):
+        if hi - built >= max(REINDEX_STATES, built // 2):
+            for i in range(built, hi):
+                head[area[i]] = -1
+                tail[area[i]] = -1
+            order = _by_area(area, hlen, hi, seg_lo, seg_hi)
+            old_len, old_fold, old_off = hlen[order], fold[order], hoff[order]
+            built = hi
         best_s = -1
         best_b = -1
         best_score = -np.inf
@@ -597,8 +668,16 @@ def explore_one(
                     continue
                 y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
                 nw = nwords[cb]
-                t = head[b]
                 pruned = False
+                for q in range(seg_lo[b], seg_hi[b]):
+                    if old_len[q] > k:
+                        break
+                    if (old_fold[q] & ~g) == 0 and _subset(pool, old_off[q], old_len[q], nw, h2):
+                        pruned = True
+                        break
+                if pruned:
+                    continue
+                t = head[b]
                 while t >= 0:
                     if (
                         hlen[t] <= k
@@ -662,6 +741,8 @@ def explore_one(
     for i in range(count):
         head[area[i]] = -1
         tail[area[i]] = -1
+        seg_lo[area[i]] = 0
+        seg_hi[area[i]] = 0
     if status != 1:
         best_y = 0.0
     return status, n_steps, best_y, walk, expanded, bounded
@@ -902,9 +983,10 @@ def search_graph(indptr, indices, codes, sizes, class_ptr, class_areas):
 
 @numba.njit(cache=True)
 def search_scratch(graph, keys):
-    """The ``scratch`` tuple of ``explore_one`` for ``graph``: ``(head, tail, bits, positions,
-    slot_of, slot_class, counts, folds, key_slot, need)``, -1 per area twice (the states at an
-    area), then per neighbour class of the expanded area (a slot, ``slot_of`` -1 for other
+    """The ``scratch`` tuple of ``explore_one`` for ``graph``: ``(head, tail, seg_lo, seg_hi, bits,
+    positions, slot_of, slot_class, counts, folds, key_slot, need)``, -1 per area twice (the
+    current layer's states at an area), 0 per area twice (the earlier layers' states at an area,
+    ``_by_area``), then per neighbour class of the expanded area (a slot, ``slot_of`` -1 for other
     classes) the bit words and positions of its hypotheses (sized by the largest class), their
     count and fold; then -1 per key of ``move_table`` (``keys``: the number of classes squared,
     or 1 for a search without the bound) and room for an area's entries, for
@@ -916,6 +998,8 @@ def search_scratch(graph, keys):
     return (
         np.full(n, -1, dtype=np.int64),
         np.full(n, -1, dtype=np.int64),
+        np.zeros(n, dtype=np.int64),
+        np.zeros(n, dtype=np.int64),
         np.zeros((slots, max(1, (largest + 63) // 64)), np.uint64),
         np.empty((slots, max(1, largest)), np.int64),
         np.full(max(1, class_ptr.shape[0] - 1), -1, dtype=np.int64),
@@ -1087,8 +1171,8 @@ def explore_span(
     area = np.zeros(m, dtype=np.float64)
     walk_ptr = np.zeros(m + 1, dtype=np.int64)
     walks = np.empty(16 * m + 16, dtype=np.int64)
-    h0_bits = np.zeros_like(scratch[2][0])
-    h0_lst = np.empty_like(scratch[3][0])
+    h0_bits = np.zeros_like(scratch[4][0])
+    h0_lst = np.empty_like(scratch[5][0])
     quick = min(max_states, quick_states) if bounded else max_states
     for i in range(m):
         s = starts[i]
