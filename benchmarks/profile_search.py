@@ -9,7 +9,8 @@ runs the bounded where-was-i search from ``START_AREA`` (an area index) with ste
 expanded states, the successors, the hypotheses stepped and made, the dominance checks, the
 earlier states they walked, the successors pruned and the start's largest pair depth (the
 bound's first step limit is one more). ``--scan-twice`` walks every dominance
-chain a second time: the time it adds is the chains' share.
+chain (the states added since the last index, ``REINDEX_STATES``) a second time: the time it adds
+is the chains' share. The counts of dominance checks and states walked are of the chains too.
 """
 
 from __future__ import annotations
@@ -108,7 +109,7 @@ def main() -> None:
             stats = np.zeros(len(COUNTERS), np.int64)
             counted = (*k.search_scratch(graph, len(class_ptr) ** 2), stats)
             t = time.perf_counter()
-            status, steps, _, _, expanded, _ = k.explore_one(
+            status, steps, _, _, expanded, _, _ = k.explore_one(
                 args.start,
                 (h0_bits, h0_lst, n0),
                 k.WHERE_WAS_I,
@@ -120,6 +121,7 @@ def main() -> None:
                 bound,
                 True,
                 counted,
+                k.new_memo((h0_bits, h0_lst, n0), graph[7][g.codes[args.start]]),
             )
             seconds = time.perf_counter() - t
         c = g.codes[args.start]

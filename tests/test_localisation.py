@@ -320,12 +320,16 @@ def test_pair_depths_match_their_definition_with_over_64_classes(seed, n, k):
     st.integers(1, 4),
     st.sampled_from(["where-was-i", "where-am-i"]),
 )
-def test_indexed_dominance_drops_the_states_the_chain_drops(seed, n, k, question):
+def test_indexed_dominance_and_the_memo_never_change_a_search(seed, n, k, question):
     """The dominance test reads indexed states smallest first, then the chain: the same states
     are expanded, with the same walks, as when every earlier state is read in insertion order
-    (``REINDEX_STATES`` too large to index), and as the compiled search. With 1, every layer
-    starts with an index."""
+    (``REINDEX_STATES`` too large to index; with 1, every layer starts with an index). A memo
+    carried from search to search under growing step limits, as ``explore_bounded`` carries it,
+    changes nothing either."""
     from lostmetric import _explore_kernel as kernel
+
+    def fields(out):
+        return (*out[:3], out[3].tolist(), *out[4:6])
 
     g = AreaGraph(*random_graph(seed, n, k, degree=3.0))
     order = np.argsort(g.codes, kind="stable").astype(np.int64)
@@ -341,18 +345,23 @@ def test_indexed_dominance_drops_the_states_the_chain_drops(seed, n, k, question
     bits, lst = np.zeros_like(scratch[4][0]), np.empty_like(scratch[5][0])
     for start in range(0, n, max(1, n // 6)):
         h0 = (bits, lst, kernel.start_hypotheses(start, q, graph, bits, lst))
+        nw = graph[7][graph[2][start]]
         for use_bound, bound in bounds:
-            args = (start, h0, q, 12, 3000, band, True, graph, bound, use_bound, scratch)
-            found = {}
-            for every in (1, 10**9):
-                kernel.REINDEX_STATES = every
-                try:
-                    out = kernel.explore_one.py_func(*args)
-                finally:
-                    kernel.REINDEX_STATES = 32
-                found[every] = (*out[:3], out[3].tolist(), *out[4:])
-            compiled = kernel.explore_one(*args)
-            assert found[1] == found[10**9] == (*compiled[:3], compiled[3].tolist(), *compiled[4:])
+            shared = kernel.new_memo(h0, nw)
+            for limit in (4, 12):
+                args = (start, h0, q, limit, 3000, band, True, graph, bound, use_bound, scratch)
+                found = {}
+                for every in (1, 10**9):
+                    kernel.REINDEX_STATES = every
+                    try:
+                        found[every] = fields(
+                            kernel.explore_one.py_func(*args, kernel.new_memo(h0, nw))
+                        )
+                    finally:
+                        kernel.REINDEX_STATES = 32
+                compiled = fields(kernel.explore_one(*args, kernel.new_memo(h0, nw)))
+                *again, shared = kernel.explore_one(*args, shared)
+                assert found[1] == found[10**9] == compiled == fields(again)
 
 
 @settings(max_examples=40, deadline=None)

@@ -489,6 +489,85 @@ def _store(pool, used, bits, lst, k, nw):
     return used + nw
 
 
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+
+
+@numba.njit(cache=True)
+def new_memo(h0, nw0):
+    """The hypothesis sets met by one start's searches (``explore_one``'s ``memo``): the node of a
+    class sequence (0: ``h0``, with ``nw0`` words) is its set, stored once in ``pool`` (as
+    ``_step`` reads it, at ``node_off``, with ``node_len`` hypotheses and fold ``node_fold``), and
+    the node after class ``x`` is ``vals`` at key ``node * n_classes + x`` of an open-addressing
+    table (``keys``, -1 where free). ``meta`` holds the node count, the pool words used and the
+    keys used. A set depends on the start's hypotheses and the classes seen only, so the searches
+    of one start under growing step limits step each set once."""
+    h0_bits, h0_lst, n0 = h0
+    meta = np.zeros(3, dtype=np.int64)
+    node_off = np.zeros(64, dtype=np.int64)
+    node_len = np.zeros(64, dtype=np.int64)
+    node_fold = np.zeros(64, dtype=np.uint64)
+    pool = np.empty(max(1024, 4 * nw0), dtype=np.uint64)
+    meta[1] = _store(pool, 0, h0_bits, h0_lst, n0, nw0)
+    fold0 = np.uint64(0)
+    for q in range(n0):
+        fold0 |= np.uint64(1) << np.uint64(h0_lst[q] & 63)
+    node_len[0], node_fold[0] = n0, fold0
+    meta[0] = 1
+    return (
+        meta,
+        node_off,
+        node_len,
+        node_fold,
+        pool,
+        np.full(256, -1, np.int64),
+        np.empty(256, np.int64),
+    )
+
+
+@numba.njit(cache=True)
+def _probe(keys, key):
+    """The place of ``key`` in the open-addressing table ``keys`` (a power of two long), or of the
+    free place where it belongs."""
+    mask = np.uint64(keys.shape[0] - 1)
+    i = np.int64(((np.uint64(key) * _GOLDEN) >> np.uint64(20)) & mask)
+    while keys[i] != -1 and keys[i] != key:
+        i = np.int64((np.uint64(i) + np.uint64(1)) & mask)
+    return i
+
+
+@numba.njit(cache=True)
+def _rehash(keys, vals):
+    """``keys`` and ``vals`` in a table twice as long."""
+    keys2 = np.full(2 * keys.shape[0], -1, dtype=np.int64)
+    vals2 = np.empty(2 * keys.shape[0], dtype=np.int64)
+    for i in range(keys.shape[0]):
+        if keys[i] != -1:
+            j = _probe(keys2, keys[i])
+            keys2[j] = keys[i]
+            vals2[j] = vals[i]
+    return keys2, vals2
+
+
+@numba.njit(cache=True)
+def _load(pool, off, length, nw, bits, lst):
+    """Set a stored hypothesis set (``pool[off:]``, as ``_step`` reads it) in the clear ``bits``
+    and list its positions in ``lst``."""
+    if length <= nw:
+        for r in range(length):
+            i = np.int64(pool[off + r])
+            bits[i >> 6] |= np.uint64(1) << np.uint64(i & 63)
+            lst[r] = i
+        return
+    n = 0
+    for w in range(nw):
+        word = pool[off + w]
+        bits[w] = word
+        while word:
+            lst[n] = 64 * w + _lowest(word)
+            word &= word - np.uint64(1)
+            n += 1
+
+
 REINDEX_STATES = 32
 """``explore_one`` indexes its earlier states by area and hypothesis count (``_by_area``) at the
 start of a layer once at least this many, and half the indexed ones, have been added since the
@@ -512,7 +591,7 @@ def _by_area(area, hlen, n, seg_lo, seg_hi):
 
 @numba.njit(cache=True)
 def explore_one(
-    start, h0, question, limit, max_states, band, use_band, graph, bound, use_bound, scratch
+    start, h0, question, limit, max_states, band, use_band, graph, bound, use_bound, scratch, memo
 ):
     """Search from ``start`` with initial hypotheses ``h0`` (class bits), up to ``limit`` steps.
 
@@ -529,9 +608,12 @@ def explore_one(
     ``h0`` is ``(bits, positions, count)``. ``scratch`` is ``search_scratch``'s: each part is
     left as it was found.
 
-    Returns (status, steps, area, walk, expanded, bounded): status 1 localised, 0 lost, -1 budget
-    exhausted; ``bounded`` tells whether the bound dropped a state or the limit cut the search
-    short, so that a larger limit might localise.
+    ``memo`` is ``new_memo(h0, ...)``'s, or one returned by an earlier search with the same
+    ``start`` and ``h0``: a hypothesis set it holds is read, not stepped again.
+
+    Returns (status, steps, area, walk, expanded, bounded, memo): status 1 localised, 0 lost, -1
+    budget exhausted; ``bounded`` tells whether the bound dropped a state or the limit cut the
+    search short, so that a larger limit might localise; ``memo`` with the sets met added.
     """
     indptr, indices, codes, sizes, _, _, local, nwords = graph[:8]
     (
@@ -551,18 +633,17 @@ def explore_one(
     h0_bits, h0_lst, n0 = h0
     walk_none = np.empty(0, dtype=np.int64)
     if limit < 1:
-        return 0, 0, 0.0, walk_none, 0, False
-    c0 = codes[start]
-    nw0 = nwords[c0]
-    fold0 = np.uint64(0)
-    for q in range(n0):
-        fold0 |= np.uint64(1) << np.uint64(h0_lst[q] & 63)
+        return 0, 0, 0.0, walk_none, 0, False, memo
     if (question == WHERE_WAS_I and n0 == 0) or (question == WHERE_AM_I and n0 == 1):
         w1 = np.empty(1, dtype=np.int64)
         w1[0] = start
-        return 1, 1, sizes[start], w1, 0, False
+        return 1, 1, sizes[start], w1, 0, False, memo
     if use_bound and _bound_exceeds(start, h0_bits, h0_lst, n0, limit - 1, graph, bound):
-        return 0, 0, 0.0, walk_none, 0, True
+        return 0, 0, 0.0, walk_none, 0, True, memo
+    meta, node_off, node_len, node_fold, pool, keys, vals = memo
+    n_nodes, used, filled = meta[0], meta[1], meta[2]
+    n_classes = graph[4].shape[0] - 1
+    child = np.empty(slot_bits.shape[0], dtype=np.int64)
     cap = 256
     area = np.empty(cap, dtype=np.int64)
     parent = np.empty(cap, dtype=np.int64)
@@ -572,10 +653,9 @@ def explore_one(
     hlen = np.empty(cap, dtype=np.int64)
     fold = np.empty(cap, dtype=np.uint64)
     nxt_same = np.full(cap, -1, dtype=np.int64)
-    pool = np.empty(max(1024, 4 * nw0), dtype=np.uint64)
-    used = _store(pool, 0, h0_bits, h0_lst, n0, nw0)
+    node = np.empty(cap, dtype=np.int64)
     area[0], parent[0], layer[0], ys[0], hoff[0], hlen[0] = start, -1, 1, sizes[start], 0, n0
-    fold[0] = fold0
+    fold[0], node[0] = node_fold[0], 0
     head[start] = 0
     tail[start] = 0
     count = 1
@@ -630,9 +710,51 @@ def explore_one(
                     slot_of[cb] = n_slots
                     slot_class[n_slots] = cb
                     n_slots += 1
-            _step(
-                pool, hoff[s], hlen[s], codes[a], graph, slot_of, slot_bits, slot_lst, counts, folds
-            )
+            missing = 0
+            for q in range(n_slots):
+                i = _probe(keys, node[s] * n_classes + slot_class[q])
+                child[q] = vals[i] if keys[i] >= 0 else -1
+                if child[q] >= 0:
+                    slot_of[slot_class[q]] = -1
+                else:
+                    missing += 1
+            if missing:
+                _step(
+                    pool,
+                    hoff[s],
+                    hlen[s],
+                    codes[a],
+                    graph,
+                    slot_of,
+                    slot_bits,
+                    slot_lst,
+                    counts,
+                    folds,
+                )
+            for q in range(n_slots):
+                x = slot_class[q]
+                slot_of[x] = q
+                nw = nwords[x]
+                if child[q] >= 0:
+                    c = child[q]
+                    _load(pool, node_off[c], node_len[c], nw, slot_bits[q], slot_lst[q])
+                    counts[q], folds[q] = node_len[c], node_fold[c]
+                    continue
+                if n_nodes == node_off.shape[0]:
+                    node_off = _grow(node_off, 2 * n_nodes, 0)
+                    node_len = _grow(node_len, 2 * n_nodes, 0)
+                    node_fold = _grow(node_fold, 2 * n_nodes, np.uint64(0))
+                if used + nw > pool.shape[0]:
+                    pool = _grow(pool, 2 * (used + nw), np.uint64(0))
+                node_off[n_nodes], node_len[n_nodes], node_fold[n_nodes] = used, counts[q], folds[q]
+                used = _store(pool, used, slot_bits[q], slot_lst[q], counts[q], nw)
+                if 2 * (filled + 1) > keys.shape[0]:
+                    keys, vals = _rehash(keys, vals)
+                i = _probe(keys, node[s] * n_classes + x)
+                keys[i], vals[i] = node[s] * n_classes + x, n_nodes
+                filled += 1
+                child[q] = n_nodes
+                n_nodes += 1
             for j in range(indptr[a], indptr[a + 1]):
                 b = indices[j]
                 cb = codes[b]
@@ -669,10 +791,10 @@ def explore_one(
                 y2 = ys[s] if _visited(parent, area, s, b) else ys[s] + sizes[b]
                 nw = nwords[cb]
                 pruned = False
-                for q in range(seg_lo[b], seg_hi[b]):
-                    if old_len[q] > k:
+                for r in range(seg_lo[b], seg_hi[b]):
+                    if old_len[r] > k:
                         break
-                    if (old_fold[q] & ~g) == 0 and _subset(pool, old_off[q], old_len[q], nw, h2):
+                    if (old_fold[r] & ~g) == 0 and _subset(pool, old_off[r], old_len[r], nw, h2):
                         pruned = True
                         break
                 if pruned:
@@ -705,11 +827,10 @@ def explore_one(
                     hlen = _grow(hlen, cap, 0)
                     fold = _grow(fold, cap, np.uint64(0))
                     nxt_same = _grow(nxt_same, cap, -1)
-                if used + nw > pool.shape[0]:
-                    pool = _grow(pool, 2 * (used + nw), np.uint64(0))
+                    node = _grow(node, cap, 0)
                 area[count], parent[count], layer[count], ys[count] = b, s, steps, y2
-                hoff[count], hlen[count], fold[count] = used, k, g
-                used = _store(pool, used, h2, lst, k, nw)
+                hoff[count], hlen[count], fold[count] = node_off[child[q]], k, g
+                node[count] = child[q]
                 if head[b] < 0:
                     head[b] = count
                 else:
@@ -745,7 +866,9 @@ def explore_one(
         seg_hi[area[i]] = 0
     if status != 1:
         best_y = 0.0
-    return status, n_steps, best_y, walk, expanded, bounded
+    meta[0], meta[1], meta[2] = n_nodes, used, filled
+    memo = (meta, node_off, node_len, node_fold, pool, keys, vals)
+    return status, n_steps, best_y, walk, expanded, bounded, memo
 
 
 @numba.njit(cache=True)
@@ -796,9 +919,21 @@ def explore_bounded(
     stride = 1
     previous = 0
     spent = 0
+    memo = new_memo(h0, graph[7][graph[2][start]])
     while True:
-        st, n_steps, y, walk, expanded, bounded = explore_one(
-            start, h0, WHERE_WAS_I, limit, max_states, band, use_band, graph, bound, True, scratch
+        st, n_steps, y, walk, expanded, bounded, memo = explore_one(
+            start,
+            h0,
+            WHERE_WAS_I,
+            limit,
+            max_states,
+            band,
+            use_band,
+            graph,
+            bound,
+            True,
+            scratch,
+            memo,
         )
         spent += expanded
         if st != 0 or not bounded or limit >= max_steps:
@@ -915,7 +1050,7 @@ def explore_refined(
                 nk += 1
                 added += 1
         if added == 0:
-            st, n_steps, y, walk, _, _ = explore_one(
+            st, n_steps, y, walk, _, _, _ = explore_one(
                 start,
                 h0,
                 WHERE_WAS_I,
@@ -927,6 +1062,7 @@ def explore_refined(
                 bound,
                 True,
                 scratch,
+                new_memo(h0, nwords[codes[start]]),
             )
             return True, st, n_steps, y, walk, lower
     return False, 0, 0, 0.0, walk_none, lower
@@ -1207,8 +1343,20 @@ def explore_span(
                     lower,
                 )
         else:
-            st, n_steps, y, walk, _, _ = explore_one(
-                s, h0, question, max_steps, quick, band, use_band, graph, bound, False, scratch
+            memo = new_memo(h0, graph[7][graph[2][s]])
+            st, n_steps, y, walk, _, _, _ = explore_one(
+                s,
+                h0,
+                question,
+                max_steps,
+                quick,
+                band,
+                use_band,
+                graph,
+                bound,
+                False,
+                scratch,
+                memo,
             )
             if bounded and st < 0 and quick < max_states:
                 return i, status, steps, area, walks, walk_ptr
