@@ -343,11 +343,12 @@ def test_indexed_dominance_and_the_memo_never_change_a_search(seed, n, k, questi
     band = area_band(C).as_array()
     scratch = kernel.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
     bits, lst = np.zeros_like(scratch[4][0]), np.empty_like(scratch[5][0])
+    shared = kernel.new_memo((bits, lst, 0), 1)
     for start in range(0, n, max(1, n // 6)):
         h0 = (bits, lst, kernel.start_hypotheses(start, q, graph, bits, lst))
         nw = graph[7][graph[2][start]]
         for use_bound, bound in bounds:
-            shared = kernel.new_memo(h0, nw)
+            shared = kernel.reset_memo(shared, h0, nw)
             for limit in (4, 12):
                 args = (start, h0, q, limit, 3000, band, True, graph, bound, use_bound, scratch)
                 found = {}

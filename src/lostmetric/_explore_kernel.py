@@ -493,14 +493,15 @@ _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 
 
 @numba.njit(cache=True)
-def new_memo(h0, nw0):
+def new_memo(h0, nw0, table=True):
     """The hypothesis sets met by one start's searches (``explore_one``'s ``memo``): the node of a
     class sequence (0: ``h0``, with ``nw0`` words) is its set, stored once in ``pool`` (as
     ``_step`` reads it, at ``node_off``, with ``node_len`` hypotheses and fold ``node_fold``), and
     the node after class ``x`` is ``vals`` at key ``node * n_classes + x`` of an open-addressing
     table (``keys``, -1 where free). ``meta`` holds the node count, the pool words used and the
     keys used. A set depends on the start's hypotheses and the classes seen only, so the searches
-    of one start under growing step limits step each set once."""
+    of one start under growing step limits step each set once. Without ``table`` a set is stored
+    only when a state has it (once per expanded state and class), for a single search."""
     h0_bits, h0_lst, n0 = h0
     meta = np.zeros(3, dtype=np.int64)
     node_off = np.zeros(64, dtype=np.int64)
@@ -519,9 +520,38 @@ def new_memo(h0, nw0):
         node_len,
         node_fold,
         pool,
-        np.full(256, -1, np.int64),
-        np.empty(256, np.int64),
+        np.full(256 if table else 0, -1, np.int64),
+        np.empty(256 if table else 0, np.int64),
     )
+
+
+MEMO_KEPT = 4096
+"""``reset_memo`` keeps a memo's table and node arrays up to this many entries (and its pool up to
+16 times as many words); larger ones, grown by a large search, are allocated afresh."""
+
+
+@numba.njit(cache=True)
+def reset_memo(memo, h0, nw0):
+    """``new_memo(h0, nw0)``, in ``memo``'s arrays where they are not too large (``MEMO_KEPT``):
+    the searches of a span's starts reuse one memo, so that a small search allocates nothing."""
+    meta, node_off, node_len, node_fold, pool, keys, vals = memo
+    if (
+        keys.shape[0] > MEMO_KEPT
+        or node_off.shape[0] > MEMO_KEPT
+        or pool.shape[0] > 16 * MEMO_KEPT
+        or pool.shape[0] < 4 * nw0
+    ):
+        return new_memo(h0, nw0, keys.shape[0] > 0)
+    h0_bits, h0_lst, n0 = h0
+    if meta[2]:
+        keys[:] = -1
+    meta[1] = _store(pool, 0, h0_bits, h0_lst, n0, nw0)
+    fold0 = np.uint64(0)
+    for q in range(n0):
+        fold0 |= np.uint64(1) << np.uint64(h0_lst[q] & 63)
+    node_off[0], node_len[0], node_fold[0] = 0, n0, fold0
+    meta[0], meta[2] = 1, 0
+    return memo
 
 
 @numba.njit(cache=True)
@@ -546,6 +576,18 @@ def _rehash(keys, vals):
             keys2[j] = keys[i]
             vals2[j] = vals[i]
     return keys2, vals2
+
+
+@numba.njit(cache=True)
+def _room(node_off, node_len, node_fold, pool, n, words):
+    """A memo's node arrays with room for node ``n`` and its pool with room for ``words``."""
+    if n == node_off.shape[0]:
+        node_off = _grow(node_off, 2 * n, 0)
+        node_len = _grow(node_len, 2 * n, 0)
+        node_fold = _grow(node_fold, 2 * n, np.uint64(0))
+    if words > pool.shape[0]:
+        pool = _grow(pool, 2 * words, np.uint64(0))
+    return node_off, node_len, node_fold, pool
 
 
 @numba.njit(cache=True)
@@ -644,6 +686,8 @@ def explore_one(
     n_nodes, used, filled = meta[0], meta[1], meta[2]
     n_classes = graph[4].shape[0] - 1
     child = np.empty(slot_bits.shape[0], dtype=np.int64)
+    where = np.empty(slot_bits.shape[0], dtype=np.int64)
+    use_table = keys.shape[0] > 0
     cap = 256
     area = np.empty(cap, dtype=np.int64)
     parent = np.empty(cap, dtype=np.int64)
@@ -710,14 +754,17 @@ def explore_one(
                     slot_of[cb] = n_slots
                     slot_class[n_slots] = cb
                     n_slots += 1
-            missing = 0
+            missing = n_slots
             for q in range(n_slots):
-                i = _probe(keys, node[s] * n_classes + slot_class[q])
-                child[q] = vals[i] if keys[i] >= 0 else -1
-                if child[q] >= 0:
-                    slot_of[slot_class[q]] = -1
-                else:
-                    missing += 1
+                child[q] = -1
+                if use_table:
+                    i = _probe(keys, node[s] * n_classes + slot_class[q])
+                    where[q] = i
+                    if keys[i] >= 0:
+                        child[q] = vals[i]
+                        slot_of[slot_class[q]] = -1
+                        missing -= 1
+            rehashed = False
             if missing:
                 _step(
                     pool,
@@ -740,21 +787,24 @@ def explore_one(
                     _load(pool, node_off[c], node_len[c], nw, slot_bits[q], slot_lst[q])
                     counts[q], folds[q] = node_len[c], node_fold[c]
                     continue
-                if n_nodes == node_off.shape[0]:
-                    node_off = _grow(node_off, 2 * n_nodes, 0)
-                    node_len = _grow(node_len, 2 * n_nodes, 0)
-                    node_fold = _grow(node_fold, 2 * n_nodes, np.uint64(0))
-                if used + nw > pool.shape[0]:
-                    pool = _grow(pool, 2 * (used + nw), np.uint64(0))
-                node_off[n_nodes], node_len[n_nodes], node_fold[n_nodes] = used, counts[q], folds[q]
-                used = _store(pool, used, slot_bits[q], slot_lst[q], counts[q], nw)
-                if 2 * (filled + 1) > keys.shape[0]:
-                    keys, vals = _rehash(keys, vals)
-                i = _probe(keys, node[s] * n_classes + x)
-                keys[i], vals[i] = node[s] * n_classes + x, n_nodes
-                filled += 1
-                child[q] = n_nodes
-                n_nodes += 1
+                if use_table:
+                    if n_nodes == node_off.shape[0] or used + nw > pool.shape[0]:
+                        node_off, node_len, node_fold, pool = _room(
+                            node_off, node_len, node_fold, pool, n_nodes, used + nw
+                        )
+                    node_off[n_nodes], node_len[n_nodes] = used, counts[q]
+                    node_fold[n_nodes] = folds[q]
+                    used = _store(pool, used, slot_bits[q], slot_lst[q], counts[q], nw)
+                    child[q] = n_nodes
+                    if 2 * (filled + 1) > keys.shape[0]:
+                        keys, vals = _rehash(keys, vals)
+                        rehashed = True
+                    i = where[q]
+                    if rehashed or keys[i] != -1:
+                        i = _probe(keys, node[s] * n_classes + x)
+                    keys[i], vals[i] = node[s] * n_classes + x, n_nodes
+                    filled += 1
+                    n_nodes += 1
             for j in range(indptr[a], indptr[a + 1]):
                 b = indices[j]
                 cb = codes[b]
@@ -828,6 +878,15 @@ def explore_one(
                     fold = _grow(fold, cap, np.uint64(0))
                     nxt_same = _grow(nxt_same, cap, -1)
                     node = _grow(node, cap, 0)
+                if child[q] < 0:
+                    if n_nodes == node_off.shape[0] or used + nw > pool.shape[0]:
+                        node_off, node_len, node_fold, pool = _room(
+                            node_off, node_len, node_fold, pool, n_nodes, used + nw
+                        )
+                    node_off[n_nodes], node_len[n_nodes], node_fold[n_nodes] = used, k, g
+                    used = _store(pool, used, h2, lst, k, nw)
+                    child[q] = n_nodes
+                    n_nodes += 1
                 area[count], parent[count], layer[count], ys[count] = b, s, steps, y2
                 hoff[count], hlen[count], fold[count] = node_off[child[q]], k, g
                 node[count] = child[q]
@@ -899,7 +958,7 @@ the searches that localised were in searches whose limit was one step too large.
 
 @numba.njit(cache=True)
 def explore_bounded(
-    start, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch, lower
+    start, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch, lower, memo
 ):
     """Where-was-i ``explore_one`` with the bound, under growing step limits up to ``max_steps``.
 
@@ -909,17 +968,19 @@ def explore_bounded(
     The limit starts at 1 + the start's largest pair depth or at ``lower`` (a lower bound on the
     fewest localising steps), whichever is larger (the step limit if that is over half of it), and
     grows by 1 up to ``STEPWISE_LIMITS`` and while the work at least doubles per limit, else by a
-    doubling stride.
+    doubling stride. ``memo`` (any, reset here for ``start`` and ``h0``) carries the hypothesis
+    sets from limit to limit; it is returned, perhaps in new arrays, after the search's results
+    (status, steps, area, walk, states expanded).
     """
     d, _ = _largest_depth(start, h0, graph, pairs)
     if d == 0:
-        return 0, 0, 0.0, np.empty(0, dtype=np.int64), 0
+        return 0, 0, 0.0, np.empty(0, dtype=np.int64), 0, memo
     limit = max(2, d + 1, lower)
     limit = max_steps if 2 * limit > max_steps else limit
     stride = 1
     previous = 0
     spent = 0
-    memo = new_memo(h0, graph[7][graph[2][start]])
+    memo = reset_memo(memo, h0, graph[7][graph[2][start]])
     while True:
         st, n_steps, y, walk, expanded, bounded, memo = explore_one(
             start,
@@ -937,7 +998,7 @@ def explore_bounded(
         )
         spent += expanded
         if st != 0 or not bounded or limit >= max_steps:
-            return st, n_steps, y, walk, spent
+            return st, n_steps, y, walk, spent, memo
         if expanded < 2 * previous and limit >= STEPWISE_LIMITS:
             stride *= 2
         previous = expanded
@@ -986,6 +1047,7 @@ def explore_refined(
     scratch,
     allowance,
     min_depth,
+    memo,
 ):
     """Where-was-i search by refining a subset ``K`` of the initial hypotheses ``H``.
 
@@ -998,17 +1060,18 @@ def explore_refined(
     its length is ``H``'s fewest localising steps, and ``H`` is searched with that step limit
     (the full search's answer, as in ``explore_bounded``).
 
-    Returns ``(decided, status, steps, area, walk, lower)``: ``decided`` False when the rounds
-    spent ``allowance`` expanded states first, with ``lower`` the lower bound found so far.
+    Returns ``(decided, status, steps, area, walk, lower, memo)``: ``decided`` False when the
+    rounds spent ``allowance`` expanded states first, with ``lower`` the lower bound found so far;
+    ``memo`` as ``explore_bounded`` returns it.
     """
     codes, class_ptr, nwords = graph[2], graph[4], graph[7]
     h0_bits, h0_lst, n0 = h0
     walk_none = np.empty(0, dtype=np.int64)
     first_d, first = _largest_depth(start, h0, graph, pairs)
     if first_d == 0:
-        return True, 0, 0, 0.0, walk_none, 0
+        return True, 0, 0, 0.0, walk_none, 0, memo
     if first_d < min_depth:
-        return False, 0, 0, 0.0, walk_none, 0
+        return False, 0, 0, 0.0, walk_none, 0, memo
     k_bits = np.zeros(nwords[codes[start]], dtype=np.uint64)
     k_lst = np.empty(max(1, n0), dtype=np.int64)
     largest = np.diff(class_ptr).max()
@@ -1021,7 +1084,7 @@ def explore_refined(
     lower = 0
     spent = 0
     while spent < allowance:
-        st, n_steps, y, walk, expanded = explore_bounded(
+        st, n_steps, y, walk, expanded, memo = explore_bounded(
             start,
             (k_bits, k_lst, nk),
             max_steps,
@@ -1033,10 +1096,11 @@ def explore_refined(
             pairs,
             scratch,
             lower,
+            memo,
         )
         spent += expanded
         if st == 0:
-            return True, 0, 0, 0.0, walk_none, 0
+            return True, 0, 0, 0.0, walk_none, 0, memo
         if st < 0:
             break
         lower = n_steps
@@ -1050,7 +1114,8 @@ def explore_refined(
                 nk += 1
                 added += 1
         if added == 0:
-            st, n_steps, y, walk, _, _, _ = explore_one(
+            memo = reset_memo(memo, h0, nwords[codes[start]])
+            st, n_steps, y, walk, _, _, memo = explore_one(
                 start,
                 h0,
                 WHERE_WAS_I,
@@ -1062,10 +1127,10 @@ def explore_refined(
                 bound,
                 True,
                 scratch,
-                new_memo(h0, nwords[codes[start]]),
+                memo,
             )
-            return True, st, n_steps, y, walk, lower
-    return False, 0, 0, 0.0, walk_none, lower
+            return True, st, n_steps, y, walk, lower, memo
+    return False, 0, 0, 0.0, walk_none, lower, memo
 
 
 @numba.njit(cache=True)
@@ -1309,12 +1374,14 @@ def explore_span(
     walks = np.empty(16 * m + 16, dtype=np.int64)
     h0_bits = np.zeros_like(scratch[4][0])
     h0_lst = np.empty_like(scratch[5][0])
+    memo = new_memo((h0_bits, h0_lst, 0), 1)
+    plain = new_memo((h0_bits, h0_lst, 0), 1, False)
     quick = min(max_states, quick_states) if bounded else max_states
     for i in range(m):
         s = starts[i]
         h0 = (h0_bits, h0_lst, start_hypotheses(s, question, graph, h0_bits, h0_lst))
         if bounded and have_pairs:
-            decided, st, n_steps, y, walk, lower = explore_refined(
+            decided, st, n_steps, y, walk, lower, memo = explore_refined(
                 s,
                 h0,
                 max_steps,
@@ -1327,9 +1394,10 @@ def explore_span(
                 scratch,
                 refine_states,
                 refine_depth,
+                memo,
             )
             if not decided:
-                st, n_steps, y, walk, _ = explore_bounded(
+                st, n_steps, y, walk, _, memo = explore_bounded(
                     s,
                     h0,
                     max_steps,
@@ -1341,10 +1409,11 @@ def explore_span(
                     pairs,
                     scratch,
                     lower,
+                    memo,
                 )
         else:
-            memo = new_memo(h0, graph[7][graph[2][s]])
-            st, n_steps, y, walk, _, _, _ = explore_one(
+            plain = reset_memo(plain, h0, graph[7][graph[2][s]])
+            st, n_steps, y, walk, _, _, plain = explore_one(
                 s,
                 h0,
                 question,
@@ -1356,7 +1425,7 @@ def explore_span(
                 bound,
                 False,
                 scratch,
-                memo,
+                plain,
             )
             if bounded and st < 0 and quick < max_states:
                 return i, status, steps, area, walks, walk_ptr
