@@ -502,27 +502,31 @@ def new_memo(h0, nw0, table=True):
     keys used. A set depends on the start's hypotheses and the classes seen only, so the searches
     of one start under growing step limits step each set once. Without ``table`` a set is stored
     only when a state has it (once per expanded state and class), for a single search."""
-    h0_bits, h0_lst, n0 = h0
-    meta = np.zeros(3, dtype=np.int64)
-    node_off = np.zeros(64, dtype=np.int64)
-    node_len = np.zeros(64, dtype=np.int64)
-    node_fold = np.zeros(64, dtype=np.uint64)
-    pool = np.empty(max(1024, 4 * nw0), dtype=np.uint64)
-    meta[1] = _store(pool, 0, h0_bits, h0_lst, n0, nw0)
-    fold0 = np.uint64(0)
-    for q in range(n0):
-        fold0 |= np.uint64(1) << np.uint64(h0_lst[q] & 63)
-    node_len[0], node_fold[0] = n0, fold0
-    meta[0] = 1
-    return (
-        meta,
-        node_off,
-        node_len,
-        node_fold,
-        pool,
+    memo = (
+        np.zeros(3, dtype=np.int64),
+        np.zeros(64, dtype=np.int64),
+        np.zeros(64, dtype=np.int64),
+        np.zeros(64, dtype=np.uint64),
+        np.empty(max(1024, 4 * nw0), dtype=np.uint64),
         np.full(256 if table else 0, -1, np.int64),
         np.empty(256 if table else 0, np.int64),
     )
+    _set_root(memo, h0, nw0)
+    return memo
+
+
+@numba.njit(cache=True)
+def _set_root(memo, h0, nw0):
+    """Empty ``memo`` but for node 0, ``h0`` (``nw0`` words; the pool must hold them)."""
+    meta, node_off, node_len, node_fold, pool, keys, _ = memo
+    h0_bits, h0_lst, n0 = h0
+    if meta[2]:
+        keys[:] = -1
+    fold0 = np.uint64(0)
+    for q in range(n0):
+        fold0 |= np.uint64(1) << np.uint64(h0_lst[q] & 63)
+    used = _put_node(node_off, node_len, node_fold, pool, 0, 0, h0_bits, h0_lst, n0, fold0, nw0)
+    meta[0], meta[1], meta[2] = 1, used, 0
 
 
 MEMO_KEPT = 4096
@@ -534,7 +538,7 @@ MEMO_KEPT = 4096
 def reset_memo(memo, h0, nw0):
     """``new_memo(h0, nw0)``, in ``memo``'s arrays where they are not too large (``MEMO_KEPT``):
     the searches of a span's starts reuse one memo, so that a small search allocates nothing."""
-    meta, node_off, node_len, node_fold, pool, keys, vals = memo
+    _, node_off, _, _, pool, keys, _ = memo
     if (
         keys.shape[0] > MEMO_KEPT
         or node_off.shape[0] > MEMO_KEPT
@@ -542,15 +546,7 @@ def reset_memo(memo, h0, nw0):
         or pool.shape[0] < 4 * nw0
     ):
         return new_memo(h0, nw0, keys.shape[0] > 0)
-    h0_bits, h0_lst, n0 = h0
-    if meta[2]:
-        keys[:] = -1
-    meta[1] = _store(pool, 0, h0_bits, h0_lst, n0, nw0)
-    fold0 = np.uint64(0)
-    for q in range(n0):
-        fold0 |= np.uint64(1) << np.uint64(h0_lst[q] & 63)
-    node_off[0], node_len[0], node_fold[0] = 0, n0, fold0
-    meta[0], meta[2] = 1, 0
+    _set_root(memo, h0, nw0)
     return memo
 
 
@@ -576,6 +572,14 @@ def _rehash(keys, vals):
             keys2[j] = keys[i]
             vals2[j] = vals[i]
     return keys2, vals2
+
+
+@numba.njit(cache=True)
+def _put_node(node_off, node_len, node_fold, pool, n, used, bits, lst, k, fold, nw):
+    """Store a hypothesis set (``bits``, ``lst[:k]``, ``fold``) as node ``n`` at ``pool[used:]``
+    (``_room`` has made room); returns the pool's new end."""
+    node_off[n], node_len[n], node_fold[n] = used, k, fold
+    return _store(pool, used, bits, lst, k, nw)
 
 
 @numba.njit(cache=True)
@@ -686,7 +690,6 @@ def explore_one(
     n_nodes, used, filled = meta[0], meta[1], meta[2]
     n_classes = graph[4].shape[0] - 1
     child = np.empty(slot_bits.shape[0], dtype=np.int64)
-    where = np.empty(slot_bits.shape[0], dtype=np.int64)
     use_table = keys.shape[0] > 0
     cap = 256
     area = np.empty(cap, dtype=np.int64)
@@ -759,12 +762,10 @@ def explore_one(
                 child[q] = -1
                 if use_table:
                     i = _probe(keys, node[s] * n_classes + slot_class[q])
-                    where[q] = i
                     if keys[i] >= 0:
                         child[q] = vals[i]
                         slot_of[slot_class[q]] = -1
                         missing -= 1
-            rehashed = False
             if missing:
                 _step(
                     pool,
@@ -792,16 +793,23 @@ def explore_one(
                         node_off, node_len, node_fold, pool = _room(
                             node_off, node_len, node_fold, pool, n_nodes, used + nw
                         )
-                    node_off[n_nodes], node_len[n_nodes] = used, counts[q]
-                    node_fold[n_nodes] = folds[q]
-                    used = _store(pool, used, slot_bits[q], slot_lst[q], counts[q], nw)
+                    used = _put_node(
+                        node_off,
+                        node_len,
+                        node_fold,
+                        pool,
+                        n_nodes,
+                        used,
+                        slot_bits[q],
+                        slot_lst[q],
+                        counts[q],
+                        folds[q],
+                        nw,
+                    )
                     child[q] = n_nodes
                     if 2 * (filled + 1) > keys.shape[0]:
                         keys, vals = _rehash(keys, vals)
-                        rehashed = True
-                    i = where[q]
-                    if rehashed or keys[i] != -1:
-                        i = _probe(keys, node[s] * n_classes + x)
+                    i = _probe(keys, node[s] * n_classes + x)
                     keys[i], vals[i] = node[s] * n_classes + x, n_nodes
                     filled += 1
                     n_nodes += 1
@@ -883,8 +891,9 @@ def explore_one(
                         node_off, node_len, node_fold, pool = _room(
                             node_off, node_len, node_fold, pool, n_nodes, used + nw
                         )
-                    node_off[n_nodes], node_len[n_nodes], node_fold[n_nodes] = used, k, g
-                    used = _store(pool, used, h2, lst, k, nw)
+                    used = _put_node(
+                        node_off, node_len, node_fold, pool, n_nodes, used, h2, lst, k, g, nw
+                    )
                     child[q] = n_nodes
                     n_nodes += 1
                 area[count], parent[count], layer[count], ys[count] = b, s, steps, y2
