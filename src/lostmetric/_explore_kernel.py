@@ -15,6 +15,10 @@ same answer as reading all in insertion order: a state is never preceded by a pr
 its set (that would have dropped it), so the first subset in insertion order is the equal set
 whenever one exists, and when an indexed state is a subset, the first one is an indexed state
 from an earlier layer.
+
+Calls between the compiled functions pass typed values (``np.int64(0)``, ``np.bool_(True)``),
+not literal constants, so that each function is compiled once rather than once per literal:
+that halves the first run's compile time (``benchmarks/bench_compile.py``).
 """
 
 from __future__ import annotations
@@ -967,24 +971,24 @@ the searches that localised were in searches whose limit was one step too large.
 
 @numba.njit(cache=True)
 def explore_bounded(
-    start, h0, max_steps, max_states, band, use_band, graph, bound, pairs, scratch, lower, memo
+    start, h0, depth, max_steps, max_states, band, use_band, graph, bound, scratch, lower, memo
 ):
     """Where-was-i ``explore_one`` with the bound, under growing step limits up to ``max_steps``.
 
     A limit of at least the fewest localising steps finds the same walk as the full search, and
     a smaller one finds none, so the first limit that localises gives the full search's answer.
     Each limit is searched with the whole budget (its states are a subset of the full search's).
-    The limit starts at 1 + the start's largest pair depth or at ``lower`` (a lower bound on the
-    fewest localising steps), whichever is larger (the step limit if that is over half of it), and
-    grows by 1 up to ``STEPWISE_LIMITS`` and while the work at least doubles per limit, else by a
-    doubling stride. ``memo`` (any, reset here for ``start`` and ``h0``) carries the hypothesis
-    sets from limit to limit; it is returned, perhaps in new arrays, after the search's results
-    (status, steps, area, walk, states expanded).
+    The limit starts at 1 + the start's largest pair depth over ``h0`` (``depth``, the first of
+    ``_largest_depth``'s results) or at ``lower`` (a lower bound on the fewest localising steps),
+    whichever is larger (the step limit if that is over half of it), and grows by 1 up to
+    ``STEPWISE_LIMITS`` and while the work at least doubles per limit, else by a doubling stride.
+    ``memo`` (any, reset here for ``start`` and ``h0``) carries the hypothesis sets from limit to
+    limit; it is returned, perhaps in new arrays, after the search's results (status, steps,
+    area, walk, states expanded).
     """
-    d, _ = _largest_depth(start, h0, graph, pairs)
-    if d == 0:
+    if depth == 0:
         return 0, 0, 0.0, np.empty(0, dtype=np.int64), 0, memo
-    limit = max(2, d + 1, lower)
+    limit = max(2, depth + 1, lower)
     limit = max_steps if 2 * limit > max_steps else limit
     stride = 1
     previous = 0
@@ -994,14 +998,14 @@ def explore_bounded(
         st, n_steps, y, walk, expanded, bounded, memo = explore_one(
             start,
             h0,
-            WHERE_WAS_I,
+            np.int64(WHERE_WAS_I),
             limit,
             max_states,
             band,
             use_band,
             graph,
             bound,
-            True,
+            np.bool_(True),
             scratch,
             memo,
         )
@@ -1046,6 +1050,7 @@ def followers(walk, graph, now, before):
 def explore_refined(
     start,
     h0,
+    largest,
     max_steps,
     max_states,
     band,
@@ -1067,7 +1072,8 @@ def explore_refined(
     bound); when it finds a walk, every hypothesis of ``H`` that can follow that walk
     (``followers``) joins ``K``. When none can, the walk tells the start apart from ``H`` too, so
     its length is ``H``'s fewest localising steps, and ``H`` is searched with that step limit
-    (the full search's answer, as in ``explore_bounded``).
+    (the full search's answer, as in ``explore_bounded``). ``largest`` is
+    ``_largest_depth(start, h0, graph, pairs)``.
 
     Returns ``(decided, status, steps, area, walk, lower, memo)``: ``decided`` False when the
     rounds spent ``allowance`` expanded states first, with ``lower`` the lower bound found so far;
@@ -1076,7 +1082,7 @@ def explore_refined(
     codes, class_ptr, nwords = graph[2], graph[4], graph[7]
     h0_bits, h0_lst, n0 = h0
     walk_none = np.empty(0, dtype=np.int64)
-    first_d, first = _largest_depth(start, h0, graph, pairs)
+    first_d, first = largest
     if first_d == 0:
         return True, 0, 0, 0.0, walk_none, 0, memo
     if first_d < min_depth:
@@ -1089,20 +1095,20 @@ def explore_refined(
     p = h0_lst[first]
     k_bits[p >> 6] |= np.uint64(1) << np.uint64(p & 63)
     k_lst[0] = p
-    nk = 1
-    lower = 0
+    nk = np.int64(1)
+    lower = np.int64(0)
     spent = 0
     while spent < allowance:
         st, n_steps, y, walk, expanded, memo = explore_bounded(
             start,
             (k_bits, k_lst, nk),
+            _largest_depth(start, (k_bits, k_lst, nk), graph, pairs)[0],
             max_steps,
             allowance - spent,
             band,
             use_band,
             graph,
             bound,
-            pairs,
             scratch,
             lower,
             memo,
@@ -1127,14 +1133,14 @@ def explore_refined(
             st, n_steps, y, walk, _, _, memo = explore_one(
                 start,
                 h0,
-                WHERE_WAS_I,
+                np.int64(WHERE_WAS_I),
                 n_steps,
                 max_states,
                 band,
                 use_band,
                 graph,
                 bound,
-                True,
+                np.bool_(True),
                 scratch,
                 memo,
             )
@@ -1383,16 +1389,18 @@ def explore_span(
     walks = np.empty(16 * m + 16, dtype=np.int64)
     h0_bits = np.zeros_like(scratch[4][0])
     h0_lst = np.empty_like(scratch[5][0])
-    memo = new_memo((h0_bits, h0_lst, 0), 1)
-    plain = new_memo((h0_bits, h0_lst, 0), 1, False)
+    memo = new_memo((h0_bits, h0_lst, np.int64(0)), np.int64(1), np.bool_(True))
+    plain = new_memo((h0_bits, h0_lst, np.int64(0)), np.int64(1), np.bool_(False))
     quick = min(max_states, quick_states) if bounded else max_states
     for i in range(m):
         s = starts[i]
         h0 = (h0_bits, h0_lst, start_hypotheses(s, question, graph, h0_bits, h0_lst))
         if bounded and have_pairs:
+            largest = _largest_depth(s, h0, graph, pairs)
             decided, st, n_steps, y, walk, lower, memo = explore_refined(
                 s,
                 h0,
+                largest,
                 max_steps,
                 max_states,
                 band,
@@ -1409,13 +1417,13 @@ def explore_span(
                 st, n_steps, y, walk, _, memo = explore_bounded(
                     s,
                     h0,
+                    largest[0],
                     max_steps,
                     max_states,
                     band,
                     use_band,
                     graph,
                     bound,
-                    pairs,
                     scratch,
                     lower,
                     memo,
@@ -1432,7 +1440,7 @@ def explore_span(
                 use_band,
                 graph,
                 bound,
-                False,
+                np.bool_(False),
                 scratch,
                 plain,
             )
