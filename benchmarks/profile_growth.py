@@ -1,0 +1,143 @@
+"""Where the localisation search's growth with the map comes from: its starts, grouped.
+
+Run: .venv/bin/python benchmarks/profile_growth.py [--sizes 128000,256000] [--sigma 0.3]
+
+For each size of the scaling recipe (``bench_localisation.recipe``; 2% of locations are starts,
+seed 0; where-was-i, explore mode, default criteria; one thread), computes the pair depths and
+bound tables, then searches each distinct start on its own (``explore_span`` with that one
+start, compiled code warmed up first) and prints, per group of starts (fewest localising steps
+2-8, 9 or more, proved lost, budget exhausted), their count, seconds, ms per start and share of
+the search time. Then, from a copy of the package with a counter patched into
+``explore_one`` (numba's cache off, so it compiles first), the mean states expanded per start and
+hypotheses per expanded state, per group.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+GROUPS = ("steps 2-8", "steps >= 9", "proved lost", "exhausted")
+RECORD = "LOSTMETRIC_PROFILE_GROWTH_RECORD"
+
+
+def patch(folder: Path) -> None:
+    src = HERE.parent / "src" / "lostmetric"
+    shutil.copytree(src, folder / "lostmetric", ignore=shutil.ignore_patterns("__pycache__"))
+    path = folder / "lostmetric" / "_explore_kernel.py"
+    text = path.read_text().replace("cache=True", "cache=False")
+    old = "    ) = scratch\n    h0_bits, h0_lst, n0 = h0\n"
+    new = "    ) = scratch[:12]\n    rec = scratch[12]\n    h0_bits, h0_lst, n0 = h0\n"
+    old2 = "            a = area[s]\n            if last and steps == limit:\n"
+    new2 = "            a = area[s]\n            rec[0] += 1\n            rec[1] += hlen[s]\n"
+    for a, b in ((old, new), (old2, new2 + old2[len("            a = area[s]\n") :])):
+        if text.count(a) != 1:
+            raise SystemExit("profile_growth.py: the kernel changed; update its patch")
+        text = text.replace(a, b)
+    path.write_text(text)
+
+
+def group_of(status: int, steps: int) -> int:
+    if status < 0:
+        return 3
+    if status == 0:
+        return 2
+    return 0 if steps <= 8 else 1
+
+
+def run(size: int, sigma: float, record: bool) -> None:
+    from bench_localisation import recipe
+    from lostmetric import _explore_kernel as k
+    from lostmetric.inference_map import build_inference_map
+    from lostmetric.localisation import _bound_arrays, _pair_depths, area_band
+    from lostmetric.metric import LostCriteria, choose_starts
+
+    imap = build_inference_map(*recipe(size, sigma))
+    g = imap.graph
+    chosen = choose_starts(imap.n_locations, 0.02, np.random.default_rng(0))
+    starts = np.unique(imap.location_area[chosen]).astype(np.int64)
+    indptr, indices = g.csr
+    codes = g.codes
+    order = np.argsort(codes, kind="stable").astype(np.int64)
+    class_ptr = np.searchsorted(codes[order], np.arange(len(g.class_values) + 1))
+    graph = k.search_graph(indptr, indices, codes, g.sizes, class_ptr, order)
+    pairs = _pair_depths(indptr, indices, codes, class_ptr, order, 1)
+    bound = _bound_arrays(pairs, graph, 1)
+    scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
+    counts = np.zeros(2, dtype=np.int64)
+    if record:
+        scratch = (*scratch, counts)
+    criteria = LostCriteria()
+    settings = (
+        k.WHERE_WAS_I,
+        criteria.max_steps(),
+        20_000,
+        area_band(criteria).as_array(),
+        True,
+        True,
+        200,
+        20_000,
+        9,
+    )
+    k.explore_span(starts[:2], graph, *settings, pairs, bound, scratch, True)
+    rows = np.zeros((4, 4))
+    for i in range(starts.size):
+        counts[:] = 0
+        t = time.perf_counter()
+        out = k.explore_span(starts[i : i + 1], graph, *settings, pairs, bound, scratch, True)
+        dt = time.perf_counter() - t
+        r = rows[group_of(int(out[1][0]), int(out[2][0]))]
+        r += (1, dt, counts[0], counts[1])
+    total = rows[:, 1].sum()
+    print(f"{size:,} locations, sigma {sigma}: {starts.size:,} starts, {g.n_areas:,} areas")
+    for name, (n, sec, states, hyp) in zip(GROUPS, rows, strict=True):
+        if not n:
+            continue
+        if record:
+            print(
+                f"  {name:12} {int(n):5,} starts  {states / n:8.1f} states per start  "
+                f"{hyp / max(states, 1):7.0f} hypotheses per state"
+            )
+        else:
+            print(
+                f"  {name:12} {int(n):5,} starts  {sec:7.2f} s  {1e3 * sec / n:8.3f} ms per start"
+                f"  {sec / total:5.2f} of the time"
+            )
+    sys.stdout.flush()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="128000,256000")
+    ap.add_argument("--sigma", type=float, default=0.3)
+    args = ap.parse_args()
+    sizes = [int(x) for x in args.sizes.split(",")]
+    record = bool(os.environ.get(RECORD))
+    if record:
+        for size in sizes:
+            run(size, args.sigma, True)
+        return
+    print(f"# time (load average {os.getloadavg()[0]:.2f})")
+    for size in sizes:
+        run(size, args.sigma, False)
+    print("# counts (a patched copy of the kernel)", flush=True)
+    with tempfile.TemporaryDirectory(prefix="lm-growth-") as folder:
+        patch(Path(folder))
+        path = os.pathsep.join([folder, str(HERE)])
+        env = {**os.environ, RECORD: "1", "PYTHONPATH": path}
+        cmd = [sys.executable, __file__, "--sizes", args.sizes, "--sigma", str(args.sigma)]
+        subprocess.run(cmd, env=env, check=True)
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(HERE))
+    main()
