@@ -251,6 +251,30 @@ def test_lowest_set_bit(word):
     assert kernel._lowest(np.uint64(word)) == (word & -word).bit_length() - 1
 
 
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.integers(-3, 3) | st.integers(-(2**62), 2**62), max_size=70),
+    st.integers(0, 70),
+    st.integers(0, 70),
+)
+def test_stable_order_is_numpys_stable_argsort(values, a, b):
+    from lostmetric import _explore_kernel as kernel
+
+    key = np.array(values, dtype=np.int64)
+    lo, hi = sorted((min(a, key.size), min(b, key.size)))
+    got = kernel._stable_order(key, lo, hi)
+    assert np.array_equal(got, np.argsort(key[lo:hi], kind="stable"))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.integers(0, 1000), max_size=20))
+def test_widest_gap_of_offsets(gaps):
+    from lostmetric import _explore_kernel as kernel
+
+    ptr = np.concatenate([[0], np.cumsum(gaps)]).astype(np.int64)
+    assert kernel._widest(ptr) == max(gaps, default=0)
+
+
 def naive_pair_depths(g):
     """d(b, h) by the definition: the first k at which h can no longer follow every k-move walk
     of b (moving with it into the same class, or merging into it); 0 if never."""

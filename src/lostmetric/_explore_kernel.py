@@ -68,8 +68,45 @@ def _offer(s, b, parent, area, ys, sizes, band, use_band, best):
 @numba.njit(cache=True)
 def _grow(arr, size, fill):
     out = np.full(size, fill, dtype=arr.dtype)
-    out[: arr.shape[0]] = arr
+    for i in range(arr.shape[0]):
+        out[i] = arr[i]
     return out
+
+
+@numba.njit(cache=True)
+def _widest(ptr):
+    """The largest ``ptr[i + 1] - ptr[i]`` of offsets ``ptr`` (0 for fewer than two)."""
+    w = 0
+    for i in range(ptr.shape[0] - 1):
+        w = max(w, ptr[i + 1] - ptr[i])
+    return w
+
+
+@numba.njit(cache=True)
+def _stable_order(key, lo, hi):
+    """``np.argsort(key[lo:hi], kind="stable")``, by a bottom-up merge sort (numba's own compiles
+    slowly)."""
+    n = hi - lo
+    a = np.empty(n, dtype=np.int64)
+    b = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        a[i] = i
+    width = 1
+    while width < n:
+        for left in range(0, n, 2 * width):
+            mid = min(left + width, n)
+            right = min(left + 2 * width, n)
+            i, j = left, mid
+            for o in range(left, right):
+                if i < mid and (j >= right or key[lo + a[i]] <= key[lo + a[j]]):
+                    b[o] = a[i]
+                    i += 1
+                else:
+                    b[o] = a[j]
+                    j += 1
+        a, b = b, a
+        width *= 2
+    return a
 
 
 @numba.njit(cache=True)
@@ -200,7 +237,7 @@ def pair_candidates(lo_b, hi_b, indptr, indices, codes, class_ptr, class_areas, 
                 v &= v - np.uint64(1)
                 if h != b and _follows_twice(b, h, masks, indptr, indices, codes):
                     if m == idx.shape[0]:
-                        idx = _grow(idx, 2 * m, 0)
+                        idx = _grow(idx, 2 * m, np.int64(0))
                     idx[m] = h
                     m += 1
         counts[b - lo_b] = m - before
@@ -254,7 +291,7 @@ def pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth)
     for q in range(m):
         if depth[q] == 3:
             if size == wave.shape[0]:
-                wave = _grow(wave, 2 * size, 0)
+                wave = _grow(wave, 2 * size, np.int64(0))
             wave[size] = q
             size += 1
     done = 0
@@ -277,7 +314,7 @@ def pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth)
                 if witnesses[slot[q] + i] == 0:
                     depth[q] = depth[p] + 1
                     if size == wave.shape[0]:
-                        wave = _grow(wave, 2 * size, 0)
+                        wave = _grow(wave, 2 * size, np.int64(0))
                     wave[size] = q
                     size += 1
 
@@ -302,7 +339,8 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
     phase1 = pair_masks(indptr, indices, codes, class_ptr, class_areas)
     counts, idx = pair_candidates(0, n, indptr, indices, codes, class_ptr, class_areas, phase1)
     ptr = np.zeros(n + 1, dtype=np.int64)
-    ptr[1:] = np.cumsum(counts)
+    for b in range(n):
+        ptr[b + 1] = ptr[b] + counts[b]
     owner, slot = pair_slots(ptr, idx, indptr)
     witnesses = np.zeros(slot[-1], dtype=np.int32)
     depth = np.zeros(idx.shape[0], dtype=np.int64)
@@ -403,15 +441,17 @@ def bound_lists(ptr, idx, depth, local):
     hypotheses ``h`` and a key, ``d(b, h)`` or a large number for ``d = 0``, largest key first.
     """
     big = np.int64(1) << np.int64(40)
-    key = np.where(depth == 0, big, depth)
+    neg = np.empty(depth.shape[0], dtype=np.int64)
+    for i in range(depth.shape[0]):
+        neg[i] = -big if depth[i] == 0 else -depth[i]
     bits = np.empty(idx.shape[0], dtype=np.int64)
     keys = np.empty(idx.shape[0], dtype=np.int64)
     for b in range(ptr.shape[0] - 1):
         lo, hi = ptr[b], ptr[b + 1]
-        o = np.argsort(-key[lo:hi], kind="mergesort")
+        o = _stable_order(neg, lo, hi)
         for q in range(hi - lo):
             bits[lo + q] = local[idx[lo + o[q]]]
-            keys[lo + q] = key[lo + o[q]]
+            keys[lo + q] = -neg[lo + o[q]]
     return bits, keys
 
 
@@ -489,7 +529,8 @@ def _store(pool, used, bits, lst, k, nw):
         for q in range(k):
             pool[used + q] = np.uint64(lst[q])
         return used + k
-    pool[used : used + nw] = bits[:nw]
+    for w in range(nw):
+        pool[used + w] = bits[w]
     return used + nw
 
 
@@ -529,7 +570,19 @@ def _set_root(memo, h0, nw0):
     fold0 = np.uint64(0)
     for q in range(n0):
         fold0 |= np.uint64(1) << np.uint64(h0_lst[q] & 63)
-    used = _put_node(node_off, node_len, node_fold, pool, 0, 0, h0_bits, h0_lst, n0, fold0, nw0)
+    used = _put_node(
+        node_off,
+        node_len,
+        node_fold,
+        pool,
+        np.int64(0),
+        np.int64(0),
+        h0_bits,
+        h0_lst,
+        n0,
+        fold0,
+        nw0,
+    )
     meta[0], meta[1], meta[2] = 1, used, 0
 
 
@@ -590,8 +643,8 @@ def _put_node(node_off, node_len, node_fold, pool, n, used, bits, lst, k, fold, 
 def _room(node_off, node_len, node_fold, pool, n, words):
     """A memo's node arrays with room for node ``n`` and its pool with room for ``words``."""
     if n == node_off.shape[0]:
-        node_off = _grow(node_off, 2 * n, 0)
-        node_len = _grow(node_len, 2 * n, 0)
+        node_off = _grow(node_off, 2 * n, np.int64(0))
+        node_len = _grow(node_len, 2 * n, np.int64(0))
         node_fold = _grow(node_fold, 2 * n, np.uint64(0))
     if words > pool.shape[0]:
         pool = _grow(pool, 2 * words, np.uint64(0))
@@ -629,8 +682,10 @@ first, up to the new state's count, before the states added since, which it walk
 def _by_area(area, hlen, n, seg_lo, seg_hi):
     """The states ``0:n`` sorted by area, then by hypothesis count, then in order; the states at
     area ``b`` are ``seg_lo[b]:seg_hi[b]`` of it."""
-    key = (area[:n] << np.int64(32)) | hlen[:n]
-    order = np.argsort(key, kind="mergesort")
+    key = np.empty(n, dtype=np.int64)
+    for q in range(n):
+        key[q] = (area[q] << np.int64(32)) | hlen[q]
+    order = _stable_order(key, 0, n)
     for q in range(n):
         b = area[order[q]]
         if q == 0 or area[order[q - 1]] != b:
@@ -714,7 +769,7 @@ def explore_one(
     old_len = np.zeros(0, dtype=np.int64)
     old_fold = np.zeros(0, dtype=np.uint64)
     old_off = np.zeros(0, dtype=np.int64)
-    lo, hi = 0, 1
+    lo, hi = np.int64(0), np.int64(1)
     expanded = 0
     bounded = False
     ran_out = False
@@ -732,8 +787,8 @@ def explore_one(
             order = _by_area(area, hlen, hi, seg_lo, seg_hi)
             old_len, old_fold, old_off = hlen[order], fold[order], hoff[order]
             built = hi
-        best_s = -1
-        best_b = -1
+        best_s = np.int64(-1)
+        best_b = np.int64(-1)
         best_score = -np.inf
         for s in range(lo, hi):
             expanded += 1
@@ -881,15 +936,15 @@ def explore_one(
                     continue
                 if count == cap:
                     cap *= 2
-                    area = _grow(area, cap, 0)
-                    parent = _grow(parent, cap, 0)
-                    layer = _grow(layer, cap, 0)
+                    area = _grow(area, cap, np.int64(0))
+                    parent = _grow(parent, cap, np.int64(0))
+                    layer = _grow(layer, cap, np.int64(0))
                     ys = _grow(ys, cap, 0.0)
-                    hoff = _grow(hoff, cap, 0)
-                    hlen = _grow(hlen, cap, 0)
+                    hoff = _grow(hoff, cap, np.int64(0))
+                    hlen = _grow(hlen, cap, np.int64(0))
                     fold = _grow(fold, cap, np.uint64(0))
-                    nxt_same = _grow(nxt_same, cap, -1)
-                    node = _grow(node, cap, 0)
+                    nxt_same = _grow(nxt_same, cap, np.int64(-1))
+                    node = _grow(node, cap, np.int64(0))
                 if child[q] < 0:
                     if n_nodes == node_off.shape[0] or used + nw > pool.shape[0]:
                         node_off, node_len, node_fold, pool = _room(
@@ -969,7 +1024,7 @@ shortcut act on the wrong layers): on the noisy 256,000-location recipe map, 65%
 the searches that localised were in searches whose limit was one step too large."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def explore_bounded(
     start, h0, depth, max_steps, max_states, band, use_band, graph, bound, scratch, lower, memo
 ):
@@ -1046,7 +1101,7 @@ def followers(walk, graph, now, before):
     return now
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def explore_refined(
     start,
     h0,
@@ -1089,7 +1144,7 @@ def explore_refined(
         return False, 0, 0, 0.0, walk_none, 0, memo
     k_bits = np.zeros(nwords[codes[start]], dtype=np.uint64)
     k_lst = np.empty(max(1, n0), dtype=np.int64)
-    largest = np.diff(class_ptr).max()
+    largest = _widest(class_ptr)
     now = np.empty(largest, dtype=np.bool_)
     before = np.empty(largest, dtype=np.bool_)
     p = h0_lst[first]
@@ -1155,7 +1210,9 @@ def class_bits(codes, class_ptr, class_areas):
     for c in range(class_ptr.shape[0] - 1):
         for i in range(class_ptr[c], class_ptr[c + 1]):
             local[class_areas[i]] = i - class_ptr[c]
-    nwords = (np.diff(class_ptr) + 63) // 64
+    nwords = np.empty(class_ptr.shape[0] - 1, dtype=np.int64)
+    for c in range(nwords.shape[0]):
+        nwords[c] = (class_ptr[c + 1] - class_ptr[c] + 63) // 64
     return local, nwords
 
 
@@ -1208,8 +1265,8 @@ def search_scratch(graph, keys):
     or 1 for a search without the bound) and room for an area's entries, for
     ``_moves_exceed``."""
     indptr, class_ptr = graph[0], graph[4]
-    largest = np.diff(class_ptr).max() if class_ptr.shape[0] > 1 else 0
-    slots = max(1, np.diff(indptr).max()) if indptr.shape[0] > 1 else 1
+    largest = _widest(class_ptr)
+    slots = max(1, _widest(indptr))
     n = graph[3].shape[0]
     return (
         np.full(n, -1, dtype=np.int64),
@@ -1449,8 +1506,9 @@ def explore_span(
         status[i], steps[i], area[i] = st, n_steps, y
         end = walk_ptr[i] + walk.shape[0]
         if end > walks.shape[0]:
-            walks = _grow(walks, 2 * end, 0)
-        walks[walk_ptr[i] : end] = walk
+            walks = _grow(walks, 2 * end, np.int64(0))
+        for j in range(walk.shape[0]):
+            walks[walk_ptr[i] + j] = walk[j]
         walk_ptr[i + 1] = end
     return m, status, steps, area, walks, walk_ptr
 

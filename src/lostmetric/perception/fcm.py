@@ -174,7 +174,7 @@ def _normalise(v, total, u, um, colsum, square):
             vi[j] = vi[j] / t
         for j in range(c):
             change = max(change, abs(vi[j] - ui[j]))
-        ui[:] = vi
+            ui[j] = vi[j]
         if square:
             wi = um[i]
             for j in range(c):
