@@ -5,11 +5,11 @@ Run: .venv/bin/python benchmarks/profile_growth.py [--sizes 128000,256000] [--si
 For each size of the scaling recipe (``bench_localisation.recipe``; 2% of locations are starts,
 seed 0; where-was-i, explore mode, default criteria; one thread), computes the pair depths and
 bound tables, then searches each distinct start on its own (``explore_span`` with that one
-start, compiled code warmed up first) and prints, per group of starts (fewest localising steps
-2-8, 9 or more, proved lost, budget exhausted), their count, seconds, ms per start and share of
-the search time. Then, from a copy of the package with a counter patched into
-``explore_one`` (numba's cache off, so it compiles first), the mean states expanded per start and
-hypotheses per expanded state, per group.
+start, compiled code warmed up first) and prints the times of the three, then, per group of
+starts (fewest localising steps 2-8, 9 or more, proved lost, budget exhausted), their count,
+seconds, ms per start and share of the search time. Then, from a copy of the package with a
+counter patched into ``explore_one`` (numba's cache off, so it compiles first), the mean states
+expanded per start and hypotheses per expanded state, per group.
 """
 
 from __future__ import annotations
@@ -70,8 +70,12 @@ def run(size: int, sigma: float, record: bool) -> None:
     order = np.argsort(codes, kind="stable").astype(np.int64)
     class_ptr = np.searchsorted(codes[order], np.arange(len(g.class_values) + 1))
     graph = k.search_graph(indptr, indices, codes, g.sizes, class_ptr, order)
+    t = time.perf_counter()
     pairs = _pair_depths(indptr, indices, codes, class_ptr, order, 1)
+    t_pairs = time.perf_counter() - t
+    t = time.perf_counter()
     bound = _bound_arrays(pairs, graph, 1)
+    t_bound = time.perf_counter() - t
     scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
     counts = np.zeros(2, dtype=np.int64)
     if record:
@@ -99,6 +103,11 @@ def run(size: int, sigma: float, record: bool) -> None:
         r += (1, dt, counts[0], counts[1])
     total = rows[:, 1].sum()
     print(f"{size:,} locations, sigma {sigma}: {starts.size:,} starts, {g.n_areas:,} areas")
+    if not record:
+        print(
+            f"  pair depths {t_pairs:.2f} s ({pairs[2].shape[0]:,} stored pairs), bound tables "
+            f"{t_bound:.2f} s, searches {total:.2f} s"
+        )
     for name, (n, sec, states, hyp) in zip(GROUPS, rows, strict=True):
         if not n:
             continue
