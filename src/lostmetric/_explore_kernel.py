@@ -17,8 +17,12 @@ whenever one exists, and when an indexed state is a subset, the first one is an 
 from an earlier layer.
 
 Calls between the compiled functions pass typed values (``np.int64(0)``, ``np.bool_(True)``),
-not literal constants, so that each function is compiled once rather than once per literal:
-that halves the first run's compile time (``benchmarks/bench_compile.py``).
+not literal constants, so that each function is compiled once rather than once per literal.
+Arrays are copied by loops, not into slices (numba compiles an error routine for each slice
+copy), and ``explore_bounded`` and ``explore_refined`` are inlined into their caller, so that
+``explore_one``'s code is not optimised once per caller. A cold process compiled for 67 s
+before the typed values, 41 s before the rest, and 27 s now (``benchmarks/bench_compile.py``;
+``docs/core.md``).
 """
 
 from __future__ import annotations
