@@ -6,12 +6,12 @@ Usage::
 
 For each N, one fit (default parameters, ``random_state=0``, one BLAS thread, compiled code
 warmed up first) of the cached ``essex-lab`` training signatures (made on first use), with the
-module's own steps timed by wrapping them: the start (k-means++ centres and the first
-memberships), the centre updates (``um^T X``), the distances and relative inverses, the scatters
-and gathers of the non-zero memberships, the normalisation, and the rest of the loop (``X c^T``,
-the powers and the row and column sums). Also printed: the share of memberships that are
-non-zero (above the power cutoff) per iteration, which bounds what a sparse centre update could
-save.
+module's own steps timed by wrapping them: the start (k-means++ centres, scikit-learn's
+``kmeans_plusplus``, also shown on its own, and the first memberships), the centre updates
+(``um^T X``), the distances and relative inverses, the scatters and gathers of the non-zero
+memberships, the normalisation, and the rest of the loop (``X c^T``, the powers and the row and
+column sums). Also printed: the share of memberships that are non-zero (above the power cutoff)
+per iteration, which bounds what a sparse centre update could save.
 """
 
 from __future__ import annotations
