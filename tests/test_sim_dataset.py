@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -207,3 +210,34 @@ def test_faults_have_independent_seeds():
 def test_bad_fault_rate():
     with pytest.raises(InputError, match="drop_rate"):
         FaultConfig(drop_rate=1.5)
+
+
+def _in_subprocess(code: str, **env: str) -> str:
+    full = {k: v for k, v in os.environ.items() if k != "LP_NUM_THREADS"} | env
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=full, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
+def test_software_rasteriser_draws_in_the_calling_thread_unless_told():
+    code = "import os, lostmetric.sources.sim; print(os.environ['LP_NUM_THREADS'])"
+    assert _in_subprocess(code) == "0"
+    assert _in_subprocess(code, LP_NUM_THREADS="3") == "3"
+
+
+def test_same_bytes_for_any_number_of_render_threads(tmp_path):
+    outs = []
+    for threads in ("0", "3"):
+        out = tmp_path / f"lp{threads}"
+        code = (
+            "from lostmetric.sources.sim import make_dataset; "
+            f"make_dataset('essex-lab', {str(out)!r}, seed=5, n_jobs=1, **{TINY!r})"
+        )
+        _in_subprocess(code, LP_NUM_THREADS=threads)
+        outs.append(out)
+    files = sorted(p.relative_to(outs[0]) for p in outs[0].rglob("*") if p.is_file())
+    assert len(files) == 1 + 3 * 3
+    for rel in files:
+        assert (outs[0] / rel).read_bytes() == (outs[1] / rel).read_bytes(), rel
