@@ -8,11 +8,11 @@ from typing import TYPE_CHECKING, Any
 import numba
 import numpy as np
 from sklearn.base import BaseEstimator, ClusterMixin
-from sklearn.cluster import kmeans_plusplus
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
 from lostmetric.errors import InputError
+from lostmetric.perception._seeding import kmeans_plusplus
 from lostmetric.perception._validation import (
     check_enough_samples,
     check_int,
@@ -310,7 +310,7 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
             u = rng.random_sample((X.shape[0], n_classes))
             return (u / u.sum(axis=1, keepdims=True)).astype(X.dtype)
         if isinstance(init, str) and init == "k-means++":
-            centres, _ = kmeans_plusplus(X, n_classes, random_state=rng)
+            centres, _ = kmeans_plusplus(X, n_classes, rng)
         elif isinstance(init, str):
             raise InputError(
                 f"{name}: init must be 'k-means++', 'random' or an array, got {init!r}"

@@ -7,9 +7,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from sklearn.base import BaseEstimator, ClusterMixin
 from sklearn.cluster import KMeans
+from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
 from lostmetric.errors import InputError
+from lostmetric.perception._seeding import kmeans_plusplus
 from lostmetric.perception._validation import (
     check_enough_samples,
     check_n_classes,
@@ -28,7 +30,9 @@ class KMeansModule(ClusterMixin, BaseEstimator):
     n_classes : int, default=8
         Number of classes: the paper's N (passed as ``n_clusters``).
     n_init : int, default=1
-        Number of k-means++ restarts; the best inertia is kept.
+        Number of k-means++ restarts; the best inertia is kept. With one, the seeds come from
+        ``perception._seeding.kmeans_plusplus`` on the centred samples, as scikit-learn seeds
+        them, with the distances that cannot change a choice skipped.
     max_iter : int, default=300
         Most Lloyd iterations a run.
     tol : float, default=1e-4
@@ -81,13 +85,19 @@ class KMeansModule(ClusterMixin, BaseEstimator):
         n_classes = check_n_classes(self.n_classes, name)
         X = check_signatures(self, X, reset=True)
         check_enough_samples(X, n_classes, name)
+        random_state = self.random_state
+        init = "k-means++"
+        if type(self.n_init) in (int, np.int64) and self.n_init == 1:
+            random_state = check_random_state(random_state)
+            init = X[kmeans_plusplus(X - X.mean(axis=0), n_classes, random_state)[1]]
         try:
             km = KMeans(
                 n_clusters=n_classes,
+                init=init,
                 n_init=self.n_init,
                 max_iter=self.max_iter,
                 tol=self.tol,
-                random_state=self.random_state,
+                random_state=random_state,
             ).fit(X)
         except InputError:
             raise
