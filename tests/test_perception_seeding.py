@@ -139,6 +139,8 @@ def _kernel_distances(C, X):
         np.full(n, np.inf),
         np.full(n, np.finfo(X.dtype).max, dtype=X.dtype),
         out,
+        np.empty(n * m + 8, dtype=np.int64),
+        np.empty(n * m + 8, dtype=np.int64),
     )
     return out
 

@@ -41,18 +41,38 @@ def _fma(typingctx, a, b, c):
 
 
 @numba.njit(cache=True, inline="always")
-def _dots4(X, x, C, t0, t1, t2, t3):
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    s3 = 0.0
+def _dots8(X, C, xs, ts, j):
+    x0, x1, x2, x3, x4, x5, x6, x7 = (
+        xs[j],
+        xs[j + 1],
+        xs[j + 2],
+        xs[j + 3],
+        xs[j + 4],
+        xs[j + 5],
+        xs[j + 6],
+        xs[j + 7],
+    )
+    t0, t1, t2, t3, t4, t5, t6, t7 = (
+        ts[j],
+        ts[j + 1],
+        ts[j + 2],
+        ts[j + 3],
+        ts[j + 4],
+        ts[j + 5],
+        ts[j + 6],
+        ts[j + 7],
+    )
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
     for k in range(X.shape[1]):
-        xk = np.float64(X[x, k])
-        s0 = _fma(C[t0, k], xk, s0)
-        s1 = _fma(C[t1, k], xk, s1)
-        s2 = _fma(C[t2, k], xk, s2)
-        s3 = _fma(C[t3, k], xk, s3)
-    return s0, s1, s2, s3
+        s0 = _fma(C[t0, k], np.float64(X[x0, k]), s0)
+        s1 = _fma(C[t1, k], np.float64(X[x1, k]), s1)
+        s2 = _fma(C[t2, k], np.float64(X[x2, k]), s2)
+        s3 = _fma(C[t3, k], np.float64(X[x3, k]), s3)
+        s4 = _fma(C[t4, k], np.float64(X[x4, k]), s4)
+        s5 = _fma(C[t5, k], np.float64(X[x5, k]), s5)
+        s6 = _fma(C[t6, k], np.float64(X[x6, k]), s6)
+        s7 = _fma(C[t7, k], np.float64(X[x7, k]), s7)
+    return s0, s1, s2, s3, s4, s5, s6, s7
 
 
 @numba.njit(cache=True, inline="always")
@@ -68,44 +88,37 @@ def _put(out, t, x, dot, cc, xx, closest):
 
 
 @numba.njit(cache=True, nogil=True)
-def candidate_distances(X, C, c_sq, x_sq, bound, assign, reach, closest, out):
+def candidate_distances(X, C, c_sq, x_sq, bound, assign, reach, closest, out, xs, ts):
     """Fill ``out[t, x]`` with ``min(closest[x], d(C[t], X[x])^2)`` as scikit-learn computes it.
 
     ``bound[a, t]`` is a lower bound of the distance from centre ``a`` to candidate ``t``,
     ``assign[x]`` the centre at ``closest[x]`` and ``reach[x]`` twice an upper bound of that
     distance: where ``bound[assign[x], t] >= reach[x]`` the candidate is at least as far, and
-    ``closest[x]`` is written without computing. Returns the number of distances computed.
+    ``closest[x]`` is written without computing. The other pairs are queued in ``xs`` and
+    ``ts`` (scratch of at least ``n * m + 8``) and summed eight at a time. Returns their number.
     """
     m = C.shape[0]
-    ts = np.empty(m, dtype=np.int64)
-    computed = 0
+    q = 0
     for x in range(X.shape[0]):
-        cx = closest[x]
         r = reach[x]
         a = assign[x]
-        nt = 0
         for t in range(m):
             if bound[a, t] < r:
-                ts[nt] = t
-                nt += 1
+                xs[q] = x
+                ts[q] = t
+                q += 1
             else:
-                out[t, x] = cx
-        computed += nt
-        xx = x_sq[x]
-        for j in range(0, nt, 4):
-            t0 = ts[j]
-            t1 = ts[j + 1] if j + 1 < nt else t0
-            t2 = ts[j + 2] if j + 2 < nt else t0
-            t3 = ts[j + 3] if j + 3 < nt else t0
-            s0, s1, s2, s3 = _dots4(X, x, C, t0, t1, t2, t3)
-            _put(out, t0, x, s0, c_sq[t0], xx, cx)
-            if j + 1 < nt:
-                _put(out, t1, x, s1, c_sq[t1], xx, cx)
-            if j + 2 < nt:
-                _put(out, t2, x, s2, c_sq[t2], xx, cx)
-            if j + 3 < nt:
-                _put(out, t3, x, s3, c_sq[t3], xx, cx)
-    return computed
+                out[t, x] = closest[x]
+    for j in range(q, q + 8):
+        xs[j] = xs[0] if q else 0
+        ts[j] = ts[0] if q else 0
+    for j in range(0, q, 8):
+        sums = _dots8(X, C, xs, ts, j)
+        for i in range(min(8, q - j)):
+            x = xs[j + i]
+            t = ts[j + i]
+            _put(out, t, x, sums[i], c_sq[t], x_sq[x], closest[x])
+    return q
 
 
 @numba.njit(cache=True, nogil=True)
@@ -143,6 +156,12 @@ def kmeans_plusplus(
     closest = first[0]
     assign = np.zeros(n, dtype=np.int64)
     reach = 2.0 * np.sqrt(closest.astype(np.float64) * (1.0 + _REL) + tol)
+    chosen = np.empty((n_clusters, f))
+    chosen[0] = X64[indices[0]]
+    chosen_sq = np.empty(n_clusters)
+    chosen_sq[0] = x_sq[indices[0]]
+    xs = np.empty(n * trials + 8, dtype=np.int64)
+    ts = np.empty(n * trials + 8, dtype=np.int64)
     if not prune:
         reach[:] = np.inf
     for c in range(1, n_clusters):
@@ -151,16 +170,16 @@ def kmeans_plusplus(
         np.clip(candidates, None, n - 1, out=candidates)
         C = X64[candidates]
         c_sq = row_norms(C, squared=True)
-        g = X64[indices[:c]] @ C.T
+        g = chosen[:c] @ C.T
         g *= -2.0
         g += c_sq[None, :]
-        g += x_sq[indices[:c], None]
+        g += chosen_sq[:c, None]
         g -= tol
         np.maximum(g, 0.0, out=g)
         bound = np.sqrt(g)
         bound *= 1.0 - 1e-9
         dist = np.empty((trials, n), dtype=X.dtype)
-        candidate_distances(X, C, c_sq, x_sq, bound, assign, reach, closest, dist)
+        candidate_distances(X, C, c_sq, x_sq, bound, assign, reach, closest, dist, xs, ts)
         pots = dist @ weights.reshape(-1, 1)
         best = int(np.argmin(pots))
         potential = pots[best]
@@ -168,4 +187,6 @@ def kmeans_plusplus(
             _reassign(closest, dist[best], assign, c, reach, tol)
         closest = dist[best]
         indices[c] = candidates[best]
+        chosen[c] = X64[indices[c]]
+        chosen_sq[c] = x_sq[indices[c]]
     return X[indices], indices
