@@ -9,11 +9,20 @@ from hypothesis import strategies as st
 from sklearn.cluster import KMeans
 from sklearn.cluster import kmeans_plusplus as sklearn_kmeans_plusplus
 from sklearn.metrics.pairwise import euclidean_distances
-from sklearn.utils.extmath import row_norms
 
-from lostmetric.perception import FuzzyCMeans, KMeansModule
+from lostmetric.perception import FuzzyCMeans, KMeansModule, _seeding
 from lostmetric.perception import fcm as fcm_module
-from lostmetric.perception._seeding import candidate_distances, kmeans_plusplus
+from lostmetric.perception._seeding import (
+    exact_distances,
+    kmeans_plusplus,
+    pruned_kmeans_plusplus,
+)
+
+
+@pytest.fixture
+def pruned_path(monkeypatch):
+    """Take the pruned path wherever the shape allows (exact data agrees with any BLAS)."""
+    monkeypatch.setattr(_seeding, "blas_agrees", lambda f, trials: True)
 
 
 def _integers(seed, n, f, high=256, dtype=np.float32):
@@ -25,7 +34,7 @@ def _integers(seed, n, f, high=256, dtype=np.float32):
 @pytest.mark.parametrize(("n_clusters", "seed"), [(1, 0), (2, 1), (7, 2), (40, 3), (150, 4)])
 def test_same_seeds_as_sklearn_on_exact_data(dtype, n_clusters, seed):
     X = _integers(seed, 1500, 24, dtype=dtype)
-    centres, indices = kmeans_plusplus(X, n_clusters, np.random.RandomState(seed))
+    centres, indices = pruned_kmeans_plusplus(X, n_clusters, np.random.RandomState(seed))
     ref_centres, ref_indices = sklearn_kmeans_plusplus(X, n_clusters, random_state=seed)
     np.testing.assert_array_equal(indices, ref_indices)
     np.testing.assert_array_equal(centres, ref_centres)
@@ -44,7 +53,7 @@ def test_same_seeds_as_sklearn_on_exact_data(dtype, n_clusters, seed):
 def test_same_seeds_as_sklearn_property(n, f, high, frac, seed, dtype):
     X = _integers(seed, n, f, high=high, dtype=dtype)
     n_clusters = max(1, int(frac * n))
-    _, indices = kmeans_plusplus(X, n_clusters, np.random.RandomState(seed))
+    _, indices = pruned_kmeans_plusplus(X, n_clusters, np.random.RandomState(seed))
     _, ref = sklearn_kmeans_plusplus(X, n_clusters, random_state=seed)
     np.testing.assert_array_equal(indices, ref)
 
@@ -65,8 +74,8 @@ def test_pruning_changes_nothing(n, f, frac, clusters, spread, seed, dtype):
     X = (centres[rng.integers(0, clusters, n)] + rng.normal(0, spread, (n, f))).astype(dtype)
     X[rng.random(n) < 0.1] = X[0]
     n_clusters = max(1, int(frac * n))
-    a, ia = kmeans_plusplus(X, n_clusters, np.random.RandomState(seed))
-    b, ib = kmeans_plusplus(X, n_clusters, np.random.RandomState(seed), prune=False)
+    a, ia = pruned_kmeans_plusplus(X, n_clusters, np.random.RandomState(seed))
+    b, ib = pruned_kmeans_plusplus(X, n_clusters, np.random.RandomState(seed), prune=False)
     np.testing.assert_array_equal(ia, ib)
     np.testing.assert_array_equal(a, b)
 
@@ -74,22 +83,78 @@ def test_pruning_changes_nothing(n, f, frac, clusters, spread, seed, dtype):
 def test_draws_the_same_random_stream_as_sklearn():
     X = _integers(5, 800, 10)
     rng, ref_rng = np.random.RandomState(9), np.random.RandomState(9)
-    kmeans_plusplus(X, 30, rng)
+    pruned_kmeans_plusplus(X, 30, rng)
     sklearn_kmeans_plusplus(X, 30, random_state=ref_rng)
     assert rng.randint(2**31) == ref_rng.randint(2**31)
 
 
 def test_identical_samples_and_all_zero_data():
     X = np.zeros((50, 4), dtype=np.float32)
-    _, indices = kmeans_plusplus(X, 5, np.random.RandomState(0))
+    _, indices = pruned_kmeans_plusplus(X, 5, np.random.RandomState(0))
     _, ref = sklearn_kmeans_plusplus(X, 5, random_state=0)
     np.testing.assert_array_equal(indices, ref)
 
 
+def test_exact_distances_are_the_squared_distances():
+    X = _integers(2, 300, 7)
+    np.testing.assert_array_equal(
+        exact_distances(X[:5], X), euclidean_distances(X[:5], X, squared=True)
+    )
+
+
+@pytest.mark.parametrize("n_clusters", [3, 60, 250])
+def test_same_seeds_as_sklearn_on_float_data(n_clusters):
+    """Whichever path this machine takes, the seeds are scikit-learn's."""
+    X = (np.random.default_rng(11).random((3000, 128)) * 255).astype(np.float32)
+    _, indices = kmeans_plusplus(X, n_clusters, np.random.RandomState(n_clusters))
+    _, ref = sklearn_kmeans_plusplus(X, n_clusters, random_state=n_clusters)
+    np.testing.assert_array_equal(indices, ref)
+
+
+def _spy(monkeypatch):
+    calls = []
+    real = _seeding.pruned_kmeans_plusplus
+
+    def spy(*args, **kwargs):
+        calls.append(args[0].shape)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(_seeding, "pruned_kmeans_plusplus", spy)
+    return calls
+
+
+@pytest.mark.parametrize(
+    ("shape", "dtype", "agrees", "pruned"),
+    [
+        ((3000, 16), np.float32, True, True),
+        ((3000, 16), np.float32, False, False),
+        ((2047, 16), np.float32, True, False),
+        ((3000, 385), np.float32, True, False),
+        ((3000, 16), np.float64, True, False),
+    ],
+)
+def test_the_pruned_path_only_where_it_is_scikit_learns(monkeypatch, shape, dtype, agrees, pruned):
+    calls = _spy(monkeypatch)
+    monkeypatch.setattr(_seeding, "blas_agrees", lambda f, trials: agrees)
+    X = _integers(0, *shape, high=8, dtype=dtype)
+    _, indices = kmeans_plusplus(X, 5, np.random.RandomState(1))
+    _, ref = sklearn_kmeans_plusplus(X, 5, random_state=1)
+    np.testing.assert_array_equal(indices, ref)
+    assert bool(calls) == pruned
+
+
+def test_blas_check_is_cached_per_shape(monkeypatch):
+    monkeypatch.setattr(_seeding, "_AGREES", {})
+    first = _seeding.blas_agrees(12, 4)
+    assert _seeding._AGREES == {(12, 4): first}
+    monkeypatch.setattr(_seeding, "exact_distances", None)
+    assert _seeding.blas_agrees(12, 4) == first
+
+
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 @pytest.mark.parametrize("n_classes", [3, 25, 90])
-def test_kmeans_module_matches_sklearn_kmeans(dtype, n_classes):
-    X = _integers(n_classes, 1200, 16, dtype=dtype)
+def test_kmeans_module_matches_sklearn_kmeans(pruned_path, dtype, n_classes):
+    X = _integers(n_classes, 2500, 16, dtype=dtype)
     est = KMeansModule(n_classes=n_classes, random_state=4).fit(X)
     ref = KMeans(n_clusters=n_classes, n_init=1, random_state=4).fit(X)
     np.testing.assert_array_equal(est.cluster_centers_, ref.cluster_centers_)
@@ -98,8 +163,8 @@ def test_kmeans_module_matches_sklearn_kmeans(dtype, n_classes):
     assert est.n_iter_ == ref.n_iter_
 
 
-def test_kmeans_module_with_a_random_state_instance_and_restarts():
-    X = _integers(1, 600, 8)
+def test_kmeans_module_with_a_random_state_instance_and_restarts(pruned_path):
+    X = _integers(1, 2500, 8)
     est = KMeansModule(n_classes=12, random_state=np.random.RandomState(2)).fit(X)
     ref = KMeans(n_clusters=12, n_init=1, random_state=np.random.RandomState(2)).fit(X)
     np.testing.assert_array_equal(est.labels_, ref.labels_)
@@ -108,12 +173,16 @@ def test_kmeans_module_with_a_random_state_instance_and_restarts():
     np.testing.assert_array_equal(est.labels_, ref.labels_)
 
 
-def test_fcm_start_matches_sklearn_seeds(monkeypatch):
+def test_fcm_start_matches_sklearn_seeds(pruned_path, monkeypatch):
     rng = np.random.default_rng(3)
-    X = np.rint(rng.normal(0, 60, (20, 12))[rng.integers(0, 20, 900)] + rng.normal(0, 5, (900, 12)))
+    X = np.rint(
+        rng.normal(0, 60, (20, 12))[rng.integers(0, 20, 2500)] + rng.normal(0, 5, (2500, 12))
+    )
     X = X.astype(np.float32)
+    calls = _spy(monkeypatch)
     ours = FuzzyCMeans(n_classes=20, random_state=6).fit(X)
     assert ours.n_collapsed_ == 0
+    assert calls == [X.shape]
     monkeypatch.setattr(
         fcm_module,
         "kmeans_plusplus",
@@ -122,36 +191,3 @@ def test_fcm_start_matches_sklearn_seeds(monkeypatch):
     ref = FuzzyCMeans(n_classes=20, random_state=6).fit(X)
     np.testing.assert_array_equal(ours.cluster_centers_, ref.cluster_centers_)
     np.testing.assert_array_equal(ours.labels_, ref.labels_)
-
-
-def _kernel_distances(C, X):
-    """Squared distances from the rows of ``C`` to ``X`` through the seeding's kernel, unpruned."""
-    n, m = X.shape[0], C.shape[0]
-    C64 = C.astype(np.float64)
-    out = np.empty((m, n), dtype=X.dtype)
-    candidate_distances(
-        X,
-        C64,
-        row_norms(C64, squared=True),
-        row_norms(X.astype(np.float64), squared=True),
-        np.zeros((1, m)),
-        np.zeros(n, dtype=np.int64),
-        np.full(n, np.inf),
-        np.full(n, np.finfo(X.dtype).max, dtype=X.dtype),
-        out,
-        np.empty(n * m + 8, dtype=np.int64),
-        np.empty(n * m + 8, dtype=np.int64),
-    )
-    return out
-
-
-@pytest.mark.parametrize("dtype", [np.float32, np.float64])
-def test_same_seeds_as_sklearn_on_float_data_where_blas_sums_in_order(dtype):
-    rng = np.random.default_rng(11)
-    X = (rng.random((3000, 128)) * 255).astype(dtype)
-    if not np.array_equal(_kernel_distances(X[:7], X), euclidean_distances(X[:7], X, squared=True)):
-        pytest.skip("this BLAS does not sum the dot products in order with FMAs")
-    for n_clusters in (5, 60, 250):
-        _, indices = kmeans_plusplus(X, n_clusters, np.random.RandomState(n_clusters))
-        _, ref = sklearn_kmeans_plusplus(X, n_clusters, random_state=n_clusters)
-        np.testing.assert_array_equal(indices, ref)

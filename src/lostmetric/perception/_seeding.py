@@ -2,17 +2,20 @@
 
 scikit-learn's ``kmeans_plusplus`` computes, for every new centre, the distances from its
 ``2 + int(ln N)`` candidates to all samples: on the default dataset that is 40% of a Fuzzy
-C-Means fit and most of a K-Means fit at N = 400. Here a candidate's distance to a sample is
-computed only when the triangle inequality allows it to be below the sample's distance to its
-closest centre (Elkan 2003); elsewhere that closest distance is the result anyway. The random
-draws, the local trials and the choices are scikit-learn's.
+C-Means fit and most of a K-Means fit at N = 400. `pruned_kmeans_plusplus` computes a
+candidate's distance to a sample only when the triangle inequality allows it to be below the
+sample's distance to its closest centre (Elkan 2003); elsewhere that closest distance is the
+result anyway. The random draws, the local trials and the choices are scikit-learn's.
 
 Each computed distance is scikit-learn's formula, ``-2 x.c + |c|^2 + |x|^2`` in float64 (float32
 samples upcast, the result cast back, as scikit-learn does), with ``x.c`` summed over the
-features in order with fused multiply-adds. That is how OpenBLAS's kernels sum the products for
-the shapes scikit-learn uses, so the seeds are scikit-learn's bit for bit there (the tests check
-it on integer-valued data, where every order gives the same sums, and the docs on the default
-dataset); it does not depend on the BLAS. The first centre's distances are scikit-learn's own.
+features in order with fused multiply-adds. That is how OpenBLAS sums the products for the
+shapes scikit-learn uses on float32 data of at least `MIN_SAMPLES` samples and at most
+`MAX_FEATURES` features (1,024-row chunks and their tails; beyond 384 features it splits the
+sum, on fewer samples it takes another kernel). `kmeans_plusplus`, which the modules call, takes
+this path only there, and only once a check on random data of the same width and number of
+trials has found this machine's BLAS to agree; otherwise it is scikit-learn's function. So the
+seeds are scikit-learn's either way. The first centre's distances are scikit-learn's own.
 """
 
 from __future__ import annotations
@@ -21,10 +24,13 @@ import numba
 import numpy as np
 from numba import types
 from numba.extending import intrinsic
+from sklearn.cluster import kmeans_plusplus as sklearn_kmeans_plusplus
 from sklearn.metrics.pairwise import euclidean_distances
 from sklearn.utils import check_random_state
 from sklearn.utils.extmath import row_norms
 
+MIN_SAMPLES = 2048
+MAX_FEATURES = 384
 _REL = 1e-5
 _ABS = 4e-12
 
@@ -129,13 +135,65 @@ def _reassign(before, after, assign, centre, reach, tol):
             reach[x] = 2.0 * np.sqrt(np.float64(after[x]) * (1.0 + _REL) + tol)
 
 
-def kmeans_plusplus(
+_AGREES: dict[tuple[int, int], bool] = {}
+
+
+def blas_agrees(n_features: int, trials: int) -> bool:
+    """Whether scikit-learn's float32 distances equal the kernel's here (checked once per shape)."""
+    key = (n_features, trials)
+    if key not in _AGREES:
+        rng = np.random.default_rng(n_features * 1000 + trials)
+        Y = (rng.random((MIN_SAMPLES + 77, n_features)) * 255).astype(np.float32)
+        C = Y[rng.choice(len(Y), trials, replace=False)]
+        _AGREES[key] = bool(
+            np.array_equal(exact_distances(C, Y), euclidean_distances(C, Y, squared=True))
+        )
+    return _AGREES[key]
+
+
+def exact_distances(C: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Squared distances from the rows of ``C`` to those of ``X``, every one computed."""
+    n, m = X.shape[0], C.shape[0]
+    C64 = C.astype(np.float64)
+    out = np.empty((m, n), dtype=X.dtype)
+    scratch = np.empty(n * m + 8, dtype=np.int64)
+    candidate_distances(
+        X,
+        C64,
+        row_norms(C64, squared=True),
+        row_norms(X.astype(np.float64), squared=True),
+        np.zeros((1, m)),
+        np.zeros(n, dtype=np.int64),
+        np.full(n, np.inf),
+        np.full(n, np.finfo(X.dtype).max, dtype=X.dtype),
+        out,
+        scratch,
+        scratch.copy(),
+    )
+    return out
+
+
+def kmeans_plusplus(X: np.ndarray, n_clusters: int, random_state=None):
+    """k-means++ centres and their rows: :func:`sklearn.cluster.kmeans_plusplus`'s, for less.
+
+    `pruned_kmeans_plusplus` where it gives scikit-learn's seeds (see the module), else
+    scikit-learn's function (``X`` C-contiguous float32/float64, unit weights).
+    """
+    n, f = X.shape
+    trials = 2 + int(np.log(n_clusters))
+    if X.dtype == np.float32 and n >= MIN_SAMPLES and f <= MAX_FEATURES and blas_agrees(f, trials):
+        return pruned_kmeans_plusplus(X, n_clusters, random_state)
+    return sklearn_kmeans_plusplus(X, n_clusters, random_state=random_state)
+
+
+def pruned_kmeans_plusplus(
     X: np.ndarray, n_clusters: int, random_state=None, *, prune: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
     """k-means++ centres of the C-contiguous float32/float64 samples ``X`` (unit weights).
 
-    The same draws from ``random_state`` as :func:`sklearn.cluster.kmeans_plusplus`.
-    ``prune=False`` computes every candidate's distances (for tests: the result is the same).
+    The same draws from ``random_state`` as :func:`sklearn.cluster.kmeans_plusplus`, the
+    distances as the module says. ``prune=False`` computes every candidate's distances (for
+    tests: the result is the same).
 
     Returns
     -------
