@@ -8,21 +8,22 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from sklearn.cluster import KMeans
 from sklearn.cluster import kmeans_plusplus as sklearn_kmeans_plusplus
-from sklearn.metrics.pairwise import euclidean_distances
+from sklearn.metrics import pairwise
 
 from lostmetric.perception import FuzzyCMeans, KMeansModule, _seeding
 from lostmetric.perception import fcm as fcm_module
 from lostmetric.perception._seeding import (
-    exact_distances,
+    chain_dots,
     kmeans_plusplus,
     pruned_kmeans_plusplus,
+    sklearn_chunk,
 )
 
 
 @pytest.fixture
 def pruned_path(monkeypatch):
     """Take the pruned path wherever the shape allows (exact data agrees with any BLAS)."""
-    monkeypatch.setattr(_seeding, "blas_agrees", lambda f, trials: True)
+    monkeypatch.setattr(_seeding, "blas_agrees", lambda n, f, trials: True)
 
 
 def _integers(seed, n, f, high=256, dtype=np.float32):
@@ -95,11 +96,26 @@ def test_identical_samples_and_all_zero_data():
     np.testing.assert_array_equal(indices, ref)
 
 
-def test_exact_distances_are_the_squared_distances():
+def test_chain_dots_are_the_dot_products():
     X = _integers(2, 300, 7)
-    np.testing.assert_array_equal(
-        exact_distances(X[:5], X), euclidean_distances(X[:5], X, squared=True)
-    )
+    C = X[:5].astype(np.float64)
+    out = np.empty((5, 300))
+    chain_dots(C, X, out)
+    np.testing.assert_array_equal(out, C @ X.astype(np.float64).T)
+
+
+@pytest.mark.parametrize(("m", "n", "f"), [(2, 3000, 128), (7, 16021, 128), (12, 200000, 32)])
+def test_chunks_are_scikit_learns(monkeypatch, m, n, f):
+    seen = []
+    real = pairwise.gen_batches
+
+    def spy(total, batch_size, **kwargs):
+        seen.append(batch_size)
+        return real(total, batch_size, **kwargs)
+
+    monkeypatch.setattr(pairwise, "gen_batches", spy)
+    pairwise.euclidean_distances(np.zeros((m, f), np.float32), np.zeros((n, f), np.float32))
+    assert set(seen) == {sklearn_chunk(m, n, f)}
 
 
 @pytest.mark.parametrize("n_clusters", [3, 60, 250])
@@ -135,7 +151,7 @@ def _spy(monkeypatch):
 )
 def test_the_pruned_path_only_where_it_is_scikit_learns(monkeypatch, shape, dtype, agrees, pruned):
     calls = _spy(monkeypatch)
-    monkeypatch.setattr(_seeding, "blas_agrees", lambda f, trials: agrees)
+    monkeypatch.setattr(_seeding, "blas_agrees", lambda n, f, trials: agrees)
     X = _integers(0, *shape, high=8, dtype=dtype)
     _, indices = kmeans_plusplus(X, 5, np.random.RandomState(1))
     _, ref = sklearn_kmeans_plusplus(X, 5, random_state=1)
@@ -145,10 +161,10 @@ def test_the_pruned_path_only_where_it_is_scikit_learns(monkeypatch, shape, dtyp
 
 def test_blas_check_is_cached_per_shape(monkeypatch):
     monkeypatch.setattr(_seeding, "_AGREES", {})
-    first = _seeding.blas_agrees(12, 4)
-    assert _seeding._AGREES == {(12, 4): first}
-    monkeypatch.setattr(_seeding, "exact_distances", None)
-    assert _seeding.blas_agrees(12, 4) == first
+    first = _seeding.blas_agrees(2100, 12, 4)
+    assert _seeding._AGREES == {(2100, 12, 4): first}
+    monkeypatch.setattr(_seeding, "chain_dots", None)
+    assert _seeding.blas_agrees(2100, 12, 4) == first
 
 
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])

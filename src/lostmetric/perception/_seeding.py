@@ -9,16 +9,18 @@ result anyway. The random draws, the local trials and the choices are scikit-lea
 
 Each computed distance is scikit-learn's formula, ``-2 x.c + |c|^2 + |x|^2`` in float64 (float32
 samples upcast, the result cast back, as scikit-learn does), with ``x.c`` summed over the
-features in order with fused multiply-adds. That is how OpenBLAS sums the products for the
-shapes scikit-learn uses on float32 data of at least `MIN_SAMPLES` samples and at most
-`MAX_FEATURES` features (1,024-row chunks and their tails; beyond 384 features it splits the
-sum, on fewer samples it takes another kernel). `kmeans_plusplus`, which the modules call, takes
-this path only there, and only once a check on random data of the same width and number of
-trials has found this machine's BLAS to agree; otherwise it is scikit-learn's function. So the
-seeds are scikit-learn's either way. The first centre's distances are scikit-learn's own.
+features in order with fused multiply-adds. That is how OpenBLAS sums the products of the
+1,024-row chunks scikit-learn uses on float32 data (but for small chunks, and beyond 384
+features, where it splits the sum), and then every distance is scikit-learn's bit for bit.
+`kmeans_plusplus`, which the modules call, takes the pruned path only for float32 data of at
+least `MIN_SAMPLES` samples and at most `MAX_FEATURES` features, once `blas_agrees` has found this
+machine's BLAS to sum as `chain_dots` does for that shape; otherwise it is scikit-learn's own
+function. The first centre's distances are scikit-learn's own.
 """
 
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
@@ -135,42 +137,53 @@ def _reassign(before, after, assign, centre, reach, tol):
             reach[x] = 2.0 * np.sqrt(np.float64(after[x]) * (1.0 + _REL) + tol)
 
 
-_AGREES: dict[tuple[int, int], bool] = {}
+@numba.njit(cache=True, nogil=True)
+def chain_dots(C, X, out):
+    """``out[i, j]``: ``C[i] . X[j]`` summed over the features in order with fused multiply-adds."""
+    for i in range(C.shape[0]):
+        for j in range(X.shape[0]):
+            s = 0.0
+            for k in range(X.shape[1]):
+                s = _fma(C[i, k], np.float64(X[j, k]), s)
+            out[i, j] = s
 
 
-def blas_agrees(n_features: int, trials: int) -> bool:
-    """Whether scikit-learn's float32 distances equal the kernel's here (checked once per shape)."""
-    key = (n_features, trials)
+def sklearn_chunk(n_candidates: int, n_samples: int, n_features: int) -> int:
+    """Rows of the float64 chunks in which scikit-learn's float32 distances upcast the samples.
+
+    The rule of ``sklearn.metrics.pairwise._euclidean_distances_upcast`` (dense data): memory of
+    about a tenth of the inputs and the result, at least 10 MiB in 8-byte words.
+    """
+    maxmem = max(
+        ((n_candidates + n_samples) * n_features + n_candidates * n_samples) / 10, 10 * 2**17
+    )
+    tmp = 2.0 * n_features
+    return max(int((-tmp + math.sqrt(tmp**2 + 4 * maxmem)) / 2), 1)
+
+
+_AGREES: dict[tuple[int, int, int], bool] = {}
+
+
+def blas_agrees(n_samples: int, n_features: int, trials: int) -> bool:
+    """Whether this BLAS sums the products of scikit-learn's distances as `chain_dots` does.
+
+    Checked once per shape, on random float32 data of that shape and scikit-learn's chunks:
+    a BLAS orders each sum by the shape and the position alone, and another order changes the
+    last bits of about half the float64 sums of random data.
+    """
+    key = (n_samples, n_features, trials)
     if key not in _AGREES:
-        rng = np.random.default_rng(n_features * 1000 + trials)
-        Y = (rng.random((MIN_SAMPLES + 77, n_features)) * 255).astype(np.float32)
-        C = Y[rng.choice(len(Y), trials, replace=False)]
-        _AGREES[key] = bool(
-            np.array_equal(exact_distances(C, Y), euclidean_distances(C, Y, squared=True))
+        rng = np.random.default_rng(0)
+        Y = rng.random((n_samples, n_features), dtype=np.float32) * np.float32(255)
+        C = Y[rng.choice(n_samples, trials, replace=False)].astype(np.float64)
+        ours = np.empty((trials, n_samples))
+        chain_dots(C, Y, ours)
+        step = sklearn_chunk(trials, n_samples, n_features)
+        _AGREES[key] = all(
+            np.array_equal(C @ Y[lo : lo + step].astype(np.float64).T, ours[:, lo : lo + step])
+            for lo in range(0, n_samples, step)
         )
     return _AGREES[key]
-
-
-def exact_distances(C: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Squared distances from the rows of ``C`` to those of ``X``, every one computed."""
-    n, m = X.shape[0], C.shape[0]
-    C64 = C.astype(np.float64)
-    out = np.empty((m, n), dtype=X.dtype)
-    scratch = np.empty(n * m + 8, dtype=np.int64)
-    candidate_distances(
-        X,
-        C64,
-        row_norms(C64, squared=True),
-        row_norms(X.astype(np.float64), squared=True),
-        np.zeros((1, m)),
-        np.zeros(n, dtype=np.int64),
-        np.full(n, np.inf),
-        np.full(n, np.finfo(X.dtype).max, dtype=X.dtype),
-        out,
-        scratch,
-        scratch.copy(),
-    )
-    return out
 
 
 def kmeans_plusplus(X: np.ndarray, n_clusters: int, random_state=None):
@@ -181,7 +194,12 @@ def kmeans_plusplus(X: np.ndarray, n_clusters: int, random_state=None):
     """
     n, f = X.shape
     trials = 2 + int(np.log(n_clusters))
-    if X.dtype == np.float32 and n >= MIN_SAMPLES and f <= MAX_FEATURES and blas_agrees(f, trials):
+    if (
+        X.dtype == np.float32
+        and n >= MIN_SAMPLES
+        and f <= MAX_FEATURES
+        and blas_agrees(n, f, trials)
+    ):
         return pruned_kmeans_plusplus(X, n_clusters, random_state)
     return sklearn_kmeans_plusplus(X, n_clusters, random_state=random_state)
 
