@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lostmetric.benchmark import warmup
 from lostmetric.errors import InputError
 from lostmetric.signatures import SignatureConfig, sign_run
 from lostmetric.sources import registry, sim
@@ -205,6 +206,7 @@ def sim_dataset(scene: str = DEFAULT_DATASET, seed: int = 0, **options) -> Path:
     suffix = "".join(f"-{k}{v}" for k, v in sorted(options.items()))
     out = home() / "datasets" / f"{scene}-v{SIM_CACHE_VERSION}-seed{seed}{suffix}"
     if not (out / "dataset.json").is_file():
+        warmup.start()
         sim.make_dataset(scene=scene, out=out, seed=seed, **options)
     return out
 

@@ -1,0 +1,71 @@
+"""Compile the benchmark's numba code in the background while a dataset is simulated.
+
+On a fresh machine every process that runs a configuration first compiles the localisation
+search and the perception modules' kernels (about 27 s on the project's 2-core machine), and
+numba caches them next to the sources. `start` compiles them once in a background process, so
+that the benchmark's workers load the cache instead; `sim_dataset` starts it just before it
+simulates a dataset, the one long wait on a first run. Nothing is computed for a result, so no
+number depends on it. ``LOSTMETRIC_WARMUP=0`` switches it off.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import warnings
+
+import numpy as np
+
+from lostmetric.inference_map import build_inference_map
+from lostmetric.localisation import area_band, explore_paths
+from lostmetric.metric import LostCriteria
+from lostmetric.perception import FuzzyCMeans, GrowingCellStructures, KMeansModule, Leader
+
+ENV = "LOSTMETRIC_WARMUP"
+
+
+def _walk(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """A smooth 2.5 cm-step walk in a 40 m box (metres) and 50 classes of a smooth field."""
+    heading = np.cumsum(rng.normal(0.0, 0.05, n))
+    raw = 20.0 + np.cumsum(0.025 * np.column_stack([np.cos(heading), np.sin(heading)]), axis=0)
+    xy = 40.0 - np.abs(np.mod(raw, 80.0) - 40.0)
+    value = np.sin(1.3 * xy[:, 0]) + np.cos(0.9 * xy[:, 1]) + 0.3 * rng.normal(0.0, 1.0, n)
+    edges = np.quantile(value, np.linspace(0.0, 1.0, 51))
+    return xy, np.clip(np.searchsorted(edges, value, side="right") - 1, 0, 49)
+
+
+def warm_up() -> None:
+    """Call each compiled stage once with the types the benchmark passes it."""
+    rng = np.random.default_rng(0)
+    graph = build_inference_map(*_walk(2000, rng)).graph
+    band = area_band(LostCriteria())
+    starts = list(range(0, graph.n_areas, 7))
+    explore_paths(graph, starts, band=band, bound=False, threads=1)
+    explore_paths(graph, starts, band=band, quick_states=0, threads=1)
+    x = (rng.random((3000, 128)) * 255).astype(np.float32)
+    for module in (
+        FuzzyCMeans(n_classes=5, random_state=0),
+        KMeansModule(n_classes=5, random_state=0),
+        GrowingCellStructures(n_classes=5, random_state=0),
+        Leader(n_classes=5, random_state=0),
+    ):
+        module.fit(x).predict(x[:10])
+
+
+def _child() -> None:
+    warnings.simplefilter("ignore")
+    try:
+        warm_up()
+    except Exception:  # noqa: BLE001 - only a cache is lost; the workers compile as before
+        pass
+
+
+def start() -> multiprocessing.process.BaseProcess | None:
+    """Start `warm_up` in a daemon process (none if ``LOSTMETRIC_WARMUP=0``)."""
+    if os.environ.get(ENV, "1") == "0":
+        return None
+    process = multiprocessing.get_context("spawn").Process(
+        target=_child, name="lostmetric-warmup", daemon=True
+    )
+    process.start()
+    return process
