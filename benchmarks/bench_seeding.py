@@ -8,7 +8,8 @@ Usage::
 For each signature type, N and seed, one BLAS thread: the seconds of scikit-learn's function and
 of ``lostmetric.perception._seeding.kmeans_plusplus`` on the cached ``essex-lab`` training
 signatures (made on first use), in alternation, whether they chose the same samples, and the
-share of candidate distances the pruned search computed.
+share of candidate distances the pruned search computed; then K-Means fits (``--fits``) by
+scikit-learn's ``KMeans`` and by ``KMeansModule`` on the hue signatures.
 """
 
 from __future__ import annotations
@@ -17,12 +18,13 @@ import argparse
 import time
 
 import numpy as np
+from sklearn.cluster import KMeans
 from sklearn.cluster import kmeans_plusplus as sklearn_kmeans_plusplus
 from threadpoolctl import threadpool_limits
 
 from lostmetric.benchmark.datasets import resolve_dataset
 from lostmetric.benchmark.evaluate import load_dataset, signatures_of
-from lostmetric.perception import _seeding
+from lostmetric.perception import KMeansModule, _seeding
 
 
 def counted(computed: list[int]):
@@ -42,6 +44,7 @@ def main() -> None:
     p.add_argument("--signatures", default="blue,hue,intensity")
     p.add_argument("--sizes", default="12,68,222,400")
     p.add_argument("--seeds", default="0,7")
+    p.add_argument("--fits", default="68,400", help="N of the K-Means fits timed (empty: none)")
     args = p.parse_args()
     train = load_dataset(resolve_dataset("essex-lab").path).train
     computed: list[int] = []
@@ -69,6 +72,26 @@ def main() -> None:
                         f"{t_theirs / t_ours:.1f}x | {same} | {share:.1%} |",
                         flush=True,
                     )
+        fits(train, [int(s) for s in args.fits.split(",") if s])
+
+
+def fits(train, sizes: list[int]) -> None:
+    """Time scikit-learn's KMeans and `KMeansModule` (seeded here) on the hue signatures."""
+    X = np.concatenate(signatures_of(train, "hue"), axis=0)
+    for n in sizes:
+        t = time.perf_counter()
+        theirs = KMeans(n_clusters=n, n_init=1, random_state=0).fit(X)
+        t_theirs = time.perf_counter() - t
+        t = time.perf_counter()
+        ours = KMeansModule(n_classes=n, random_state=0).fit(X)
+        t_ours = time.perf_counter() - t
+        same = np.array_equal(theirs.labels_, ours.labels_) and np.array_equal(
+            theirs.cluster_centers_, ours.cluster_centers_
+        )
+        print(
+            f"hue K-Means fit, N = {n}: scikit-learn {t_theirs:.2f} s, KMeansModule "
+            f"{t_ours:.2f} s, same labels and centres: {'yes' if same else 'NO'}"
+        )
 
 
 if __name__ == "__main__":

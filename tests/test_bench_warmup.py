@@ -69,8 +69,7 @@ def test_warm_up_compiles_what_a_benchmark_run_calls():
 
 
 def test_starts_only_when_a_dataset_is_simulated(tmp_path, monkeypatch):
-    started = []
-    made = []
+    started, finished, made = [], [], []
 
     def make(scene, out, seed, **options):
         made.append(scene)
@@ -78,14 +77,17 @@ def test_starts_only_when_a_dataset_is_simulated(tmp_path, monkeypatch):
         (out / "dataset.json").write_text("{}")
 
     monkeypatch.setenv("LOSTMETRIC_HOME", str(tmp_path))
-    monkeypatch.setattr(warmup, "start", lambda: started.append(len(made)))
+    monkeypatch.setattr(warmup, "start", lambda: started.append(len(made)) or "process")
+    monkeypatch.setattr(warmup, "finish", lambda process: finished.append((process, len(made))))
     monkeypatch.setattr(datasets.sim, "make_dataset", make)
     datasets.sim_dataset("essex-lab", 0)
     datasets.sim_dataset("essex-lab", 0)
     assert made == ["essex-lab"]
     assert started == [0]
+    assert finished == [("process", 1)]
 
 
 def test_switched_off_by_the_environment(monkeypatch):
     monkeypatch.setenv(warmup.ENV, "0")
     assert warmup.start() is None
+    warmup.finish(None)

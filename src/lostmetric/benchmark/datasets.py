@@ -206,8 +206,9 @@ def sim_dataset(scene: str = DEFAULT_DATASET, seed: int = 0, **options) -> Path:
     suffix = "".join(f"-{k}{v}" for k, v in sorted(options.items()))
     out = home() / "datasets" / f"{scene}-v{SIM_CACHE_VERSION}-seed{seed}{suffix}"
     if not (out / "dataset.json").is_file():
-        warmup.start()
+        compiling = warmup.start()
         sim.make_dataset(scene=scene, out=out, seed=seed, **options)
+        warmup.finish(compiling)
     return out
 
 

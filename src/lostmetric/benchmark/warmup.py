@@ -4,8 +4,9 @@ On a fresh machine every process that runs a configuration first compiles the lo
 search and the perception modules' kernels (about 27 s on the project's 2-core machine), and
 numba caches them next to the sources. `start` compiles them once in a background process, so
 that the benchmark's workers load the cache instead; `sim_dataset` starts it just before it
-simulates a dataset, the one long wait on a first run. Nothing is computed for a result, so no
-number depends on it. ``LOSTMETRIC_WARMUP=0`` switches it off.
+simulates a dataset, the one long wait on a first run, and waits for it (`finish`) after.
+Nothing is computed for a result, so no number depends on it. ``LOSTMETRIC_WARMUP=0`` switches
+it off.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from lostmetric.metric import LostCriteria
 from lostmetric.perception import FuzzyCMeans, GrowingCellStructures, KMeansModule, Leader
 
 ENV = "LOSTMETRIC_WARMUP"
+WAIT_SECONDS = 300.0
+"""Longest wait in `finish` for a warm-up still compiling when the dataset is made."""
 
 
 def _walk(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -69,3 +72,9 @@ def start() -> multiprocessing.process.BaseProcess | None:
     )
     process.start()
     return process
+
+
+def finish(process: multiprocessing.process.BaseProcess | None) -> None:
+    """Wait for a `start`-ed warm-up (at most `WAIT_SECONDS`), so the workers find the cache."""
+    if process is not None:
+        process.join(WAIT_SECONDS)
