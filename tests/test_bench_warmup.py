@@ -91,3 +91,20 @@ def test_switched_off_by_the_environment(monkeypatch):
     monkeypatch.setenv(warmup.ENV, "0")
     assert warmup.start() is None
     warmup.finish(None)
+
+
+def test_runs_warm_up_in_a_fresh_interpreter_and_waits_for_it(monkeypatch):
+    monkeypatch.delenv(warmup.ENV, raising=False)
+    process = warmup.start()
+    assert process is not None
+    warmup.finish(process)
+    assert process.returncode == 0
+
+
+def test_stops_a_warm_up_that_outlasts_the_wait(monkeypatch):
+    monkeypatch.delenv(warmup.ENV, raising=False)
+    monkeypatch.setattr(warmup, "WAIT_SECONDS", 0.01)
+    process = warmup.start()
+    warmup.finish(process)
+    assert process.returncode is not None
+    assert process.returncode < 0

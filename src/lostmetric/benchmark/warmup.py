@@ -11,9 +11,12 @@ it off.
 
 from __future__ import annotations
 
-import multiprocessing
+import atexit
 import os
+import subprocess
+import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -24,7 +27,7 @@ from lostmetric.perception import FuzzyCMeans, GrowingCellStructures, KMeansModu
 
 ENV = "LOSTMETRIC_WARMUP"
 WAIT_SECONDS = 300.0
-"""Longest wait in `finish` for a warm-up still compiling when the dataset is made."""
+"""Longest wait in `finish` for a warm-up still compiling when the dataset is made (s)."""
 
 
 def _walk(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -57,24 +60,46 @@ def warm_up() -> None:
 
 def _child() -> None:
     warnings.simplefilter("ignore")
-    try:
-        warm_up()
-    except Exception:  # noqa: BLE001 - only a cache is lost; the workers compile as before
-        pass
+    warm_up()
 
 
-def start() -> multiprocessing.process.BaseProcess | None:
-    """Start `warm_up` in a daemon process (none if ``LOSTMETRIC_WARMUP=0``)."""
+def start() -> subprocess.Popen | None:
+    """Start `warm_up` in a fresh interpreter (none if ``LOSTMETRIC_WARMUP=0``).
+
+    A new interpreter, not a fork or a spawn: nothing of the caller is copied or imported again
+    (a spawned process would rerun an unguarded main script). Its output is discarded; if it
+    fails, the workers compile as they would without it. It is killed if this process exits
+    first.
+    """
     if os.environ.get(ENV, "1") == "0":
         return None
-    process = multiprocessing.get_context("spawn").Process(
-        target=_child, name="lostmetric-warmup", daemon=True
-    )
-    process.start()
+    package_root = str(Path(__file__).resolve().parents[2])
+    path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)
+    try:
+        process = subprocess.Popen(
+            [sys.executable, "-c", "from lostmetric.benchmark.warmup import _child; _child()"],
+            env={**os.environ, "PYTHONPATH": path},
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    except OSError:
+        return None
+    atexit.register(_stop, process)
     return process
 
 
-def finish(process: multiprocessing.process.BaseProcess | None) -> None:
-    """Wait for a `start`-ed warm-up (at most `WAIT_SECONDS`), so the workers find the cache."""
-    if process is not None:
-        process.join(WAIT_SECONDS)
+def _stop(process: subprocess.Popen) -> None:
+    if process.poll() is None:
+        process.kill()
+        process.wait()
+
+
+def finish(process: subprocess.Popen | None) -> None:
+    """Wait for a `start`-ed warm-up (at most `WAIT_SECONDS`; then it is stopped)."""
+    if process is None:
+        return
+    try:
+        process.wait(WAIT_SECONDS)
+    except subprocess.TimeoutExpired:
+        _stop(process)

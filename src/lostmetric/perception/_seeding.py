@@ -167,21 +167,25 @@ _AGREES: dict[tuple[int, int, int], bool] = {}
 def blas_agrees(n_samples: int, n_features: int, trials: int) -> bool:
     """Whether this BLAS sums the products of scikit-learn's distances as `chain_dots` does.
 
-    Checked once per shape, on random float32 data of that shape and scikit-learn's chunks:
-    a BLAS orders each sum by the shape and the position alone, and another order changes the
-    last bits of about half the float64 sums of random data.
+    Checked once per shape, on random float32 data in scikit-learn's chunks for that shape (one
+    full chunk and the last: the others are the same product): a BLAS orders each sum by the
+    shape and the position alone, and another order changes the last bits of about half the
+    float64 sums of random data.
     """
     key = (n_samples, n_features, trials)
     if key not in _AGREES:
-        rng = np.random.default_rng(0)
-        Y = rng.random((n_samples, n_features), dtype=np.float32) * np.float32(255)
-        C = Y[rng.choice(n_samples, trials, replace=False)].astype(np.float64)
-        ours = np.empty((trials, n_samples))
-        chain_dots(C, Y, ours)
         step = sklearn_chunk(trials, n_samples, n_features)
+        sizes = [min(step, n_samples)] + ([n_samples % step] if n_samples > step else [])
+        sizes = [size for size in sizes if size]
+        rng = np.random.default_rng(0)
+        Y = rng.random((sum(sizes), n_features), dtype=np.float32) * np.float32(255)
+        C = Y[rng.choice(len(Y), min(trials, len(Y)), replace=False)].astype(np.float64)
+        ours = np.empty((len(C), len(Y)))
+        chain_dots(C, Y, ours)
+        bounds = np.cumsum([0, *sizes])
         _AGREES[key] = all(
-            np.array_equal(C @ Y[lo : lo + step].astype(np.float64).T, ours[:, lo : lo + step])
-            for lo in range(0, n_samples, step)
+            np.array_equal(C @ Y[lo:hi].astype(np.float64).T, ours[:, lo:hi])
+            for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)
         )
     return _AGREES[key]
 
