@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from numbers import Integral
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -87,7 +88,11 @@ class KMeansModule(ClusterMixin, BaseEstimator):
         check_enough_samples(X, n_classes, name)
         random_state = self.random_state
         init = "k-means++"
-        if type(self.n_init) in (int, np.int64) and self.n_init == 1:
+        if (
+            isinstance(self.n_init, Integral)
+            and not isinstance(self.n_init, bool)
+            and self.n_init == 1
+        ):
             random_state = check_random_state(random_state)
             init = X[kmeans_plusplus(X - X.mean(axis=0), n_classes, random_state)[1]]
         try:
