@@ -35,6 +35,7 @@ MIN_SAMPLES = 2048
 MAX_FEATURES = 384
 _REL = 1e-5
 _ABS = 4e-12
+_NORM_ROWS = 4096
 
 
 @intrinsic
@@ -225,8 +226,11 @@ def pruned_kmeans_plusplus(
     rng = check_random_state(random_state)
     n, f = X.shape
     trials = 2 + int(np.log(n_clusters))
-    X64 = X if X.dtype == np.float64 else X.astype(np.float64)
-    x_sq = row_norms(X64, squared=True)
+    x_sq = np.empty(n)
+    for lo in range(0, n, _NORM_ROWS):
+        x_sq[lo : lo + _NORM_ROWS] = row_norms(
+            X[lo : lo + _NORM_ROWS].astype(np.float64), squared=True
+        )
     tol = _ABS * float(x_sq.max(initial=0.0))
     weights = np.ones(n, dtype=X.dtype)
     indices = np.full(n_clusters, -1, dtype=int)
@@ -237,7 +241,7 @@ def pruned_kmeans_plusplus(
     assign = np.zeros(n, dtype=np.int64)
     reach = 2.0 * np.sqrt(closest.astype(np.float64) * (1.0 + _REL) + tol)
     chosen = np.empty((n_clusters, f))
-    chosen[0] = X64[indices[0]]
+    chosen[0] = X[indices[0]]
     chosen_sq = np.empty(n_clusters)
     chosen_sq[0] = x_sq[indices[0]]
     xs = np.empty(n * trials + 8, dtype=np.int64)
@@ -248,7 +252,7 @@ def pruned_kmeans_plusplus(
         draws = rng.uniform(size=trials) * potential
         candidates = np.searchsorted(np.cumsum(weights * closest), draws)
         np.clip(candidates, None, n - 1, out=candidates)
-        C = X64[candidates]
+        C = X[candidates].astype(np.float64)
         c_sq = row_norms(C, squared=True)
         g = chosen[:c] @ C.T
         g *= -2.0
@@ -267,6 +271,6 @@ def pruned_kmeans_plusplus(
             _reassign(closest, dist[best], assign, c, reach, tol)
         closest = dist[best]
         indices[c] = candidates[best]
-        chosen[c] = X64[indices[c]]
+        chosen[c] = X[indices[c]]
         chosen_sq[c] = x_sq[indices[c]]
     return X[indices], indices
