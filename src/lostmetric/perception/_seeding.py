@@ -239,7 +239,8 @@ def pruned_kmeans_plusplus(
     potential = first @ weights
     closest = first[0]
     assign = np.zeros(n, dtype=np.int64)
-    reach = 2.0 * np.sqrt(closest.astype(np.float64) * (1.0 + _REL) + tol)
+    reach = np.empty(n)
+    _reassign(np.full(n, np.inf, dtype=X.dtype), closest, assign, 0, reach, tol)
     chosen = np.empty((n_clusters, f))
     chosen[0] = X[indices[0]]
     chosen_sq = np.empty(n_clusters)
