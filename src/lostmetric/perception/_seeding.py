@@ -24,29 +24,18 @@ import math
 
 import numba
 import numpy as np
-from numba import types
-from numba.extending import intrinsic
 from sklearn.cluster import kmeans_plusplus as sklearn_kmeans_plusplus
 from sklearn.metrics.pairwise import euclidean_distances
 from sklearn.utils import check_random_state
 from sklearn.utils.extmath import row_norms
+
+from lostmetric.perception._fused import fma
 
 MIN_SAMPLES = 2048
 MAX_FEATURES = 384
 _REL = 1e-5
 _ABS = 4e-12
 _NORM_ROWS = 4096
-
-
-@intrinsic
-def _fma(typingctx, a, b, c):
-    """``a * b + c`` rounded once (LLVM's ``fma``, whatever the compiler's contraction)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.fma(*args)
-
-    return sig, codegen
 
 
 @numba.njit(cache=True, inline="always")
@@ -73,14 +62,14 @@ def _dots8(X, C, xs, ts, j):
     )
     s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
     for k in range(X.shape[1]):
-        s0 = _fma(C[t0, k], np.float64(X[x0, k]), s0)
-        s1 = _fma(C[t1, k], np.float64(X[x1, k]), s1)
-        s2 = _fma(C[t2, k], np.float64(X[x2, k]), s2)
-        s3 = _fma(C[t3, k], np.float64(X[x3, k]), s3)
-        s4 = _fma(C[t4, k], np.float64(X[x4, k]), s4)
-        s5 = _fma(C[t5, k], np.float64(X[x5, k]), s5)
-        s6 = _fma(C[t6, k], np.float64(X[x6, k]), s6)
-        s7 = _fma(C[t7, k], np.float64(X[x7, k]), s7)
+        s0 = fma(C[t0, k], np.float64(X[x0, k]), s0)
+        s1 = fma(C[t1, k], np.float64(X[x1, k]), s1)
+        s2 = fma(C[t2, k], np.float64(X[x2, k]), s2)
+        s3 = fma(C[t3, k], np.float64(X[x3, k]), s3)
+        s4 = fma(C[t4, k], np.float64(X[x4, k]), s4)
+        s5 = fma(C[t5, k], np.float64(X[x5, k]), s5)
+        s6 = fma(C[t6, k], np.float64(X[x6, k]), s6)
+        s7 = fma(C[t7, k], np.float64(X[x7, k]), s7)
     return s0, s1, s2, s3, s4, s5, s6, s7
 
 
@@ -145,7 +134,7 @@ def chain_dots(C, X, out):
         for j in range(X.shape[0]):
             s = 0.0
             for k in range(X.shape[1]):
-                s = _fma(C[i, k], np.float64(X[j, k]), s)
+                s = fma(C[i, k], np.float64(X[j, k]), s)
             out[i, j] = s
 
 
