@@ -10,8 +10,10 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClusterMixin
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import ThreadpoolController
 
 from lostmetric.errors import InputError
+from lostmetric.perception._fused import fma
 from lostmetric.perception._seeding import kmeans_plusplus
 from lostmetric.perception._validation import (
     check_enough_samples,
@@ -105,33 +107,54 @@ def _weights(u: np.ndarray, m: float, out: np.ndarray | None = None) -> np.ndarr
     return np.power(u, m, out=out)
 
 
-@numba.njit(cache=True)
-def _relative_inverse(g, x_sq, c_sq, um, eps2, neg2, zero, cutoff, idx, vals, record):
+@numba.njit(cache=True, nogil=True)
+def _relative_inverse(
+    g, x_sq, c_sq, um, eps2, neg2, zero, cutoff, far, idx, vals, record, weighted, listed
+):
     """In place: ``g`` (X c^T) -> min_k d_ik^2 / d_ij^2; returns sum um * d^2 (float64), k.
 
     Element for element the operations, in the dtype of ``g``, of `_sq_distances` followed by
     the first steps of `memberships` (``eps2``, ``neg2``, ``zero``, ``cutoff`` are of that
     dtype; ratios below ``cutoff`` become zero, see `_power_cutoff`). With ``record`` the ``k``
     non-zero ratios also go, in row-major order, to ``vals[:k]`` and their flat indices to
-    ``idx[:k]``.
+    ``idx[:k]``. A squared distance above ``far`` times the row's smallest gives a ratio below
+    ``cutoff`` whatever the rounding, and is not divided. The objective sums in row-major
+    order the weights that are not zero: with ``listed``, those at the flat indices
+    ``weighted`` (row-major, and every non-zero weight among them).
     """
     n, c = g.shape
+    flat_um = um.reshape(-1)
     objective = 0.0
     k = 0
+    t = 0
+    lows = np.empty(8, dtype=g.dtype)
     for i in range(n):
         row = g[i]
         xs = x_sq[i]
-        low = eps2
         for j in range(c):
             d2 = row[j] * neg2
             d2 = d2 + xs
-            d2 = max(d2 + c_sq[j], zero)
-            objective += float(um[i, j]) * float(d2)
-            v = max(d2, eps2)
-            row[j] = v
-            low = v if j == 0 else min(low, v)
+            row[j] = max(d2 + c_sq[j], zero)
+        low = max(_smallest(row, lows), eps2)
+        if listed:
+            end = (i + 1) * c
+            while t < weighted.size and weighted[t] < end:
+                e = weighted[t]
+                if flat_um[e] != 0:
+                    objective += float(flat_um[e]) * float(row[e - i * c])
+                t += 1
+        else:
+            weights = um[i]
+            for j in range(c):
+                if weights[j] != 0:
+                    objective += float(weights[j]) * float(row[j])
+        beyond = low * far
         for j in range(c):
-            r = low / row[j]
+            d2 = row[j]
+            if d2 > beyond:
+                row[j] = zero
+                continue
+            r = low / max(d2, eps2)
             if r < cutoff:
                 row[j] = zero
             else:
@@ -141,6 +164,37 @@ def _relative_inverse(g, x_sq, c_sq, um, eps2, neg2, zero, cutoff, idx, vals, re
                     vals[k] = r
                     k += 1
     return objective, k
+
+
+@numba.njit(cache=True, inline="always")
+def _smallest(row, lows):
+    """The smallest of ``row``, in eight running minima (the same value in any order)."""
+    c = row.size
+    for q in range(8):
+        lows[q] = row[0]
+    j = 0
+    while j + 8 <= c:
+        for q in range(8):
+            v = row[j + q]
+            lows[q] = v if v < lows[q] else lows[q]
+        j += 8
+    low = lows[0]
+    for q in range(1, 8):
+        low = lows[q] if lows[q] < low else low
+    for q in range(j, c):
+        low = row[q] if row[q] < low else low
+    return low
+
+
+def _far_ratio(cutoff: float, dtype) -> np.floating:
+    """A ratio ``f`` of ``dtype`` such that ``low / d < cutoff`` (rounded) when ``d > f low``.
+
+    ``1 / cutoff`` raised by 2^-18, far more than the roundings of ``f low`` and of the
+    division; infinite for ``cutoff == 0``.
+    """
+    if cutoff == 0.0:
+        return dtype(np.inf)
+    return dtype(min((1.0 / cutoff) * (1.0 + 2.0**-18), float(np.finfo(dtype).max)))
 
 
 @numba.njit(cache=True)
@@ -159,6 +213,37 @@ def _gather(a, idx, vals):
     flat = a.reshape(-1)
     for t in range(vals.size):
         vals[t] = flat[idx[t]]
+
+
+@numba.njit(cache=True, nogil=True)
+def _sparse_normalise(v, total, u, live, before):
+    """`_normalise` (m != 2) where ``v`` is zero but at ``live`` and ``u`` but at ``before``.
+
+    Both lists are flat indices; the change is the largest over the entries of either, the
+    others being 0 before and after.
+    """
+    c = v.shape[1]
+    flat_v, flat_u = v.reshape(-1), u.reshape(-1)
+    for t in range(live.size):
+        i = live[t] // c
+        flat_v[live[t]] = flat_v[live[t]] / total[i]
+    change = 0.0
+    for lst in (before, live):
+        for t in range(lst.size):
+            e = lst[t]
+            change = max(change, abs(flat_v[e] - flat_u[e]))
+            flat_u[e] = flat_v[e]
+    return change
+
+
+@numba.njit(cache=True, nogil=True)
+def _rescatter(a, before, live, vals):
+    """In place: ``a.flat[before] = 0``, then ``a.flat[live] = vals``."""
+    flat = a.reshape(-1)
+    for t in range(before.size):
+        flat[before[t]] = 0
+    for t in range(live.size):
+        flat[live[t]] = vals[t]
 
 
 @numba.njit(cache=True, fastmath={"nnan", "ninf"})
@@ -190,38 +275,207 @@ def _centres(X: np.ndarray, um: np.ndarray, colsum: np.ndarray | None = None) ->
     return (um.T @ X) / colsum[:, None]
 
 
+SUM_BLOCK = 448
+"""Samples per partial sum of a sparse centre update (OpenBLAS's SkylakeX ``SGEMM_DEFAULT_Q``)."""
+SUM_UNROLL = 16
+"""Rounding of the last two partial sums' split (its ``SGEMM_DEFAULT_UNROLL_M``)."""
+_ABSORB_SUM = np.float32(2.0**-100)
+SPARSE_SHARE = 0.25
+"""Largest share of non-zero weights at which the centres are summed sparsely."""
+
+
+def sum_bounds(n_samples: int) -> np.ndarray:
+    """First sample of each partial sum of `sparse_centres`, then ``n_samples`` and a sentinel.
+
+    The rule of OpenBLAS's level-3 driver: blocks of `SUM_BLOCK` samples while at least two
+    remain, the rest in two halves rounded up to `SUM_UNROLL` (one block if it fits).
+    """
+    bounds, start = [0], 0
+    while start < n_samples:
+        size = n_samples - start
+        if size >= 2 * SUM_BLOCK:
+            size = SUM_BLOCK
+        elif size > SUM_BLOCK:
+            size = -(-(size // 2) // SUM_UNROLL) * SUM_UNROLL
+        start += size
+        bounds.append(start)
+    bounds.append(np.iinfo(np.int64).max)
+    return np.array(bounds, dtype=np.int64)
+
+
+_AGREES: dict[tuple[int, int, int], bool] = {}
+_CONTROLLER: list[ThreadpoolController] = []
+
+
+def _controller() -> ThreadpoolController:
+    if not _CONTROLLER:
+        _CONTROLLER.append(ThreadpoolController())
+    return _CONTROLLER[0]
+
+
+def blas_sums_as_sparse(n_samples: int, n_classes: int, n_features: int) -> bool:
+    """Whether this BLAS, on one thread, sums float32 ``um^T X`` as `sparse_centres` does.
+
+    Checked once per shape on random data with one weight in ten non-zero: another order
+    changes the last bits of most sums. Where it does not, the centres come from the BLAS.
+    """
+    key = (n_samples, n_classes, n_features)
+    if key not in _AGREES:
+        rng = np.random.default_rng(0)
+        X = rng.random((n_samples, n_features), dtype=np.float32) * np.float32(255)
+        um = rng.random((n_samples, n_classes), dtype=np.float32)
+        um[rng.random(um.shape) >= 0.1] = 0
+        live = np.flatnonzero(um)
+        v = um.reshape(-1)[live]
+        acc, sums = np.empty((2, n_classes, n_features), dtype=np.float32)
+        colsum = np.empty(n_classes, dtype=np.float32)
+        bounds = sum_bounds(n_samples)
+        bits = v.view(np.uint32)
+        sparse_centres(X, live, v, bits, absorbed_floor(X), n_classes, bounds, acc, sums, colsum)
+        with _controller().limit(limits=1, user_api="blas"):
+            dense = um.T @ X
+        _AGREES[key] = bool(np.array_equal(dense, sums))
+    return _AGREES[key]
+
+
+def absorbed_floor(X: np.ndarray) -> np.float32:
+    """Smallest magnitude of a sum that a subnormal weight times any of ``X`` cannot change.
+
+    ``|w x| < 2^-126 max|X|``, and a float32 ``a`` of magnitude at least ``max|X| 2^-101`` has
+    an ulp of more than twice that, so ``fma(w, x, a) == a``.
+    """
+    return np.float32(max(float(np.abs(X).max(initial=0.0)), 2.0**-25) * 2.0**-101)
+
+
+@numba.njit(cache=True, nogil=True)
+def sparse_centres(X, idx, vals, bits, absorbed, n_classes, bounds, acc, out, colsum):
+    """In place: ``out`` <- ``um^T X`` and ``colsum`` <- ``um.sum(axis=0)`` from um's non-zeros.
+
+    ``um`` is given by its non-zero entries in row-major order: flat indices ``idx`` (``i *
+    n_classes + j``) and values ``vals``. Each element of ``out`` is summed over the samples in
+    order with fused multiply-adds, in partial sums from 0 over the blocks between ``bounds``
+    (`sum_bounds`) added up in turn: the order of OpenBLAS's single-thread ``sgemm`` on
+    SkylakeX, so that a zero weight, which changes no such sum, is skipped. ``colsum`` is summed
+    in sample order, as NumPy sums along the first axis of two or more columns (one column it
+    sums pairwise). ``acc`` is scratch of ``out``'s shape.
+    """
+    f = X.shape[1]
+    for j in range(n_classes):
+        colsum[j] = 0
+        for k in range(f):
+            acc[j, k] = 0
+            out[j, k] = 0
+    block = 1
+    for t in range(vals.size):
+        i = idx[t] // n_classes
+        j = idx[t] - i * n_classes
+        while i >= bounds[block]:
+            _flush(acc, out)
+            block += 1
+        w = vals[t]
+        aj = acc[j]
+        if bits[t] & 0x7F800000 == 0:
+            if bits[t] & 0x7FFFFF == 0:
+                continue
+            if _absorbs(aj, absorbed) and abs(colsum[j]) >= _ABSORB_SUM:
+                continue
+        colsum[j] += w
+        xi = X[i]
+        for k in range(f):
+            aj[k] = fma(w, xi[k], aj[k])
+    _flush(acc, out)
+
+
+@numba.njit(cache=True, inline="always")
+def _absorbs(a, floor):
+    for k in range(a.size):
+        if not abs(a[k]) >= floor:
+            return False
+    return True
+
+
+@numba.njit(cache=True, inline="always")
+def _flush(acc, out):
+    for j in range(acc.shape[0]):
+        for k in range(acc.shape[1]):
+            out[j, k] += acc[j, k]
+            acc[j, k] = 0
+
+
 def _iterate(X, x_sq, u, m, tol, max_iter):
     """Alternate centres and memberships, updating ``u`` in place.
 
     Returns the last centres, the number of iterations and the objective (float64 sum).
     Gives the same numbers, bit for bit, as the plain NumPy sequence `_weights`, `_centres`,
-    `_sq_distances`, `memberships`; only the loops between the BLAS products and NumPy's
-    ``power`` and row sums are fused and compiled, and for m != 2 ``power`` is taken of the
-    non-zero memberships only, gathered into one contiguous array.
+    `_sq_distances`, `memberships` (with single-thread OpenBLAS on SkylakeX, whose sums
+    `sparse_centres` follows); only the loops between the BLAS products and NumPy's ``power``
+    and row sums are fused and compiled. For m != 2 ``power`` is taken of the non-zero
+    memberships only, gathered into one contiguous array, and while at most `SPARSE_SHARE` of
+    them are non-zero, the centres, objective and normalisation visit only those.
     """
     dtype = X.dtype.type
+    n_classes = u.shape[1]
     um = _weights(u, m)
     colsum = um.sum(axis=0)
     g = np.empty_like(u)
     exponent = 1.0 / (m - 1.0)
     consts = dtype(_EPS2), dtype(-2.0), dtype(0.0), dtype(_power_cutoff(m, X.dtype))
-    size = u.size if m != 2.0 else 0
+    consts = (*consts, _far_ratio(float(consts[3]), dtype))
+    powered = m != 2.0
+    size = u.size if powered else 0
+    few = SPARSE_SHARE * u.size
     idx, vals = np.empty(size, dtype=np.int64), np.empty(size, dtype=u.dtype)
+    before = np.zeros(size, dtype=np.int64)
+    n_before = 0
+    if powered:
+        nonzero = np.flatnonzero(u)
+        n_before = nonzero.size
+        before[:n_before] = nonzero
+        live = np.flatnonzero(um)
+        v = um.reshape(-1)[live]
+    summed = (
+        powered
+        and n_classes > 1
+        and X.dtype == np.float32
+        and blas_sums_as_sparse(X.shape[0], n_classes, X.shape[1])
+    )
+    if summed:
+        bounds = sum_bounds(X.shape[0])
+        absorbed = absorbed_floor(X)
+        acc, sums = np.empty((2, n_classes, X.shape[1]), dtype=X.dtype)
     n_iter, objective = 0, 0.0
     while n_iter < max_iter:
         n_iter += 1
-        centres = _centres(X, um, colsum)
+        if summed and live.size <= few:
+            bits = v.view(np.uint32)
+            sparse_centres(X, live, v, bits, absorbed, n_classes, bounds, acc, sums, colsum)
+            centres = sums / colsum[:, None]
+        else:
+            if powered:
+                um.sum(axis=0, out=colsum)
+            centres = _centres(X, um, colsum)
         np.matmul(X, centres.T, out=g)
         c_sq = np.einsum("ij,ij->i", centres, centres)
-        objective, k = _relative_inverse(g, x_sq, c_sq, um, *consts, idx, vals, m != 2.0)
-        if m != 2.0:
+        earlier = before[:n_before]
+        listed = powered and n_before <= few
+        objective, k = _relative_inverse(
+            g, x_sq, c_sq, um, *consts, idx, vals, powered, earlier, listed
+        )
+        if not powered:
+            change = _normalise(g, g.sum(axis=1), u, um, colsum, True)
+        else:
             live, v = idx[:k], vals[:k]
             _scatter(g, live, np.power(v, exponent, out=v), False)
-        change = _normalise(g, g.sum(axis=1), u, um, colsum, m == 2.0)
-        if m != 2.0:
-            _gather(u, live, v)
-            _scatter(um, live, np.power(v, m, out=v), True)
-            um.sum(axis=0, out=colsum)
+            if max(k, n_before) <= few:
+                change = _sparse_normalise(g, g.sum(axis=1), u, live, earlier)
+                _gather(u, live, v)
+                _rescatter(um, earlier, live, np.power(v, m, out=v))
+            else:
+                change = _normalise(g, g.sum(axis=1), u, um, colsum, False)
+                _gather(u, live, v)
+                _scatter(um, live, np.power(v, m, out=v), True)
+            before[:k] = live
+            n_before = k
         if change <= tol:
             break
     return centres, n_iter, float(objective)
