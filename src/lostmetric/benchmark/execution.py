@@ -146,12 +146,22 @@ def _iterate(fn, tasks, keys, scheduler, n_jobs) -> Iterable[tuple[int, Any]]:
         return _iterate_dask(fn, tasks, keys, scheduler)
     jobs = default_jobs() if n_jobs is None else int(n_jobs)
     if jobs == 1 or len(tasks) == 1:
-        return ((i, fn(t)) for i, t in enumerate(tasks))
+        return (_indexed(fn, i, t) for i, t in enumerate(tasks))
     return _iterate_loky(fn, tasks, jobs)
 
 
 def _indexed(fn, i, task):
-    return i, fn(task)
+    """``(i, fn(task))``, with BLAS and OpenMP on one thread on every backend.
+
+    The sums of a multi-threaded BLAS depend on its thread count (Fuzzy C-Means' centres do
+    on more than 896 samples), and loky gives each of its workers ``cores // workers`` threads
+    while this process has all: one thread everywhere makes a task's numbers the same on any
+    backend and any number of workers.
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return i, fn(task)
 
 
 def _watch_parent(parent: int) -> None:

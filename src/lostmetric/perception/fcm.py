@@ -10,7 +10,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClusterMixin
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
-from threadpoolctl import ThreadpoolController
+from threadpoolctl import threadpool_limits
 
 from lostmetric.errors import InputError
 from lostmetric.perception._fused import fma
@@ -304,13 +304,6 @@ def sum_bounds(n_samples: int) -> np.ndarray:
 
 
 _AGREES: dict[tuple[int, int, int], bool] = {}
-_CONTROLLER: list[ThreadpoolController] = []
-
-
-def _controller() -> ThreadpoolController:
-    if not _CONTROLLER:
-        _CONTROLLER.append(ThreadpoolController())
-    return _CONTROLLER[0]
 
 
 def blas_sums_as_sparse(n_samples: int, n_classes: int, n_features: int) -> bool:
@@ -332,7 +325,7 @@ def blas_sums_as_sparse(n_samples: int, n_classes: int, n_features: int) -> bool
         bounds = sum_bounds(n_samples)
         bits = v.view(np.uint32)
         sparse_centres(X, live, v, bits, absorbed_floor(X), n_classes, bounds, acc, sums, colsum)
-        with _controller().limit(limits=1, user_api="blas"):
+        with threadpool_limits(limits=1, user_api="blas"):
             dense = um.T @ X
         _AGREES[key] = bool(np.array_equal(dense, sums))
     return _AGREES[key]
