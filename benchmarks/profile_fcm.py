@@ -2,14 +2,15 @@
 
 Usage::
 
-    .venv/bin/python benchmarks/profile_fcm.py [--signature blue] [--sizes 50,150,400]
+    .venv/bin/python benchmarks/profile_fcm.py [--signature blue] [--sizes 50,68,150,400]
 
 For each N, one fit (default parameters, ``random_state=0``, one BLAS thread, compiled code
 warmed up first) of the cached ``essex-lab`` training signatures (made on first use), with the
 module's own steps timed by wrapping them: the start (k-means++ centres, scikit-learn's
 ``kmeans_plusplus``, also shown on its own, and the first memberships), the centre updates
-(``um^T X``), the distances and relative inverses, the scatters and gathers of the non-zero
-memberships, the normalisation, and the rest of the loop (``X c^T``, the powers and the row and
+(``um^T X``, by the BLAS or, over the non-zero weights only, by ``sparse_centres``), the
+distances and relative inverses, the scatters and gathers of the non-zero memberships, the
+normalisation (dense or sparse), and the rest of the loop (``X c^T``, the powers and the row and
 column sums). Also printed: the share of memberships that are non-zero (above the power cutoff)
 per iteration, which bounds what a sparse centre update could save.
 """
@@ -30,10 +31,13 @@ from lostmetric.perception import fcm
 
 STEPS = {
     "_centres": "centres",
+    "sparse_centres": "sparse centres",
     "_relative_inverse": "distances",
     "_scatter": "scatter",
+    "_rescatter": "rescatter",
     "_gather": "gather",
     "_normalise": "normalise",
+    "_sparse_normalise": "sparse normalise",
 }
 
 
@@ -62,7 +66,7 @@ def instrument(times: dict[str, float], live: list[int]) -> None:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--signature", default="blue")
-    p.add_argument("--sizes", default="50,150,400")
+    p.add_argument("--sizes", default="50,68,150,400")
     args = p.parse_args()
     warnings.simplefilter("ignore")
     path = resolve_dataset("essex-lab").path
@@ -70,6 +74,7 @@ def main() -> None:
     print(f"{args.signature} training signatures: {X.shape[0]:,} x {X.shape[1]} {X.dtype}")
     with threadpool_limits(1):
         fcm.FuzzyCMeans(n_classes=3, random_state=0).fit(X[:300])
+        fcm.FuzzyCMeans(n_classes=50, random_state=0, max_iter=2).fit(X[:3000])
         times: dict[str, float] = {}
         live: list[int] = []
         instrument(times, live)

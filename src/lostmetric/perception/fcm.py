@@ -224,9 +224,13 @@ def _sparse_normalise(v, total, u, live, before):
     """
     c = v.shape[1]
     flat_v, flat_u = v.reshape(-1), u.reshape(-1)
+    i, start = 0, 0
     for t in range(live.size):
-        i = live[t] // c
-        flat_v[live[t]] = flat_v[live[t]] / total[i]
+        e = live[t]
+        while e >= start + c:
+            i += 1
+            start += c
+        flat_v[e] = flat_v[e] / total[i]
     change = 0.0
     for lst in (before, live):
         for t in range(lst.size):
@@ -359,9 +363,12 @@ def sparse_centres(X, idx, vals, bits, absorbed, n_classes, bounds, acc, out, co
             acc[j, k] = 0
             out[j, k] = 0
     block = 1
+    i, start = 0, 0
     for t in range(vals.size):
-        i = idx[t] // n_classes
-        j = idx[t] - i * n_classes
+        while idx[t] >= start + n_classes:
+            i += 1
+            start += n_classes
+        j = idx[t] - start
         while i >= bounds[block]:
             _flush(acc, out)
             block += 1
