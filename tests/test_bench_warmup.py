@@ -60,6 +60,8 @@ def test_warm_up_compiles_what_a_benchmark_run_calls():
     bench = _compiled(BENCH)
     assert "lostmetric._explore_kernel.explore_span" in bench
     assert "lostmetric.perception._seeding.candidate_distances" in warm
+    for sparse_step in ("sparse_centres", "_sparse_normalise", "_rescatter"):
+        assert f"lostmetric.perception.fcm.{sparse_step}" in warm  # the default dataset's path
     missing = {
         name: sorted(set(sigs) - set(warm.get(name, [])))
         for name, sigs in bench.items()

@@ -56,6 +56,9 @@ def warm_up() -> None:
         Leader(n_classes=5, random_state=0),
     ):
         module.fit(x).predict(x[:10])
+    # Five separate clusters: one membership in five non-zero, so FCM takes its sparse steps.
+    x += (rng.integers(0, 5, (3000, 1)) * 5000.0).astype(np.float32)
+    FuzzyCMeans(n_classes=5, random_state=0).fit(x)
 
 
 def _child() -> None:
