@@ -219,8 +219,8 @@ def _gather(a, idx, vals):
 def _sparse_normalise(v, total, u, live, before):
     """`_normalise` (m != 2) where ``v`` is zero but at ``live`` and ``u`` but at ``before``.
 
-    Both lists are flat indices; the change is the largest over the entries of either, the
-    others being 0 before and after.
+    Both lists are flat indices, ``live`` in row-major order; the change is the largest over
+    the entries of either, the others being 0 before and after.
     """
     c = v.shape[1]
     flat_v, flat_u = v.reshape(-1), u.reshape(-1)
@@ -313,8 +313,9 @@ _AGREES: dict[tuple[int, int, int], bool] = {}
 def blas_sums_as_sparse(n_samples: int, n_classes: int, n_features: int) -> bool:
     """Whether this BLAS, on one thread, sums float32 ``um^T X`` as `sparse_centres` does.
 
-    Checked once per shape on random data with one weight in ten non-zero: another order
-    changes the last bits of most sums. Where it does not, the centres come from the BLAS.
+    Checked once per shape on random data with one weight in ten non-zero (a wrong block size
+    changed 7-9% of such sums, a thread split or another kernel most of them). Where it does
+    not, the centres come from the BLAS.
     """
     key = (n_samples, n_classes, n_features)
     if key not in _AGREES:
