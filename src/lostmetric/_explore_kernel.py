@@ -169,7 +169,8 @@ def pair_masks(indptr, indices, codes, class_ptr, class_areas):
     masks2 = np.zeros((n, w), dtype=np.uint64)
     for a in range(n):
         for j in range(indptr[a], indptr[a + 1]):
-            masks2[a] |= masks[indices[j]]
+            for word in range(w):
+                masks2[a, word] |= masks[indices[j], word]
     n_keys = 2 * n_classes
     key_off = np.full(n_classes * n_keys, -1, dtype=np.int64)
     used = 0
@@ -341,7 +342,9 @@ def pair_depths(indptr, indices, codes, class_ptr, class_areas):
     """
     n = codes.shape[0]
     phase1 = pair_masks(indptr, indices, codes, class_ptr, class_areas)
-    counts, idx = pair_candidates(0, n, indptr, indices, codes, class_ptr, class_areas, phase1)
+    counts, idx = pair_candidates(
+        np.int64(0), n, indptr, indices, codes, class_ptr, class_areas, phase1
+    )
     ptr = np.zeros(n + 1, dtype=np.int64)
     for b in range(n):
         ptr[b + 1] = ptr[b] + counts[b]
@@ -1309,8 +1312,8 @@ def bound_arrays(pairs, graph):
     """The ``bound`` tuple of ``explore_one`` from ``pair_depths``' output: the class masks, the
     pair lists of ``bound_lists`` and the ``move_table`` of two and of three moves."""
     pos, keys = bound_lists(pairs[1], pairs[2], pairs[3], graph[6])
-    two = move_table(graph, pairs[0], 2)
-    three = move_table(graph, pairs[0], 3)
+    two = move_table(graph, pairs[0], np.int64(2))
+    three = move_table(graph, pairs[0], np.int64(3))
     return (pairs[0], pairs[1], pos, keys, two, three)
 
 
@@ -1359,7 +1362,8 @@ def move_table(graph, masks, moves):
                     entry[key] = used
                     tkey[used] = key
                     used += 1
-                tmask[entry[key]] |= masks[last]
+                for word in range(masks.shape[1]):
+                    tmask[entry[key], word] |= masks[last, word]
         tptr[i + 1] = used
         for e in range(tptr[i], used):
             entry[tkey[e]] = -1
