@@ -284,8 +284,9 @@ SUM_BLOCK = 448
 SUM_UNROLL = 16
 """Rounding of the last two partial sums' split (its ``SGEMM_DEFAULT_UNROLL_M``)."""
 _ABSORB_SUM = np.float32(2.0**-100)
-SPARSE_SHARE = 0.25
-"""Largest share of non-zero weights at which the centres are summed sparsely."""
+SPARSE_SHARE = 0.75
+"""Largest share of non-zero memberships at which an iteration visits only those (measured:
+docs/perception.md; above it the BLAS product over every weight is faster)."""
 
 
 def sum_bounds(n_samples: int) -> np.ndarray:
