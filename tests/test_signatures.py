@@ -62,6 +62,18 @@ def naive_signatures(frame: np.ndarray, cfg: SignatureConfig) -> dict[str, np.nd
     return out
 
 
+def off_sector_edges(shape: tuple[int, int], cfg: SignatureConfig, tol: float = 1e-9) -> bool:
+    """No sampled pixel lies within ``tol`` degrees of a sector edge, where the reference's
+    degrees and the module's radians may round to different sides (a tie, not an error)."""
+    h, w = shape
+    cx, cy = cfg.centre if cfg.centre is not None else ((w - 1) / 2, (h - 1) / 2)
+    ys, xs = np.mgrid[0:h, 0:w]
+    r = np.hypot(xs - cx, ys - cy)
+    inside = (r >= cfg.radii[0]) & (r < cfg.radii[1])
+    edges = np.degrees(np.arctan2(ys - cy, xs - cx))[inside] % 360.0 / (360.0 / cfg.sectors)
+    return bool(np.all(np.abs(edges - np.round(edges)) > tol))
+
+
 def chromatic_frame(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
     """Random frame with no grey pixel (hue defined everywhere)."""
     f = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
@@ -368,11 +380,21 @@ def test_property_matches_naive_reference(h, w, fx, fy, inner, sectors, seed):
         sig = camera_signatures(frame, cfg)
     except InputError:
         assume(False)
+    assume(off_sector_edges((h, w), cfg))
     ref = naive_signatures(frame, cfg)
     for key in ("red", "green", "blue", "saturation", "intensity"):
         np.testing.assert_allclose(sig[key][0], ref[key], rtol=1e-5, atol=1e-4, err_msg=key)
     diff = (sig["hue"][0] - ref["hue"] + 180.0) % 360.0 - 180.0
     np.testing.assert_allclose(diff, 0.0, atol=0.05)
+
+
+def test_a_pixel_a_hair_below_a_sector_edge_stays_below_it():
+    # Hypothesis found it: centre (28.6, 8.4) in floating point; pixel (row 6, column 31) lies at
+    # dx = 2.3999999999999986, dy = -2.4000000000000004, a hair under 315 degrees, which
+    # np.degrees rounds to 315.0 exactly (the next sector of 8).
+    cfg = SignatureConfig(centre=(0.65 * 44, 0.3 * 28), radii=(0.0, 8.4), sectors=8, **NOFILTER)
+    assert annulus_mask((29, 45), cfg)[6, 31] == 6
+    assert not off_sector_edges((29, 45), cfg)
 
 
 def test_range_signatures_leave_no_returns_out():
