@@ -1,6 +1,17 @@
-"""Test-wide settings: no test reads or writes the user's lostmetric folder."""
+"""Test-wide settings: no test reads or writes the user's lostmetric folder.
+
+With ``LOSTMETRIC_TEST_PROFILE=ci`` (what ``.ci/run`` sets) Hypothesis draws the same examples
+on every run, so that a landing is judged by the code, not by the draw; elsewhere it draws anew
+each run and keeps looking.
+"""
+
+import os
 
 import pytest
+from hypothesis import settings
+
+settings.register_profile("ci", derandomize=True)
+settings.load_profile(os.environ.get("LOSTMETRIC_TEST_PROFILE", "default"))
 
 
 @pytest.fixture(autouse=True)
