@@ -310,10 +310,29 @@ def _workers(pid: int, deadline: float) -> list:
     me = psutil.Process(pid)
     while time.time() < deadline:
         kids = me.children(recursive=True)
-        if sum("loky" in " ".join(k.cmdline()) for k in kids) >= 2:
+        if sum("loky" in " ".join(_cmdline(k)) for k in kids) >= 2:
             return kids
         time.sleep(0.2)
     pytest.fail("no workers started")
+
+
+def _cmdline(process) -> list[str]:
+    """A child's command line, or none if it ended (or is a zombie) since it was listed."""
+    psutil = pytest.importorskip("psutil")
+    try:
+        return process.cmdline()
+    except (psutil.NoSuchProcess, psutil.ZombieProcess):
+        return []
+
+
+@pytest.mark.parametrize("other", [False, True])
+def test_a_worker_whose_main_process_is_gone_exits_at_start(other):
+    """The initializer keeps a worker of a living parent and ends one whose parent died first."""
+    parent = "os.getppid() + 1" if other else "os.getppid()"
+    code = "import os; from lostmetric.benchmark.execution import watch_parent; "
+    code += f"watch_parent({parent}); print('serving')"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert (done.returncode, done.stdout.strip()) == ((1, "") if other else (0, "serving"))
 
 
 @pytest.mark.parametrize("sig", ["SIGTERM", "SIGKILL"])

@@ -172,9 +172,15 @@ def _watch_parent(parent: int) -> None:
 
 
 def watch_parent(parent: int) -> None:
-    """Worker initializer: exit this worker as soon as its main process ``parent`` dies."""
+    """Worker initializer: exit this worker as soon as its main process ``parent`` dies.
+
+    A worker whose main process died while it was starting has been handed to another parent
+    already: it exits at once (it could otherwise block for ever on a result nobody reads).
+    """
     global _watchdog
-    if _watchdog is None and os.getppid() == parent:
+    if os.getppid() != parent:
+        os._exit(1)
+    if _watchdog is None:
         _watchdog = threading.Thread(target=_watch_parent, args=(parent,), daemon=True)
         _watchdog.start()
 
