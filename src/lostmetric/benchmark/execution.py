@@ -175,7 +175,7 @@ def watch_parent(parent: int) -> None:
     """Worker initializer: exit this worker as soon as its main process ``parent`` dies.
 
     A worker whose main process died while it was starting has been handed to another parent
-    already: it exits at once (it could otherwise block for ever on a result nobody reads).
+    already: it exits at once (without a watchdog it stayed until something else ended it).
     """
     global _watchdog
     if os.getppid() != parent:
