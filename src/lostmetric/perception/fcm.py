@@ -418,12 +418,13 @@ def _iterate(X, x_sq, u, m, tol, max_iter):
     dtype = X.dtype.type
     n_classes = u.shape[1]
     um = _weights(u, m)
-    colsum = um.sum(axis=0)
+    powered = m != 2.0
+    # m != 2: every iteration sums the column sums itself, before the centres.
+    colsum = np.empty(n_classes, dtype=um.dtype) if powered else um.sum(axis=0)
     g = np.empty_like(u)
     exponent = 1.0 / (m - 1.0)
     consts = dtype(_EPS2), dtype(-2.0), dtype(0.0), dtype(_power_cutoff(m, X.dtype))
     consts = (*consts, _far_ratio(float(consts[3]), dtype))
-    powered = m != 2.0
     size = u.size if powered else 0
     few = SPARSE_SHARE * u.size
     idx, vals = np.empty(size, dtype=np.int64), np.empty(size, dtype=u.dtype)
