@@ -143,6 +143,24 @@ def test_equirectangular_panel_column():
         assert abs(centre - want) < 2
 
 
+@pytest.mark.parametrize("projection", ["annulus", "equirect"])
+def test_windowed_remap_equals_a_remap_of_the_whole_image(projection):
+    cfg = replace(QUIET, projection=projection)
+    scene = scene_from_dict(PANEL_ROOM)
+    with LabSimulator(scene, (0.0, 0.0, 0.4), seed=0, config=cfg) as sim:
+        camera = sim.camera
+        stack = np.random.default_rng(0).integers(0, 256, camera._stack.shape, dtype=np.uint8)
+        stack = stack.reshape(-1, camera.face_size, 3)
+        map1, map2 = cube_lookup(cfg.image, camera.faces, camera.face_size)
+        want = cv2.remap(stack, map1, map2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+        dirty = np.full(want.shape, 77, dtype=np.uint8)  # a reused buffer, faulted before
+        assert np.array_equal(camera.remap(stack, dirty), want)
+        assert np.array_equal(camera.remap(stack), want)
+    if projection == "annulus":
+        rows, cols = camera._window
+        assert (rows.stop - rows.start) * (cols.stop - cols.start) < 0.7 * want[..., 0].size
+
+
 def test_renders_are_deterministic():
     assert np.array_equal(_render(0.3), _render(0.3))
 

@@ -10,13 +10,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lostmetric.cli import main
 from lostmetric.errors import InputError
 from lostmetric.signatures import STORED_CAMERA_TYPES, camera_signatures
 from lostmetric.sources.run import Dataset
 from lostmetric.sources.sim import FaultConfig, SimConfig, make_dataset
-from lostmetric.sources.sim.faults import FaultInjector
+from lostmetric.sources.sim.faults import FaultInjector, _add_rolled, split_noise
 
 TINY = {"train_minutes": 0.4, "test_minutes": 0.2, "test_runs": 2, "progress": False}
 
@@ -205,6 +207,22 @@ def test_faults_have_independent_seeds():
     assert not np.array_equal(f1, f2)
     d3, _ = _stream(base, n=200, seed=1)
     assert not np.array_equal(d1, d3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 9),
+    st.integers(1, 11),
+    st.data(),
+)
+def test_noise_is_added_as_a_clipped_roll(h, w, data):
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
+    frame = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    noise = rng.integers(-300, 300, (h, w, 3)).astype(np.int16)
+    dy, dx = data.draw(st.integers(0, h - 1)), data.draw(st.integers(0, w - 1))
+    want = np.clip(frame + np.roll(noise, (dy, dx), axis=(0, 1)), 0, 255).astype(np.uint8)
+    _add_rolled(frame, split_noise(noise), dy, dx)
+    assert np.array_equal(frame, want)
 
 
 def test_bad_fault_rate():

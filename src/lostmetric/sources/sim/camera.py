@@ -167,6 +167,15 @@ def cube_lookup(
     return cv2.convertMaps(map_x, map_y, cv2.CV_16SC2)
 
 
+def _mapped_window(map1: np.ndarray) -> tuple[slice, slice]:
+    """The smallest (rows, columns) window holding every pixel that `cube_lookup` maps."""
+    mapped = map1[..., 0] >= 0
+    if not mapped.any():
+        return slice(0, 0), slice(0, 0)
+    rows, cols = np.flatnonzero(mapped.any(axis=1)), np.flatnonzero(mapped.any(axis=0))
+    return slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1)
+
+
 class CubeCamera:
     """Renders the cube faces with one reused `mujoco.Renderer` and remaps them.
 
@@ -200,7 +209,12 @@ class CubeCamera:
         self._option = mujoco.MjvOption()
         self._option.flags[mujoco.mjtVisFlag.mjVIS_RANGEFINDER] = 0
         self._stack = np.zeros((len(self.faces), face_size, face_size, 3), dtype=np.uint8)
-        self._map1, self._map2 = cube_lookup(projection, self.faces, face_size)
+        map1, map2 = cube_lookup(projection, self.faces, face_size)
+        self._window = _mapped_window(map1)
+        rows, cols = self._window
+        self._map1 = np.ascontiguousarray(map1[rows, cols])
+        self._map2 = np.ascontiguousarray(map2[rows, cols])
+        self._shape = (projection.height, projection.width, 3)
 
     def render_faces(self, data) -> np.ndarray:
         """Render every face for the current state; returns the (faces*S, S, 3) uint8 stack."""
@@ -210,16 +224,29 @@ class CubeCamera:
         return self._stack.reshape(-1, self.face_size, 3)
 
     def remap(self, stack: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Remap a face stack into the output image (height, width, 3) uint8."""
-        return cv2.remap(
+        """Remap a face stack into the output image (height, width, 3) uint8.
+
+        Only the window of pixels that see the stack is remapped; the rest is set to black, as a
+        remap of the whole image would leave it.
+        """
+        if out is None:
+            out = np.zeros(self._shape, dtype=np.uint8)
+        else:
+            rows, cols = self._window
+            out[: rows.start] = 0
+            out[rows.stop :] = 0
+            out[rows, : cols.start] = 0
+            out[rows, cols.stop :] = 0
+        cv2.remap(
             stack,
             self._map1,
             self._map2,
             cv2.INTER_LINEAR,
-            dst=out,
+            dst=out[self._window],
             borderMode=cv2.BORDER_CONSTANT,
             borderValue=(0, 0, 0),
         )
+        return out
 
     def render(self, data, out: np.ndarray | None = None) -> np.ndarray:
         """Render one output frame for the current state of ``data``."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from lostmetric.errors import InputError
@@ -63,6 +64,31 @@ class FaultConfig:
         return cls(0.0, 0.0, 1, 0.0, 0.0, 2, 0.0, 3, 0.0, 0.0, 4)
 
 
+def _add_rolled(frame: np.ndarray, noise: np.ndarray, dy: int, dx: int) -> None:
+    """``frame = clip(frame + roll(noise, (dy, dx)), 0, 255)`` in place, without the rolled copy.
+
+    ``noise`` is (2, H, W, C) uint8: its positive part and then its negative part, clipped to
+    255 (which does not change the clipped sum). Each element has one of them zero, so a
+    saturating add of the first and a saturating subtraction of the second is the clipped sum.
+    The roll moves four blocks; each is added to its block of ``frame``.
+    """
+    h, w = noise.shape[1:3]
+    for rows, from_rows in ((slice(0, dy), slice(h - dy, h)), (slice(dy, h), slice(0, h - dy))):
+        for cols, from_cols in (
+            (slice(0, dx), slice(w - dx, w)),
+            (slice(dx, w), slice(0, w - dx)),
+        ):
+            block = frame[rows, cols]
+            if block.size:
+                cv2.add(block, noise[0, from_rows, from_cols], dst=block)
+                cv2.subtract(block, noise[1, from_rows, from_cols], dst=block)
+
+
+def split_noise(noise: np.ndarray) -> np.ndarray:
+    """Integer ``noise`` as the (2, ...) uint8 positive and negative parts `_add_rolled` takes."""
+    return np.stack([np.clip(noise, 0, 255), np.clip(-noise, 0, 255)]).astype(np.uint8)
+
+
 class FaultInjector:
     """Applies a `FaultConfig` to a stream of frames, deterministically for a run seed.
 
@@ -94,14 +120,12 @@ class FaultInjector:
         c = self.config
         h, w, _ = frame.shape
         if self._g.random() < c.gaussian_rate and c.gaussian_sigma > 0:
-            if self._pool is None or self._pool.shape[1:] != frame.shape:
+            if self._pool is None or self._pool.shape[2:] != frame.shape:
                 # A pool of noise fields, rolled by a random offset per frame: cheap and seeded.
                 pool = self._g.normal(0.0, c.gaussian_sigma, (self._POOL, *frame.shape))
-                self._pool = np.round(pool).astype(np.int16)
+                self._pool = split_noise(np.round(pool).astype(np.int16)).swapaxes(0, 1)
             k, dy, dx = self._g.integers(0, (self._POOL, h, w))
-            noise = np.roll(self._pool[k], (dy, dx), axis=(0, 1))
-            np.clip(frame + noise, 0, 255, out=noise)
-            frame[...] = noise
+            _add_rolled(frame, self._pool[k], int(dy), int(dx))
         if self._s.random() < c.salt_pepper_rate and c.salt_pepper_amount > 0:
             n = self._s.binomial(h * w, c.salt_pepper_amount)
             idx = self._s.integers(0, h * w, n)
