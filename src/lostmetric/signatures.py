@@ -49,6 +49,7 @@ SIGNATURE_TYPES = STORED_CAMERA_TYPES + LASER_TYPES
 """Every signature type: the stored camera types and the laser types."""
 HUE_MEANS = ("circular", "arithmetic")
 _SQRT3 = np.float32(np.sqrt(3.0))
+_DEGREES = np.float32(180.0) / np.float32(np.pi)
 
 
 @dataclass(frozen=True)
@@ -234,23 +235,27 @@ def _filter(crop: np.ndarray, cfg: SignatureConfig) -> np.ndarray:
     return crop
 
 
-def _channels(f: np.ndarray, out: np.ndarray) -> None:
-    """Per-pixel channel values of planar float32 RGB ``f`` (3, N) into ``out`` (8, N).
+def _channels(out: np.ndarray) -> None:
+    """Per-pixel channel values into ``out`` (8, N) float32, whose rows 0-2 hold R, G, B.
 
-    Rows of ``out``: R, G, B, S, I, cos H, sin H, H in degrees.
+    Rows of ``out``: R, G, B, S, I, cos H, sin H, H in degrees. Each step is the plain
+    formula's float32 operation, written without masked ufuncs (slow in NumPy) and with
+    ``hypot`` taken in float64 (`_hypot`); `tests/test_signatures.py` checks every 8-bit colour
+    against the plain formula bit for bit.
     """
-    r, g, b = f
+    r, g, b = out[0], out[1], out[2]
     total, tmp = out[4], out[3]
     np.add(r, g, out=total)
     total += b
     np.minimum(r, g, out=tmp)
     np.minimum(tmp, b, out=tmp)
     tmp *= -3.0
-    np.divide(tmp, total, out=tmp, where=total > 0)
+    black = total <= 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(tmp, total, out=tmp)
     tmp += 1.0
-    tmp[total <= 0] = 0.0
+    tmp[black] = 0.0
     total *= np.float32(1.0 / 3.0)
-    out[0:3] = f
     hx, hy, deg = out[5], out[6], out[7]
     np.multiply(r, 2.0, out=hx)
     hx -= g
@@ -258,11 +263,27 @@ def _channels(f: np.ndarray, out: np.ndarray) -> None:
     np.subtract(g, b, out=hy)
     hy *= _SQRT3
     np.arctan2(hy, hx, out=deg)
-    np.degrees(deg, out=deg)
-    deg[deg < 0] += 360.0
-    norm = np.hypot(hx, hy)
-    np.divide(hx, norm, out=hx, where=norm > 0)
-    np.divide(hy, norm, out=hy, where=norm > 0)
+    deg *= _DEGREES  # what np.degrees does in float32
+    deg += (deg < 0) * np.float32(360.0)  # never -0 here, so + 0.0 changes nothing
+    norm = _hypot(hx, hy)
+    norm += norm == 0  # hx = hy = 0 there: 0 / 1 leaves them 0
+    np.divide(hx, norm, out=hx)
+    np.divide(hy, norm, out=hy)
+
+
+def _hypot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``np.hypot`` of float32 ``x`` and ``y``, as glibc's ``hypotf`` computes it: in float64.
+
+    NumPy calls ``hypotf`` element by element; this runs vectorised. The squares of float32
+    values are exact in float64.
+    """
+    x64 = x.astype(np.float64)
+    y64 = y.astype(np.float64)
+    x64 *= x64
+    y64 *= y64
+    x64 += y64
+    np.sqrt(x64, out=x64)
+    return x64.astype(np.float32)
 
 
 def _check_frames(frames: np.ndarray, source: str | None) -> np.ndarray:
@@ -316,7 +337,6 @@ def camera_signatures(
     p = lk.index.size
     chunk = max(1, min(int(chunk), 8))
     px = np.empty((chunk, p, 3), dtype=np.uint8)
-    planar = np.empty((3, chunk * p), dtype=np.float32)
     vals = np.empty((n_ch, chunk * p), dtype=np.float32)
     for start in range(0, n, chunk):
         block = frames[start : start + chunk]
@@ -324,8 +344,8 @@ def camera_signatures(
         for j, frame in enumerate(block):
             crop = _filter(np.ascontiguousarray(frame[lk.rows, lk.cols]), cfg)
             np.take(crop.reshape(-1, 3), lk.index, axis=0, out=px[j])
-        np.copyto(planar[:, : m * p], px[:m].reshape(-1, 3).T)
-        _channels(planar[:, : m * p], vals[:, : m * p])
+        np.copyto(vals[:3, : m * p], px[:m].reshape(-1, 3).T)
+        _channels(vals[:, : m * p])
         # Pixels are ordered by sector: one reduceat sums every (channel, frame, sector) cell.
         sums = np.add.reduceat(vals[:, : m * p].reshape(n_ch, m, p), lk.starts, axis=2)
         out[start : start + m] = sums.transpose(1, 0, 2)
