@@ -11,6 +11,7 @@ $(STAMP): pyproject.toml constraints.txt scripts/sysdeps.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -c constraints.txt -e '.[test]'
+	$(PY) -m lostmetric.benchmark.warmup || echo "lostmetric: compiling failed; the code compiles on first use"
 	touch $(STAMP)
 
 install: $(STAMP)

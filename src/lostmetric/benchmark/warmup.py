@@ -6,7 +6,9 @@ numba caches them next to the sources. `start` compiles them once in a backgroun
 that the benchmark's workers load the cache instead; `sim_dataset` starts it just before it
 simulates a dataset, the one long wait on a first run, and waits for it (`finish`) after.
 Nothing is computed for a result, so no number depends on it. ``LOSTMETRIC_WARMUP=0`` switches
-it off.
+it off. ``python -m lostmetric.benchmark.warmup`` compiles in the foreground; ``make install``
+runs it, so that a first ``make bench`` finds the code compiled, as a compiled extension would
+be built at install time.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import atexit
 import os
 import subprocess
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -66,6 +69,13 @@ def _child() -> None:
     warm_up()
 
 
+def main() -> None:
+    """``python -m lostmetric.benchmark.warmup``: compile now (``make install`` runs it)."""
+    started = time.perf_counter()
+    _child()
+    print(f"lostmetric: numba's code compiled or loaded in {time.perf_counter() - started:.1f} s")
+
+
 def start() -> subprocess.Popen | None:
     """Start `warm_up` in a fresh interpreter (none if ``LOSTMETRIC_WARMUP=0``).
 
@@ -106,3 +116,7 @@ def finish(process: subprocess.Popen | None) -> None:
         process.wait(WAIT_SECONDS)
     except subprocess.TimeoutExpired:
         _stop(process)
+
+
+if __name__ == "__main__":
+    main()
