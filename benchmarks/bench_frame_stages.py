@@ -19,7 +19,9 @@ Run: ``.venv/bin/python benchmarks/bench_frame_stages.py [--minutes 1] [--repeat
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -30,31 +32,8 @@ from lostmetric.sources.sim.faults import _add_rolled, split_noise
 from lostmetric.sources.sim.scene import load_scene
 from lostmetric.sources.sim.simulate import LabSimulator, SimConfig, iter_run_specs
 
-
-def plain_noise(frame: np.ndarray, noise: np.ndarray, dy: int, dx: int) -> None:
-    rolled = np.roll(noise, (dy, dx), axis=(0, 1))
-    np.clip(frame + rolled, 0, 255, out=rolled)
-    frame[...] = rolled
-
-
-def plain_channels(f: np.ndarray) -> np.ndarray:
-    r, g, b = f
-    out = np.empty((8, f.shape[1]), dtype=np.float32)
-    total = r + g + b
-    tmp = np.minimum(np.minimum(r, g), b) * -3.0
-    np.divide(tmp, total, out=tmp, where=total > 0)
-    tmp += 1.0
-    tmp[total <= 0] = 0.0
-    out[0:3], out[3], out[4] = f, tmp, total * np.float32(1.0 / 3.0)
-    hx = r * 2.0 - g - b
-    hy = (g - b) * np.float32(np.sqrt(3.0))
-    deg = np.degrees(np.arctan2(hy, hx))
-    deg[deg < 0] += 360.0
-    norm = np.hypot(hx, hy)
-    np.divide(hx, norm, out=hx, where=norm > 0)
-    np.divide(hy, norm, out=hy, where=norm > 0)
-    out[5], out[6], out[7] = hx, hy, deg
-    return out
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from references import plain_channels, plain_noise  # noqa: E402
 
 
 def best_ms(fn, n_frames: int, repeats: int) -> float:

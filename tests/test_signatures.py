@@ -26,6 +26,7 @@ from lostmetric.signatures import (
     range_signatures,
     sorted_range_signatures,
 )
+from references import plain_channels
 
 NOFILTER = {"gaussian_ksize": 0, "median_ksize": 0}
 
@@ -81,27 +82,6 @@ def chromatic_frame(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
     grey = (f[..., 0] == f[..., 1]) & (f[..., 1] == f[..., 2])
     f[grey, 0] = f[grey, 0] ^ 1
     return f
-
-
-def plain_channels(f: np.ndarray) -> np.ndarray:
-    """The channel formula as first written, with masked ufuncs, ``np.degrees`` and ``np.hypot``."""
-    r, g, b = f
-    out = np.empty((8, f.shape[1]), dtype=np.float32)
-    total = r + g + b
-    tmp = np.minimum(np.minimum(r, g), b) * -3.0
-    np.divide(tmp, total, out=tmp, where=total > 0)
-    tmp += 1.0
-    tmp[total <= 0] = 0.0
-    out[0:3], out[3], out[4] = f, tmp, total * np.float32(1.0 / 3.0)
-    hx = r * 2.0 - g - b
-    hy = (g - b) * np.float32(np.sqrt(3.0))
-    deg = np.degrees(np.arctan2(hy, hx))
-    deg[deg < 0] += 360.0
-    norm = np.hypot(hx, hy)
-    np.divide(hx, norm, out=hx, where=norm > 0)
-    np.divide(hy, norm, out=hy, where=norm > 0)
-    out[5], out[6], out[7] = hx, hy, deg
-    return out
 
 
 def test_channels_equal_the_plain_formula_bit_for_bit_for_every_8_bit_colour():

@@ -19,6 +19,7 @@ from lostmetric.signatures import STORED_CAMERA_TYPES, camera_signatures
 from lostmetric.sources.run import Dataset
 from lostmetric.sources.sim import FaultConfig, SimConfig, make_dataset
 from lostmetric.sources.sim.faults import FaultInjector, _add_rolled, split_noise
+from references import plain_noise
 
 TINY = {"train_minutes": 0.4, "test_minutes": 0.2, "test_runs": 2, "progress": False}
 
@@ -220,7 +221,8 @@ def test_noise_is_added_as_a_clipped_roll(h, w, data):
     frame = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
     noise = rng.integers(-300, 300, (h, w, 3)).astype(np.int16)
     dy, dx = data.draw(st.integers(0, h - 1)), data.draw(st.integers(0, w - 1))
-    want = np.clip(frame + np.roll(noise, (dy, dx), axis=(0, 1)), 0, 255).astype(np.uint8)
+    want = frame.copy()
+    plain_noise(want, noise, dy, dx)
     _add_rolled(frame, split_noise(noise), dy, dx)
     assert np.array_equal(frame, want)
 
