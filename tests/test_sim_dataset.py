@@ -227,6 +227,20 @@ def test_noise_is_added_as_a_clipped_roll(h, w, data):
     assert np.array_equal(frame, want)
 
 
+def test_faults_on_a_strided_frame_equal_those_on_a_plain_one():
+    base = np.random.default_rng(0).integers(0, 256, (40, 60, 3), dtype=np.uint8)
+    wide = np.zeros((40, 120, 3), dtype=np.uint8)
+    wide[:, ::2] = base
+    strided = wide[:, ::2]
+    plain = base.copy()
+    FaultInjector(FaultConfig(), run_seed=3).apply(plain)
+    FaultInjector(FaultConfig(), run_seed=3).apply(strided)
+    assert np.array_equal(strided, plain)
+    assert not (wide[:, 1::2]).any()
+    with pytest.raises(InputError, match="uint8"):
+        FaultInjector(FaultConfig()).apply(base.astype(np.int16))
+
+
 def test_bad_fault_rate():
     with pytest.raises(InputError, match="drop_rate"):
         FaultConfig(drop_rate=1.5)

@@ -117,6 +117,14 @@ class FaultInjector:
 
     def apply(self, frame: np.ndarray) -> np.ndarray:
         """Apply the faults to one uint8 (H, W, 3) frame in place and return it."""
+        if frame.dtype != np.uint8 or frame.ndim != 3:
+            raise InputError(
+                f"faults apply to uint8 (H, W, 3) frames, got {frame.dtype} {frame.shape}"
+            )
+        if not frame.flags.c_contiguous:  # OpenCV writes in place only into a plain layout
+            work = np.ascontiguousarray(frame)
+            frame[...] = self.apply(work)
+            return frame
         c = self.config
         h, w, _ = frame.shape
         if self._g.random() < c.gaussian_rate and c.gaussian_sigma > 0:
