@@ -72,6 +72,18 @@ def make_dataset_timed(dataset: str) -> float:
     return time.perf_counter() - t0
 
 
+def search_compiled() -> str:
+    """Whether numba's cache holds the search for this process's sources (``make install``)."""
+    code = (
+        "import lostmetric._explore_kernel as k; "
+        "print(len(k.explore_span._cache._cache_file._load_index()))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    if done.returncode != 0:  # numba's private cache API moved: say so rather than guess
+        return "unknown"
+    return "compiled" if int(done.stdout.strip() or 0) else "not compiled (compiles during the run)"
+
+
 def reference(dataset: str, threads: int = 0) -> dict:
     """The reference workload in a fresh process (``threads`` 0: default threading)."""
     out = subprocess.run(
@@ -207,8 +219,13 @@ def main() -> int:
             print("dataset_seconds: skipped (cached dataset)", flush=True)
         else:
             os.environ["LOSTMETRIC_HOME"] = str(work / "home")
+            compiled = search_compiled()
             made = make_dataset_timed(args.dataset)
-            print(f"dataset_seconds: {made:.1f} (made from scratch; target <= 100 s)", flush=True)
+            print(
+                f"dataset_seconds: {made:.1f} (made from scratch, numba's code {compiled}; "
+                "target <= 100 s)",
+                flush=True,
+            )
         ref = [references(args.dataset)]
         rows, cols = ref[0]["shape"]
         print(
