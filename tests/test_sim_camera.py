@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from lostmetric.errors import InputError
 from lostmetric.sources.sim import FaultConfig, LabSimulator, MirrorModel, SimConfig
 from lostmetric.sources.sim.camera import _FACES as FACES
 from lostmetric.sources.sim.camera import Equirectangular, cube_lookup, faces_needed
@@ -156,6 +157,8 @@ def test_windowed_remap_equals_a_remap_of_the_whole_image(projection):
         dirty = np.full(want.shape, 77, dtype=np.uint8)  # a reused buffer, faulted before
         assert np.array_equal(camera.remap(stack, dirty), want)
         assert np.array_equal(camera.remap(stack), want)
+        with pytest.raises(InputError, match="uint8"):
+            camera.remap(stack, np.zeros((10, 10, 3), dtype=np.uint8))
     if projection == "annulus":
         rows, cols = camera._window
         assert (rows.stop - rows.start) * (cols.stop - cols.start) < 0.7 * want[..., 0].size

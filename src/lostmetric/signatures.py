@@ -272,10 +272,12 @@ def _channels(out: np.ndarray) -> None:
 
 
 def _hypot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """``np.hypot`` of float32 ``x`` and ``y``, as glibc's ``hypotf`` computes it: in float64.
+    """``np.hypot`` of finite float32 ``x`` and ``y`` as glibc's ``hypotf`` computes it.
 
-    NumPy calls ``hypotf`` element by element; this runs vectorised. The squares of float32
-    values are exact in float64.
+    That is the float64 square root of the float64 sum of squares (exact for float32 values),
+    rounded to float32. NumPy calls ``hypotf`` element by element; this runs vectorised. The
+    test of `_channels` finds it equal to ``np.hypot`` for every input the signatures can
+    produce.
     """
     x64 = x.astype(np.float64)
     y64 = y.astype(np.float64)

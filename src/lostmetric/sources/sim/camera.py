@@ -232,6 +232,10 @@ class CubeCamera:
         if out is None:
             out = np.zeros(self._shape, dtype=np.uint8)
         else:
+            if out.shape != self._shape or out.dtype != np.uint8:
+                raise InputError(
+                    f"remap needs a uint8 {self._shape} image, got {out.dtype} {out.shape}"
+                )
             rows, cols = self._window
             out[: rows.start] = 0
             out[rows.stop :] = 0
