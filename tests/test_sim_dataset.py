@@ -239,6 +239,8 @@ def test_faults_on_a_strided_frame_equal_those_on_a_plain_one():
     assert not (wide[:, 1::2]).any()
     with pytest.raises(InputError, match="uint8"):
         FaultInjector(FaultConfig()).apply(base.astype(np.int16))
+    with pytest.raises(InputError, match=r"\(H, W, 3\)"):
+        FaultInjector(FaultConfig()).apply(np.zeros((40, 60, 4), dtype=np.uint8))
 
 
 def test_bad_fault_rate():

@@ -117,9 +117,9 @@ class FaultInjector:
 
     def apply(self, frame: np.ndarray) -> np.ndarray:
         """Apply the faults to one uint8 (H, W, 3) frame in place and return it."""
-        if frame.dtype != np.uint8 or frame.ndim != 3:
+        if frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3:
             raise InputError(
-                f"faults apply to uint8 (H, W, C) frames, got {frame.dtype} {frame.shape}"
+                f"faults apply to uint8 (H, W, 3) frames, got {frame.dtype} {frame.shape}"
             )
         if not frame.flags.c_contiguous:  # OpenCV writes in place only into a plain layout
             work = np.ascontiguousarray(frame)
