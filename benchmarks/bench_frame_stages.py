@@ -66,6 +66,9 @@ def main() -> None:
     n = len(frames)
     rows = []
 
+    def stage(name: str, plain, now, frames_timed: int, same: bool) -> None:
+        rows.append((name, *(best_ms(f, frames_timed, args.repeats) for f in (plain, now)), same))
+
     # The remap.
     out = np.empty_like(frames[0])
 
@@ -81,14 +84,7 @@ def main() -> None:
         np.array_equal(camera.remap(s), cv2.remap(s, *full_maps, cv2.INTER_LINEAR, borderMode=0))
         for s in stacks[:20]
     )
-    rows.append(
-        (
-            "remap",
-            best_ms(remap_whole, n, args.repeats),
-            best_ms(remap_window, n, args.repeats),
-            same,
-        )
-    )
+    stage("remap", remap_whole, remap_window, n, same)
 
     # The Gaussian noise fault.
     rng = np.random.default_rng(0)
@@ -109,14 +105,7 @@ def main() -> None:
     for i in range(20):
         plain_noise(a[i], noise, *shifts[i])
         _add_rolled(b[i], parts, int(shifts[i, 0]), int(shifts[i, 1]))
-    rows.append(
-        (
-            "noise fault",
-            best_ms(noise_plain, n, args.repeats),
-            best_ms(noise_blocks, n, args.repeats),
-            np.array_equal(a, b),
-        )
-    )
+    stage("noise fault", noise_plain, noise_blocks, n, np.array_equal(a, b))
 
     # The signature channels, on the annulus pixels of 8 frames at a time.
     scfg: SignatureConfig = cfg.signature_config()
@@ -139,15 +128,7 @@ def main() -> None:
     vals[:3] = chunks[0]
     _channels(vals)
     same = np.array_equal(vals.view(np.uint32), plain_channels(chunks[0]).view(np.uint32))
-    k = 8 * len(chunks)
-    rows.append(
-        (
-            "signature channels",
-            best_ms(channels_plain, k, args.repeats),
-            best_ms(channels_now, k, args.repeats),
-            same,
-        )
-    )
+    stage("signature channels", channels_plain, channels_now, 8 * len(chunks), same)
 
     print(
         f"{n} frames of the default lab, one OpenCV thread, CPU ms a frame (best of {args.repeats})"
