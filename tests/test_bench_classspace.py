@@ -133,6 +133,42 @@ def test_configuration_equals_manual_pipeline(dataset):
     np.testing.assert_array_equal(res.scores, ref.scores)
 
 
+def test_the_search_budget_is_a_setting_and_its_exhausted_paths_are_counted(dataset):
+    from lostmetric.inference_map import build_inference_map
+    from lostmetric.metric import LostCriteria, evaluate_maps
+    from lostmetric.perception.plugins import make_module
+    from lostmetric.sources.run import Dataset
+
+    method = Method("intensity", "kmeans")
+    kw = {"n_grid": [6], "seeds": 1, "n_jobs": 1, "refine": False}
+    with ResultStore(":memory:") as store:
+        tight = run_benchmark(dataset, [method], store, settings=Settings(max_states=1), **kw)
+        full = run_benchmark(dataset, [method], store, **kw)
+    (t,), (f,) = tight.results, full.results
+    assert t.key != f.key and t.random_state == f.random_state
+    assert t.settings["max_states"] == 1 and f.settings["max_states"] == 20_000
+    ds = Dataset.load(dataset.path)
+    module = make_module("kmeans", n_classes=6, random_state=t.random_state)
+    module.fit(np.concatenate([r.signatures["intensity"] for r in ds.train]))
+    maps = [
+        build_inference_map(r.odom[:, :2], module.predict(r.signatures["intensity"]))
+        for r in ds.test
+    ]
+    ref = evaluate_maps(maps, LostCriteria(), min_starts=300, max_states=1)
+    assert t.exhausted == ref.exhausted > 0 and t.rmse == ref.rmse
+    assert f.exhausted == 0 and f.rmse <= t.rmse
+    assert tight.exhausted == {"paths": t.exhausted, "configurations": 1, "unknown": 0}
+    assert tight.exhausted_sentence().startswith(
+        f"{t.exhausted:,} localisation paths in 1 configuration exhausted the search budget "
+        "(1 states a start)"
+    )
+    assert full.exhausted_sentence() == (
+        "no localisation path exhausted the search budget (20,000 states a start)"
+    )
+    f.exhausted = None  # as read from a store written before the count was kept
+    assert "(1 results stored before" in full.exhausted_sentence()
+
+
 def test_table2_picks_lowest_mean_rmse_and_ties_to_smaller_n():
     good, mid, bad = np.full(50, 0.8), np.full(50, 0.6), np.full(50, 0.2)
     results = [

@@ -60,6 +60,22 @@ def test_evaluate_options_change_the_result(capsys, demo_csv):
     assert rec["mode"] == "recorded"
 
 
+def test_the_search_budget_option_reaches_every_scoring_command(capsys, demo_csv, tmp_path):
+    base = json.loads(run(capsys, "evaluate", str(demo_csv), "--json")[1])
+    tight = json.loads(run(capsys, "evaluate", str(demo_csv), "--json", "--max-states", "1")[1])
+    assert (base["max_states"], base["exhausted"]) == (20_000, 0)
+    assert tight["max_states"] == 1 and tight["exhausted"] > 0
+    assert tight["rmse"] >= base["rmse"]
+    demo = json.loads(run(capsys, "demo", "--json", "--max-states", "1")[1])
+    maze = json.loads(run(capsys, "starmaze", "--json", "--max-states", "1")[1])
+    assert demo["exhausted"] > 0 and demo["max_states"] == 1
+    assert {q["max_states"] for q in maze["questions"].values()} == {1}
+    code, out, _ = run(capsys, "evaluate", str(demo_csv), "--max-states", "1")
+    assert code == 0 and "search budget exhausted (1 states)" in out
+    code, _, err = run(capsys, "demo", "--max-states", "0")
+    assert code == 2 and "--max-states: must be an integer >= 1" in err
+
+
 def test_evaluate_table(capsys, demo_csv):
     code, out, _ = run(capsys, "evaluate", str(demo_csv))
     assert code == 0 and "Lost Metric RMSE" in out

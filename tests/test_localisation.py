@@ -431,6 +431,39 @@ def test_merging_two_classes_never_raises_where_was_i_localisation(seed, n, k, d
             assert p.walk is not None and p.steps <= q.steps
 
 
+@pytest.mark.parametrize("budget", [0, -1, False, 1.5, "20", None, 2**62 + 1])
+def test_a_bad_search_budget_is_refused(budget):
+    g = starmaze_graph(3)
+    with pytest.raises(InputError, match="search budget"):
+        explore_paths(g, [0], max_states=budget)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.integers(0, 100_000),
+    st.integers(3, 60),
+    st.integers(1, 5),
+    st.sampled_from(["where-was-i", "where-am-i"]),
+    st.integers(1, 400),
+    st.integers(1, 400),
+)
+def test_a_larger_budget_keeps_every_walk_and_exhausts_no_more(seed, n, k, question, b1, b2):
+    # exhausted starts are the only ones a budget changes, and more states decide more of them
+    g = AreaGraph(*random_graph(seed, n, k, 3.0))
+    small, large = sorted((b1, b2))
+    band = area_band(C)
+    few = explore_paths(g, range(n), question, 40, band, small, quick_states=0)
+    many = explore_paths(g, range(n), question, 40, band, np.int64(large), quick_states=0)
+    same_paths(many, few)
+    for a, b in zip(few, many, strict=True):
+        if not a.exhausted:
+            assert (a.walk, a.exhausted) == (b.walk, b.exhausted)
+    r1, r2 = (evaluate_graphs([g], C, question, max_states=b) for b in (small, large))
+    assert r1.exhausted == sum(p.exhausted for p in r1.paths) >= r2.exhausted
+    assert r1.rmse >= r2.rmse - 1e-12
+    assert (r1.summary()["max_states"], r2.max_states) == (small, large)
+
+
 def test_search_budget_marks_exhausted_starts():
     rng = np.random.default_rng(0)
     xy = np.cumsum(rng.normal(0, 0.05, (3000, 2)), axis=0)
@@ -439,6 +472,27 @@ def test_search_budget_marks_exhausted_starts():
         paths = explore_paths(imap.graph, range(20), question, 75, None, 5, bound)
         assert any(p.exhausted for p in paths)
         assert all(p.walk is None for p in paths if p.exhausted)
+
+
+def test_the_evaluations_pass_the_budget_on_and_count_what_it_exhausts():
+    from lostmetric.demo import demo_path, evaluate_demo
+
+    _, xy, _, labels = demo_path()
+    imap = build_inference_map(xy, labels)
+    starts = np.arange(0, imap.n_locations, 7)
+    tight = [p.exhausted for p in localisation_paths(imap, starts, max_states=5)]
+    assert tight == [
+        p.exhausted for p in explore_paths(imap.graph, imap.location_area[starts], max_states=5)
+    ]
+    assert any(tight)
+    few = evaluate_maps([imap], C, max_states=5)
+    full = evaluate_maps([imap], C)
+    assert few.exhausted > 0 == full.exhausted
+    assert few.rmse > full.rmse
+    assert (few.max_states, full.max_states) == (5, 20_000)
+    assert evaluate_demo(xy, labels, C, max_states=5).exhausted == few.exhausted
+    recorded = evaluate_maps([imap], C, mode="recorded", max_states=5)
+    assert recorded.max_states is None and recorded.exhausted == 0
 
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))

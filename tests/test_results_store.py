@@ -67,8 +67,18 @@ def test_key_changes_with_every_input():
         config_key("fp", s, Method("hue", "kmeans", make_params({"n_init": 4})), 10, 0),
         config_key("fp", s, m, 11, 0),
         config_key("fp", s, m, 10, 1),
+        config_key("fp", Settings(max_states=5), m, 10, 0),
     ]
     assert len({base, *variants}) == len(variants) + 1
+    # the search budget is a reading of the scoring: it changes the key, not the fit
+    c = Configuration(m, 10, 0)
+    assert c.fit_seed("fp", Settings(max_states=5)) == c.fit_seed("fp", s)
+
+
+@pytest.mark.parametrize("budget", [0, -3, True, 2.5, "100", 2**62 + 1])
+def test_settings_refuse_a_bad_search_budget(budget):
+    with pytest.raises(InputError, match="search budget"):
+        Settings(max_states=budget)
 
 
 def test_key_changes_with_the_results_version_but_the_fit_seed_does_not(monkeypatch):
@@ -201,3 +211,23 @@ def test_map_labels_round_trip_and_an_older_store_gains_the_column(tmp_path):
     with ResultStore(path) as store:
         store.put(labelled)
         assert store.get("a").map_labels is None
+
+
+def test_exhausted_round_trips_and_an_older_store_reads_it_as_unknown(tmp_path):
+    path = tmp_path / "r.sqlite"
+    counted = _result("a")
+    counted.exhausted = 4
+    with ResultStore(path) as store:
+        store.put(counted)
+        store.put(_result("b"))
+        got = store.get_many(["a", "b"])
+    assert got["a"].exhausted == 4 and got["b"].exhausted is None
+    rows = list(csv.DictReader(io.StringIO(export_rows([got["a"]], "csv"))))
+    assert rows[0]["exhausted"] == "4"
+    with sqlite3.connect(path) as conn:
+        conn.execute("ALTER TABLE results DROP COLUMN exhausted")
+    with ResultStore(path, readonly=True) as store:
+        assert store.get("a").exhausted is None
+    with ResultStore(path) as store:
+        store.put(counted)
+        assert store.get("a").exhausted is None

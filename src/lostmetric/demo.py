@@ -10,7 +10,7 @@ import numpy as np
 
 from lostmetric.criteria import LostCriteria
 from lostmetric.inference_map import build_inference_map
-from lostmetric.metric import LostMetricResult, evaluate_maps
+from lostmetric.metric import MAX_STATES, LostMetricResult, evaluate_maps
 
 DEMO_START_FRACTION = 0.1
 """Share of the demo wander's locations used as localisation starts."""
@@ -84,6 +84,7 @@ def evaluate_demo(
     start_seed: int = 0,
     max_steps: int | None = None,
     threads: int | None = None,
+    max_states: int = MAX_STATES,
 ) -> LostMetricResult:
     """The Lost Metric of a demo wander, as ``lostmetric demo`` reports it.
 
@@ -103,6 +104,8 @@ def evaluate_demo(
         Step limit; default where ``f_steps`` falls below 1e-3.
     threads : int, optional
         Threads of the explore search (default: the CPUs this process may use).
+    max_states : int
+        Search budget per start (see `lostmetric.metric.evaluate_maps`).
 
     Returns
     -------
@@ -119,4 +122,5 @@ def evaluate_demo(
         start_seed,
         max_steps,
         threads=threads,
+        max_states=max_states,
     )

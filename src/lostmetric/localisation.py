@@ -51,6 +51,11 @@ from lostmetric.inference_map import AreaGraph, InferenceMap
 QUESTIONS = ("where-was-i", "where-am-i")
 MODES = ("explore", "recorded")
 MAX_STATES = 20_000
+"""The default search budget: states one start's explore search may expand before the start is
+scored as lost and flagged ``exhausted`` (``max_states=`` of the searches and evaluations,
+``--max-states`` on the command line, ``Settings.max_states`` in the benchmark)."""
+MAX_BUDGET = 2**62
+"""Largest search budget accepted (the compiled search counts states in 64-bit integers)."""
 QUICK_STATES = 200
 REFINE_STATES = MAX_STATES
 """States the subset searches of one start may expand before the plain bounded search takes over."""
@@ -107,6 +112,20 @@ def _check(question: str, mode: str | None = None) -> None:
         raise InputError(f"unknown question {question!r}; use one of {', '.join(QUESTIONS)}")
     if mode is not None and mode not in MODES:
         raise InputError(f"unknown mode {mode!r}; use one of {', '.join(MODES)}")
+
+
+def search_budget(max_states: object) -> int:
+    """``max_states`` as an int; ``InputError`` unless it is an integer in [1, ``MAX_BUDGET``]."""
+    if (
+        isinstance(max_states, bool)
+        or not isinstance(max_states, Integral)
+        or not 1 <= int(max_states) <= MAX_BUDGET
+    ):
+        raise InputError(
+            f"the search budget must be an integer from 1 to {MAX_BUDGET} states, "
+            f"got {max_states!r}"
+        )
+    return int(max_states)
 
 
 def _step(graph: AreaGraph, hypotheses: frozenset[int], code: int) -> frozenset[int]:
@@ -282,6 +301,7 @@ def explore_paths(
     starts that need them in parallel, each start independently: the paths do not depend on it.
     """
     _check(question)
+    max_states = search_budget(max_states)
     q = k.WHERE_WAS_I if question == "where-was-i" else k.WHERE_AM_I
     n_threads = usable_threads(threads)
     indptr, indices = graph.csr
@@ -456,6 +476,7 @@ def localisation_paths(
     max_steps: int = 75,
     band: AreaBand | None = None,
     threads: int | None = None,
+    max_states: int = MAX_STATES,
 ) -> list[LocalisationPath]:
     """Localisation paths from start locations of an inference map.
 
@@ -471,6 +492,8 @@ def localisation_paths(
         Area tie-break preference (``criteria.band()``), explore mode.
     threads : int, optional
         Threads of the explore search (``explore_paths``).
+    max_states : int
+        Search budget of each explore-mode start (``MAX_STATES``); recorded paths do not search.
     """
     _check(question, mode)
     starts = np.asarray(list(start_locations), dtype=np.int64)
@@ -479,7 +502,13 @@ def localisation_paths(
     areas = imap.location_area
     if mode == "explore":
         paths = explore_paths(
-            imap.graph, areas[starts].tolist(), question, max_steps, band, threads=threads
+            imap.graph,
+            areas[starts].tolist(),
+            question,
+            max_steps,
+            band,
+            max_states=max_states,
+            threads=threads,
         )
     else:
         seq, where = _collapsed(areas)

@@ -17,9 +17,16 @@ from numpy.typing import ArrayLike
 from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria, f_area, f_lost, f_steps
 from lostmetric.errors import InputError
 from lostmetric.inference_map import AreaGraph, InferenceMap
-from lostmetric.localisation import LocalisationPath, explore_paths, localisation_paths
+from lostmetric.localisation import (
+    MAX_STATES,
+    LocalisationPath,
+    explore_paths,
+    localisation_paths,
+    search_budget,
+)
 
 __all__ = [
+    "MAX_STATES",
     "PIONEER_AREA_M2",
     "LostCriteria",
     "LostMetricResult",
@@ -64,6 +71,9 @@ class LostMetricResult:
     n_areas : int
         Perception areas over all maps.
     criteria : LostCriteria
+    question, mode : str
+    max_states : int or None
+        The explore search's budget per start (``None``: recorded paths, which do not search).
     """
 
     rmse: float
@@ -75,6 +85,12 @@ class LostMetricResult:
     criteria: LostCriteria
     question: str = "where-was-i"
     mode: str = "explore"
+    max_states: int | None = MAX_STATES
+
+    @property
+    def exhausted(self) -> int:
+        """Paths whose search ran out of budget (``max_states``) and count as lost."""
+        return sum(p.exhausted for p in self.paths)
 
     @property
     def map_index(self) -> np.ndarray:
@@ -112,6 +128,8 @@ class LostMetricResult:
             "n_areas": self.n_areas,
             "question": self.question,
             "mode": self.mode,
+            "max_states": self.max_states,
+            "exhausted": self.exhausted,
             "criteria": self.criteria.as_dict(),
         }
 
@@ -122,16 +140,28 @@ def score_paths(
     n_areas: int,
     question: str = "where-was-i",
     mode: str = "explore",
+    max_states: int | None = MAX_STATES,
 ) -> LostMetricResult:
     """Score localisation paths with equation (3) and pool them with equation (4).
 
-    Each path keeps the index of its map (``LocalisationPath.map``).
+    Each path keeps the index of its map (``LocalisationPath.map``). ``max_states`` is the
+    search budget the paths were found with, recorded in the result (``None`` for recorded
+    paths).
     """
     steps = np.array([np.nan if p.steps is None else p.steps for p in paths], dtype=float)
     area = np.array([np.nan if p.area is None else p.area for p in paths], dtype=float)
     scores = f_lost(steps, area, criteria)
     return LostMetricResult(
-        rmse(scores), scores, steps, area, list(paths), n_areas, criteria, question, mode
+        rmse(scores),
+        scores,
+        steps,
+        area,
+        list(paths),
+        n_areas,
+        criteria,
+        question,
+        mode,
+        max_states,
     )
 
 
@@ -152,6 +182,7 @@ def evaluate_graphs(
     starts: Sequence[Sequence[int]] | None = None,
     max_steps: int | None = None,
     threads: int | None = None,
+    max_states: int = MAX_STATES,
 ) -> LostMetricResult:
     """The Lost Metric of explicit area graphs, every area a start once unless ``starts`` is given.
 
@@ -169,10 +200,14 @@ def evaluate_graphs(
     threads : int, optional
         Threads of the explore search (default: the CPUs this process may use); the paths do not
         depend on it.
+    max_states : int
+        Search budget per start: a start whose search expands more states is lost and counted
+        in ``LostMetricResult.exhausted``.
     """
     if mode != "explore":
         raise InputError(f"mode {mode!r} needs a recorded path; area graphs support 'explore' only")
     limit = step_limit(criteria, max_steps)
+    budget = search_budget(max_states)
     paths: list[LocalisationPath] = []
     for g, graph in enumerate(graphs):
         start_areas = range(graph.n_areas) if starts is None else starts[g]
@@ -182,13 +217,14 @@ def evaluate_graphs(
             question=question,
             max_steps=limit,
             band=criteria.band(),
+            max_states=budget,
             threads=threads,
         )
         for p in found:
             p.map = g
         paths.extend(found)
     n_areas = sum(graph.n_areas for graph in graphs)
-    return score_paths(paths, criteria, n_areas, question, mode)
+    return score_paths(paths, criteria, n_areas, question, mode, budget)
 
 
 def choose_starts(
@@ -211,6 +247,7 @@ def evaluate_maps(
     max_steps: int | None = None,
     min_starts: int = 0,
     threads: int | None = None,
+    max_states: int = MAX_STATES,
 ) -> LostMetricResult:
     """The Lost Metric benchmark of inference maps (paper section 6.1), pooled over the maps.
 
@@ -236,6 +273,9 @@ def evaluate_maps(
     threads : int, optional
         Threads of the explore search (default: the CPUs this process may use); the paths do not
         depend on it.
+    max_states : int
+        Search budget per explore-mode start: a start whose search expands more states is lost
+        and counted in ``LostMetricResult.exhausted``.
 
     Returns
     -------
@@ -245,6 +285,7 @@ def evaluate_maps(
         raise InputError("no maps to evaluate")
     rng = np.random.default_rng(seed)
     limit = step_limit(criteria, max_steps)
+    budget = search_budget(max_states)
     paths: list[LocalisationPath] = []
     total = sum(imap.n_locations for imap in maps)
     for m, imap in enumerate(maps):
@@ -258,9 +299,11 @@ def evaluate_maps(
             max_steps=limit,
             band=criteria.band(),
             threads=threads,
+            max_states=budget,
         )
         for p in found:
             p.map = m
         paths.extend(found)
     n_areas = sum(imap.graph.n_areas for imap in maps)
-    return score_paths(paths, criteria, n_areas, question, mode)
+    recorded = mode == "recorded"
+    return score_paths(paths, criteria, n_areas, question, mode, None if recorded else budget)

@@ -168,6 +168,37 @@ class BenchmarkRun:
         """Failed configurations over all methods."""
         return sum(m.failed for m in self.table)
 
+    @property
+    def exhausted(self) -> dict[str, int]:
+        """Localisation paths that ran out of search budget (``Settings.max_states``), summed
+        over the successful configurations: ``paths``, the ``configurations`` with any, and
+        ``unknown``, the stored results from before the count was kept."""
+        ok = [r for r in self.results if r.ok]
+        known = [r.exhausted for r in ok if r.exhausted is not None]
+        return {
+            "paths": int(sum(known)),
+            "configurations": sum(1 for e in known if e),
+            "unknown": len(ok) - len(known),
+        }
+
+    def exhausted_sentence(self) -> str:
+        """``exhausted`` in words, with the budget."""
+        e = self.exhausted
+        budget = f"the search budget ({self.settings.max_states:,} states a start)"
+        if e["paths"]:
+            paths = "path" if e["paths"] == 1 else "paths"
+            configs = "configuration" if e["configurations"] == 1 else "configurations"
+            text = (
+                f"{e['paths']:,} localisation {paths} in {e['configurations']:,} {configs} "
+                f"exhausted {budget} and count as lost; a larger --max-states can lower "
+                "their RMSE, never raise it"
+            )
+        else:
+            text = f"no localisation path exhausted {budget}"
+        if e["unknown"]:
+            text += f" ({e['unknown']:,} results stored before this was counted are not included)"
+        return text
+
     def curves(self) -> list[dict]:
         """Every configuration's RMSE and classes used, ordered by method, ``N`` and seed.
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
 from lostmetric.errors import InputError
+from lostmetric.localisation import MAX_STATES, search_budget
 
 POSES = ("truth", "odometry")
 """Map pose sources (see :class:`Settings`)."""
@@ -143,6 +144,11 @@ class Settings:
         sufficiently accurate": the simulator's drift-free pose (a Carmen log's corrected
         pose); a run that has only one pose uses it. ``odometry``: the wheel odometry, with
         its drift.
+    max_states : int
+        Search budget per localisation start (``lostmetric.localisation.MAX_STATES``): a start
+        whose explore search expands more states counts as lost, and the result counts it in
+        ``exhausted``. A reading of ours, not the paper's: a larger one can only localise more
+        starts, never change a walk found.
     """
 
     criteria: dict = field(default_factory=lambda: dict(PAPER_CRITERIA))
@@ -156,10 +162,12 @@ class Settings:
     min_starts: int = 300
     map_scale: str = "robot"
     pose: str = "truth"
+    max_states: int = MAX_STATES
 
     def __post_init__(self) -> None:
         if self.pose not in POSES:
             raise InputError(f"pose must be one of {', '.join(POSES)}, got {self.pose!r}")
+        search_budget(self.max_states)
 
     def to_dict(self) -> dict:
         """Plain-JSON form, used in keys and stored with every result."""

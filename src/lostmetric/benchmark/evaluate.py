@@ -166,6 +166,7 @@ def run_task(task: Task) -> ConfigResult:
         seed=settings.eval_seed,
         min_starts=settings.min_starts,
         threads=1,
+        max_states=settings.max_states,
     )
     return ConfigResult(
         key=task.key,
@@ -193,6 +194,7 @@ def run_task(task: Task) -> ConfigResult:
         warnings=_messages(caught),
         fitted=fitted_summary(module),
         map_labels=labels[0] if labels else None,
+        exhausted=res.exhausted,
     )
 
 

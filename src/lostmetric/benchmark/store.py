@@ -49,10 +49,11 @@ _COLUMNS = {
     "warnings": "TEXT NOT NULL DEFAULT '[]'",
     "fitted": "TEXT NOT NULL DEFAULT '{}'",
     "map_labels": "BLOB",
+    "exhausted": "INTEGER",
 }
 """The ``results`` table: column -> SQL declaration, in `ConfigResult` field order."""
 
-_ADDED_COLUMNS = ("warnings", "fitted", "map_labels")
+_ADDED_COLUMNS = ("warnings", "fitted", "map_labels", "exhausted")
 """Columns added after schema 1 was released; older stores gain them when opened."""
 
 _SCHEMA = (
@@ -106,6 +107,9 @@ class ConfigResult:
         which the report draws the best configuration's inference map (Figure 9) without
         refitting; ``None`` for failed configurations, non-integer classes and results stored
         before the labels were kept.
+    exhausted : int or None
+        Localisation paths whose search ran out of budget (``Settings.max_states``) and count
+        as lost; ``None`` for failed configurations and results stored before it was kept.
     """
 
     key: str
@@ -134,6 +138,7 @@ class ConfigResult:
     warnings: list = field(default_factory=list)
     fitted: dict = field(default_factory=dict)
     map_labels: np.ndarray | None = None
+    exhausted: int | None = None
 
     @property
     def ok(self) -> bool:

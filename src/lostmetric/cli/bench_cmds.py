@@ -85,6 +85,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mode", default="explore", choices=["explore", "recorded"])
     options.add_seed(p, "start", "the start locations", ("--eval-seed",))
     options.add_seed(p, "dataset", "a simulated dataset", ("--sim-seed",))
+    options.add_max_states(p)
     p.add_argument(
         "--train-stride",
         type=options.count,
@@ -176,6 +177,7 @@ def _settings(args: argparse.Namespace, dataset: Any) -> Settings:
         min_starts=args.min_starts,
         map_scale=scale,
         pose=args.pose,
+        max_states=args.max_states,
     )
 
 
@@ -274,6 +276,7 @@ def _print_bench(run: BenchmarkRun) -> None:
             f"{len(run.impossible)} configurations skipped: {run.impossible_reason} "
             f"(N = {', '.join(map(str, ns))})"
         )
+    print(run.exhausted_sentence())
     for i, m in enumerate(run.table):
         fails = f" failed={m.failed} ({m.first_failure})" if m.failed else ""
         if not m.ok:
@@ -296,6 +299,7 @@ def _bench_record(run: BenchmarkRun, wrote: list[str]) -> dict[str, Any]:
         "seconds": run.seconds,
         "impossible": len(run.impossible),
         "impossible_reason": run.impossible_reason,
+        "exhausted": run.exhausted,
         "table": [{"method": m.label, **m.row()} for m in run.table],
         "best": run.best.label if run.best else None,
         "runner_up": run.runner_up.label if run.runner_up else None,

@@ -49,6 +49,7 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
         default=None,
         help="step limit (default: where f_steps falls below 1e-3)",
     )
+    options.add_max_states(p)
     p.add_argument(
         "--threads",
         type=options.count,
@@ -129,7 +130,7 @@ def print_summary(
         "mean steps (localised)": result.mean_steps,
         "mean area, robot areas (localised)": result.mean_area,
         "perception areas": result.n_areas,
-        "search budget exhausted": int(sum(p.exhausted for p in result.paths)),
+        f"search budget exhausted ({_fmt(result.max_states)} states)": result.exhausted,
         "question": result.question,
         "mode": result.mode,
     }
@@ -172,6 +173,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         args.start_seed,
         args.max_steps,
         threads=args.threads,
+        max_states=args.max_states,
     )
     if args.json:
         print_json(result_record(result, list(args.paths), True))
@@ -189,6 +191,7 @@ def cmd_evaluate_map(args: argparse.Namespace) -> int:
         "explore",
         max_steps=args.max_steps,
         threads=args.threads,
+        max_states=args.max_states,
     )
     if args.json:
         print_json(result_record(result, None, False, [graph.ids]))
@@ -201,7 +204,14 @@ def cmd_starmaze(args: argparse.Namespace) -> int:
     graph = starmaze_graph(args.arms)
     criteria = _criteria(args)
     results = {
-        q: evaluate_graphs([graph], criteria, q, max_steps=args.max_steps, threads=args.threads)
+        q: evaluate_graphs(
+            [graph],
+            criteria,
+            q,
+            max_steps=args.max_steps,
+            threads=args.threads,
+            max_states=args.max_states,
+        )
         for q in QUESTIONS
     }
     if args.json:
@@ -274,6 +284,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         start_seed,
         args.max_steps,
         args.threads,
+        args.max_states,
     )
     if args.json:
         print_json(result_record(result, ["demo"], True))

@@ -19,6 +19,7 @@ from typing import Any
 
 from lostmetric.criteria import LostCriteria
 from lostmetric.errors import InputError
+from lostmetric.localisation import MAX_BUDGET, MAX_STATES
 from lostmetric.sources.run import check_name
 
 MAX_SEED = 2**32 - 1
@@ -322,6 +323,18 @@ def add_criteria(p: Any, help: str | None = None) -> None:
         help=help
         or f"override Lost Criteria ({CRITERIA_NAMES}); one or more, e.g. "
         "--criteria omega=3 lambda=1",
+    )
+
+
+def add_max_states(p: Any) -> None:
+    """``--max-states``: the explore search's budget per start."""
+    p.add_argument(
+        "--max-states",
+        type=count_up_to(MAX_BUDGET),
+        default=MAX_STATES,
+        metavar="N",
+        help=f"search budget: states one start's explore search may expand before the start "
+        f"counts as lost and is reported as exhausted (default {MAX_STATES})",
     )
 
 

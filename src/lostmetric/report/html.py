@@ -267,6 +267,7 @@ def run_settings(run: BenchmarkRun) -> dict:
         "computed this run": run.computed,
         "taken from the store": run.skipped,
         "skipped as impossible": len(run.impossible),
+        "search budget exhausted": run.exhausted_sentence(),
         "dataset warnings": list(run.dataset.warnings),
         "wall time (s)": round(run.seconds, 2),
         **run.options,

@@ -71,11 +71,10 @@ def result_record(
     Returns
     -------
     dict
-        `LostMetricResult.summary` plus ``exhausted`` (paths that ran out of search budget) and
-        ``paths`` (a list of `path_record` dicts).
+        `LostMetricResult.summary` (with ``exhausted``, the paths that ran out of search budget)
+        and ``paths`` (a list of `path_record` dicts).
     """
     doc = result.summary()
-    doc["exhausted"] = int(sum(p.exhausted for p in result.paths))
     doc["paths"] = [
         path_record(
             p,

@@ -24,6 +24,7 @@ EXPORT_COLUMNS = (
     "mean_area",
     "n_areas",
     "n_classes",
+    "exhausted",
     "fit_seconds",
     "total_seconds",
     "error",
