@@ -10,6 +10,7 @@ and lost starts, the RMSE and the growth of ms per path for each doubling of the
 thread count of ``--threads`` (default 1 and 2; the paths do not depend on it).
 ``--no-bound`` searches without the lower bound; ``--compare`` runs both and counts the starts
 whose walks differ where neither search exhausted its budget.
+``--max-states N`` sets the search budget per start (default 20,000, ``MAX_STATES``).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import time
 import numpy as np
 
 from lostmetric.inference_map import build_inference_map
-from lostmetric.localisation import area_band, explore_paths
+from lostmetric.localisation import MAX_STATES, area_band, explore_paths
 from lostmetric.metric import LostCriteria, choose_starts, score_paths
 
 SIDE = 40.0
@@ -49,6 +50,12 @@ def main() -> None:
     ap.add_argument("--threads", default="1,2", help="search thread counts, comma-separated")
     ap.add_argument("--no-bound", action="store_true", help="search without the lower bound")
     ap.add_argument(
+        "--max-states",
+        type=int,
+        default=MAX_STATES,
+        help=f"search budget per start (default {MAX_STATES})",
+    )
+    ap.add_argument(
         "--compare", action="store_true", help="also search without the bound; compare the walks"
     )
     args = ap.parse_args()
@@ -62,10 +69,11 @@ def main() -> None:
             "where-was-i",
             criteria.max_steps(),
             area_band(criteria),
+            args.max_states,
             bound=bound,
             threads=threads,
         )
-        return score_paths(paths, criteria, imap.n_areas)
+        return score_paths(paths, criteria, imap.n_areas, max_states=args.max_states)
 
     warm = build_inference_map(*recipe(2000, 0.3))
     for threads in (1, 2):  # compile, the pair depths included
@@ -90,7 +98,7 @@ def main() -> None:
                 ms = 1e3 * t_loc / result.n_paths
                 growth = f"{ms / previous[threads]:.2f}" if threads in previous else ""
                 previous[threads] = ms
-                exhausted = sum(p.exhausted for p in result.paths)
+                exhausted = result.exhausted
                 lost = result.n_paths - int(result.localised.sum())
                 print(
                     f"{n:>9} {sigma:>5} {imap.n_areas:>7} {t_map:>7.2f} {threads:>7} "
