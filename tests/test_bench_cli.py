@@ -66,6 +66,13 @@ def test_bench_writes_outputs_and_rerun_skips(data, tmp_path, capsys):
     assert main(argv) == 0
     assert "0 configurations computed, 6 taken from the store" in capsys.readouterr().out
     assert (out / "table2.csv").read_text() == table
+    # the search budget reaches every configuration, and the exhausted paths are reported
+    assert settings["setting max_states"] == 20_000
+    assert settings["search budget exhausted"].startswith("no localisation path exhausted")
+    assert main([*argv, "--max-states", "1", "--json", "--no-report"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["computed"] == 6 and doc["exhausted"]["paths"] > 0
+    assert json.loads((out / "settings.json").read_text())["setting max_states"] == 1
 
 
 def test_results_exports(data, tmp_path, capsys):
