@@ -72,6 +72,8 @@ def test_the_search_budget_option_reaches_every_scoring_command(capsys, demo_csv
     assert {q["max_states"] for q in maze["questions"].values()} == {1}
     code, out, _ = run(capsys, "evaluate", str(demo_csv), "--max-states", "1")
     assert code == 0 and "search budget exhausted (1 states)" in out
+    code, out, _ = run(capsys, "evaluate", str(demo_csv), "--mode", "recorded")
+    assert code == 0 and "search budget exhausted " in out and "states)" not in out
     code, _, err = run(capsys, "demo", "--max-states", "0")
     assert code == 2 and "--max-states: must be an integer >= 1" in err
 

@@ -130,7 +130,10 @@ def print_summary(
         "mean steps (localised)": result.mean_steps,
         "mean area, robot areas (localised)": result.mean_area,
         "perception areas": result.n_areas,
-        f"search budget exhausted ({_fmt(result.max_states)} states)": result.exhausted,
+        "search budget exhausted"
+        + (
+            "" if result.max_states is None else f" ({result.max_states:,} states)"
+        ): result.exhausted,
         "question": result.question,
         "mode": result.mode,
     }
