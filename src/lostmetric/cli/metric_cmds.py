@@ -120,6 +120,7 @@ def print_summary(
     from rich.console import Console
     from rich.table import Table
 
+    budget = "" if result.max_states is None else f" ({result.max_states:,} states)"
     table = Table(title=title, show_header=True, header_style="bold")
     table.add_column("measure")
     table.add_column("value", justify="right")
@@ -130,10 +131,7 @@ def print_summary(
         "mean steps (localised)": result.mean_steps,
         "mean area, robot areas (localised)": result.mean_area,
         "perception areas": result.n_areas,
-        "search budget exhausted"
-        + (
-            "" if result.max_states is None else f" ({result.max_states:,} states)"
-        ): result.exhausted,
+        f"search budget exhausted{budget}": result.exhausted,
         "question": result.question,
         "mode": result.mode,
     }
