@@ -166,6 +166,7 @@ def test_search_resumes(data, tmp_path, capsys):
     assert "6 trials (2 new, 0 failed)" in capsys.readouterr().out
     summary = json.loads((tmp_path / "s" / "search.json").read_text())
     assert summary["n_trials"] == 6 and summary["best"]
+    assert all(b["exhausted"] == 0 for b in summary["best"])  # paths out of search budget
     front = [(b["rmse"], b["n_classes"]) for b in summary["best"]]
     for i, a in enumerate(front):  # a Pareto front: nobody dominates anybody
         assert not any(b[0] <= a[0] and b[1] <= a[1] and b != a for b in front[:i] + front[i + 1 :])

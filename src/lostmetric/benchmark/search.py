@@ -269,6 +269,7 @@ def _tell(study, trial, result: ConfigResult | None, two: bool) -> bool:
     trial.set_user_attr("key", result.key)
     trial.set_user_attr("n_classes_found", int(result.n_classes))
     trial.set_user_attr("params", result.params)
+    trial.set_user_attr("exhausted", result.exhausted)
     if not result.ok or not math.isfinite(result.rmse):
         trial.set_user_attr("error", result.error or "no result")
         study.tell(trial, state=TrialState.FAIL)
@@ -294,4 +295,5 @@ def _describe(trial) -> dict:
         "n": trial.params.get("n_classes"),
         "params": trial.user_attrs.get("params", {}),
         "key": trial.user_attrs.get("key"),
+        "exhausted": trial.user_attrs.get("exhausted"),
     }
