@@ -75,6 +75,16 @@ def test_key_changes_with_every_input():
     assert c.fit_seed("fp", Settings(max_states=5)) == c.fit_seed("fp", s)
 
 
+def test_a_numpy_budget_is_stored_as_a_plain_int(tmp_path):
+    s = Settings(max_states=np.int64(5))
+    assert type(s.to_dict()["max_states"]) is int and s == Settings(max_states=5)
+    r = _result("a")
+    r.settings = s.to_dict()
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        store.put(r)
+        assert store.get("a").settings["max_states"] == 5
+
+
 @pytest.mark.parametrize("budget", [0, -3, True, 2.5, "100", 2**62 + 1])
 def test_settings_refuse_a_bad_search_budget(budget):
     with pytest.raises(InputError, match="search budget"):

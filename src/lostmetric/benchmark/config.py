@@ -167,7 +167,7 @@ class Settings:
     def __post_init__(self) -> None:
         if self.pose not in POSES:
             raise InputError(f"pose must be one of {', '.join(POSES)}, got {self.pose!r}")
-        search_budget(self.max_states)
+        object.__setattr__(self, "max_states", search_budget(self.max_states))  # a plain int
 
     def to_dict(self) -> dict:
         """Plain-JSON form, used in keys and stored with every result."""
