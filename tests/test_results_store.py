@@ -75,14 +75,18 @@ def test_key_changes_with_every_input():
     assert c.fit_seed("fp", Settings(max_states=5)) == c.fit_seed("fp", s)
 
 
-def test_a_numpy_budget_is_stored_as_a_plain_int(tmp_path):
-    s = Settings(max_states=np.int64(5))
-    assert type(s.to_dict()["max_states"]) is int and s == Settings(max_states=5)
+def test_numpy_settings_are_stored_as_plain_numbers(tmp_path):
+    s = Settings(max_states=np.int64(5), min_starts=np.int64(7), start_fraction=np.float64(0.2))
+    assert type(s.to_dict()["max_states"]) is int and s == Settings(
+        max_states=5, min_starts=7, start_fraction=0.2
+    )
+    assert s.to_dict() == Settings(max_states=5, min_starts=7, start_fraction=0.2).to_dict()
     r = _result("a")
     r.settings = s.to_dict()
     with ResultStore(tmp_path / "r.sqlite") as store:
         store.put(r)
-        assert store.get("a").settings["max_states"] == 5
+        got = store.get("a").settings
+    assert (got["max_states"], got["min_starts"], got["start_fraction"]) == (5, 7, 0.2)
 
 
 @pytest.mark.parametrize("budget", [0, -3, True, 2.5, "100", 2**62 + 1])

@@ -170,8 +170,9 @@ class Settings:
         object.__setattr__(self, "max_states", search_budget(self.max_states))  # a plain int
 
     def to_dict(self) -> dict:
-        """Plain-JSON form, used in keys and stored with every result."""
-        return asdict(self)
+        """Plain-JSON form, used in keys and stored with every result (NumPy scalars as plain
+        numbers, so that the store can write them)."""
+        return json.loads(json.dumps(asdict(self), default=_json_default))
 
 
 MAP_SCALES = ("robot", "spacing")
