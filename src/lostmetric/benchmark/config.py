@@ -147,8 +147,8 @@ class Settings:
     max_states : int
         Search budget per localisation start (``lostmetric.localisation.MAX_STATES``): a start
         whose explore search expands more states counts as lost, and the result counts it in
-        ``exhausted``. A reading of ours, not the paper's: a larger one can only localise more
-        starts, never change a walk found.
+        ``exhausted``. A reading of ours, not the paper's: a larger one can only decide more
+        starts (localised or lost), never change a walk found.
     """
 
     criteria: dict = field(default_factory=lambda: dict(PAPER_CRITERIA))
