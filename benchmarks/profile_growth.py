@@ -9,7 +9,9 @@ start, compiled code warmed up first) and prints the times of the three, then, p
 starts (fewest localising steps 2-8, 9 or more, proved lost, budget exhausted), their count,
 seconds, ms per start and share of the search time. Then, from a copy of the package with a
 counter patched into ``explore_one`` (numba's cache off, so it compiles first), the mean states
-expanded per start and hypotheses per expanded state, per group.
+expanded per start and hypotheses per expanded state, per group, and the states expanded per
+start by the moves their successors have left (the step limit less their layer), split between
+searches whose limit is below the start's fewest steps and the others.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 GROUPS = ("steps 2-8", "steps >= 9", "proved lost", "exhausted")
 RECORD = "LOSTMETRIC_PROFILE_GROWTH_RECORD"
+LEFT = ("0", "1", "2", "3", "4", "5", "6-9", "10+")
 
 
 def patch(folder: Path) -> None:
@@ -36,9 +39,15 @@ def patch(folder: Path) -> None:
     path = folder / "lostmetric" / "_explore_kernel.py"
     text = path.read_text().replace("cache=True", "cache=False")
     old = "    ) = scratch\n    h0_bits, h0_lst, n0 = h0\n"
-    new = "    ) = scratch[:12]\n    rec = scratch[12]\n    h0_bits, h0_lst, n0 = h0\n"
+    new = (
+        "    ) = scratch[:12]\n    rec, left = scratch[12], scratch[13]\n"
+        "    h0_bits, h0_lst, n0 = h0\n"
+    )
     old2 = "            a = area[s]\n            if last and steps == limit:\n"
-    new2 = "            a = area[s]\n            rec[0] += 1\n            rec[1] += hlen[s]\n"
+    new2 = (
+        "            a = area[s]\n            rec[0] += 1\n            rec[1] += hlen[s]\n"
+        "            left[limit, limit - steps] += 1\n"
+    )
     for a, b in ((old, new), (old2, new2 + old2[len("            a = area[s]\n") :])):
         if text.count(a) != 1:
             raise SystemExit("profile_growth.py: the kernel changed; update its patch")
@@ -78,9 +87,10 @@ def run(size: int, sigma: float, record: bool) -> None:
     t_bound = time.perf_counter() - t
     scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
     counts = np.zeros(2, dtype=np.int64)
-    if record:
-        scratch = (*scratch, counts)
     criteria = LostCriteria()
+    left = np.zeros((criteria.max_steps() + 2, criteria.max_steps() + 2), dtype=np.int64)
+    if record:
+        scratch = (*scratch, counts, left)
     settings = (
         k.WHERE_WAS_I,
         criteria.max_steps(),
@@ -94,13 +104,19 @@ def run(size: int, sigma: float, record: bool) -> None:
     )
     k.explore_span(starts[:2], graph, *settings, pairs, bound, scratch, True)
     rows = np.zeros((4, 4))
+    by_left = np.zeros((4, 2, len(LEFT)), dtype=np.int64)
     for i in range(starts.size):
         counts[:] = 0
+        left[:] = 0
         t = time.perf_counter()
         out = k.explore_span(starts[i : i + 1], graph, *settings, pairs, bound, scratch, True)
         dt = time.perf_counter() - t
-        r = rows[group_of(int(out[1][0]), int(out[2][0]))]
-        r += (1, dt, counts[0], counts[1])
+        group = group_of(int(out[1][0]), int(out[2][0]))
+        rows[group] += (1, dt, counts[0], counts[1])
+        answer = int(out[2][0]) if out[1][0] == 1 else left.shape[0]
+        for limit, moves in zip(*np.nonzero(left), strict=True):
+            bucket = int(moves) if moves < 6 else (6 if moves < 10 else 7)
+            by_left[group, int(limit >= answer), bucket] += left[limit, moves]
     total = rows[:, 1].sum()
     print(f"{size:,} locations, sigma {sigma}: {starts.size:,} starts, {g.n_areas:,} areas")
     if not record:
@@ -121,6 +137,16 @@ def run(size: int, sigma: float, record: bool) -> None:
                 f"  {name:12} {int(n):5,} starts  {sec:7.2f} s  {1e3 * sec / n:8.3f} ms per start"
                 f"  {sec / total:5.2f} of the time"
             )
+    if record:
+        print("  states expanded by moves left (limit - steps), in searches whose step limit is")
+        print("  below the start's fewest steps (b) or at least that (a), per start (b / a); the")
+        print("  states of starts that do not localise are all b")
+        print("  " + f"{'group':12}" + "".join(f"{x:>14}" for x in LEFT))
+        for name, g_rows, n in zip(GROUPS, by_left, rows[:, 0], strict=True):
+            if not n:
+                continue
+            cells = "".join(f"{f'{b / n:.1f} / {a / n:.1f}':>14}" for b, a in g_rows.T)
+            print(f"  {name:12}{cells}")
     sys.stdout.flush()
 
 
