@@ -10,7 +10,10 @@ and lost starts, the RMSE and the growth of ms per path for each doubling of the
 thread count of ``--threads`` (default 1 and 2; the paths do not depend on it).
 ``--no-bound`` searches without the lower bound; ``--compare`` runs both and counts the starts
 whose walks differ where neither search exhausted its budget.
-``--max-states N`` sets the search budget per start (default 20,000, ``MAX_STATES``).
+``--max-states N`` sets the search budget per start (default 20,000, ``MAX_STATES``);
+``--refine-join`` the followers that join the refinement's subset in its first round, one run
+per value (default ``REFINE_JOIN``; 0: all at once, as before session 15; the paths do not depend
+on it).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import time
 import numpy as np
 
 from lostmetric.inference_map import build_inference_map
-from lostmetric.localisation import MAX_STATES, area_band, explore_paths
+from lostmetric.localisation import MAX_STATES, REFINE_JOIN, area_band, explore_paths
 from lostmetric.metric import LostCriteria, choose_starts, score_paths
 
 SIDE = 40.0
@@ -56,12 +59,18 @@ def main() -> None:
         help=f"search budget per start (default {MAX_STATES})",
     )
     ap.add_argument(
+        "--refine-join",
+        default=str(REFINE_JOIN),
+        help=f"followers joining the refinement in its first round, comma-separated "
+        f"(default {REFINE_JOIN})",
+    )
+    ap.add_argument(
         "--compare", action="store_true", help="also search without the bound; compare the walks"
     )
     args = ap.parse_args()
     criteria = LostCriteria()
 
-    def localise(imap, bound=not args.no_bound, threads=1):
+    def localise(imap, bound=not args.no_bound, threads=1, join=REFINE_JOIN):
         starts = choose_starts(imap.n_locations, args.fraction, np.random.default_rng(0))
         paths = explore_paths(
             imap.graph,
@@ -71,6 +80,7 @@ def main() -> None:
             area_band(criteria),
             args.max_states,
             bound=bound,
+            refine_join=join,
             threads=threads,
         )
         return score_paths(paths, criteria, imap.n_areas, max_states=args.max_states)
@@ -80,28 +90,35 @@ def main() -> None:
         explore_paths(warm.graph, range(50), quick_states=0, threads=threads)
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
     print(
-        f"{'locations':>9} {'sigma':>5} {'areas':>7} {'map s':>7} {'threads':>7} {'paths':>6} "
+        f"{'locations':>9} {'sigma':>5} {'areas':>7} {'map s':>7} {'threads':>7} {'join':>4} "
+        f"{'paths':>6} "
         f"{'paths s':>8} "
         f"{'ms/path':>8} {'growth':>6} {'exhausted':>9} {'lost':>6} {'rmse':>6}"
     )
     for sigma in [float(s) for s in args.sigmas.split(",")]:
-        previous: dict[int, float] = {}
+        previous: dict[tuple[int, int], float] = {}
         for n in [int(v) for v in args.sizes.split(",")]:
             xy, labels = recipe(n, sigma)
             t = time.perf_counter()
             imap = build_inference_map(xy, labels)
             t_map = time.perf_counter() - t
-            for threads in [int(v) for v in args.threads.split(",")]:
+            runs = [
+                (threads, join)
+                for threads in [int(v) for v in args.threads.split(",")]
+                for join in [int(v) for v in args.refine_join.split(",")]
+            ]
+            for threads, join in runs:
                 t = time.perf_counter()
-                result = localise(imap, threads=threads)
+                result = localise(imap, threads=threads, join=join)
                 t_loc = time.perf_counter() - t
                 ms = 1e3 * t_loc / result.n_paths
-                growth = f"{ms / previous[threads]:.2f}" if threads in previous else ""
-                previous[threads] = ms
+                run = (threads, join)
+                growth = f"{ms / previous[run]:.2f}" if run in previous else ""
+                previous[run] = ms
                 exhausted = result.exhausted
                 lost = result.n_paths - int(result.localised.sum())
                 print(
-                    f"{n:>9} {sigma:>5} {imap.n_areas:>7} {t_map:>7.2f} {threads:>7} "
+                    f"{n:>9} {sigma:>5} {imap.n_areas:>7} {t_map:>7.2f} {threads:>7} {join:>4} "
                     f"{result.n_paths:>6} {t_loc:>8.2f} {ms:>8.2f} {growth:>6} {exhausted:>9} "
                     f"{lost:>6} {result.rmse:>6.3f}",
                     flush=True,

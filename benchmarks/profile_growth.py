@@ -66,6 +66,7 @@ def group_of(status: int, steps: int) -> int:
 def run(size: int, sigma: float, record: bool) -> None:
     from bench_localisation import recipe
     from lostmetric import _explore_kernel as k
+    from lostmetric import localisation as loc
     from lostmetric.inference_map import build_inference_map
     from lostmetric.localisation import _bound_arrays, _pair_depths, area_band
     from lostmetric.metric import LostCriteria, choose_starts
@@ -94,13 +95,14 @@ def run(size: int, sigma: float, record: bool) -> None:
     settings = (
         k.WHERE_WAS_I,
         criteria.max_steps(),
-        20_000,
+        loc.MAX_STATES,
         area_band(criteria).as_array(),
         True,
         True,
-        200,
-        20_000,
-        9,
+        loc.QUICK_STATES,
+        loc.REFINE_STATES,
+        loc.REFINE_DEPTH,
+        loc.REFINE_JOIN,
     )
     k.explore_span(starts[:2], graph, *settings, pairs, bound, scratch, True)
     rows = np.zeros((4, 4))

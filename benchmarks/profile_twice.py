@@ -33,6 +33,7 @@ import numpy as np
 sys.path.insert(0, sys.argv[1])
 from bench_localisation import recipe
 from lostmetric import _explore_kernel as k
+from lostmetric import localisation as loc
 from lostmetric.inference_map import build_inference_map
 from lostmetric.localisation import _bound_arrays, _pair_depths, area_band
 from lostmetric.metric import LostCriteria, choose_starts
@@ -51,7 +52,10 @@ for spec in sys.argv[2:]:
     scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
     c = LostCriteria()
     band = area_band(c).as_array()
-    settings = (k.WHERE_WAS_I, c.max_steps(), 20_000, band, True, True, 200, 20_000, 9)
+    settings = (
+        k.WHERE_WAS_I, c.max_steps(), loc.MAX_STATES, band, True, True, loc.QUICK_STATES,
+        loc.REFINE_STATES, loc.REFINE_DEPTH, loc.REFINE_JOIN,
+    )
     k.explore_span(starts[:2], graph, *settings, pairs, bound, scratch, True)
     best = np.inf
     for _ in range(2):

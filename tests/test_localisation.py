@@ -171,10 +171,11 @@ def compiled_equals_reference(g, starts, question, max_steps, budget, quick_stat
     same_paths(plain, ref)
     for quick in quick_states:
         same_paths(explore_paths(g, starts, question, max_steps, band, budget, True, quick), ref)
-        # refinement of a subset of the hypotheses for every start, deciding or giving up early
-        for allowance in (budget, 20):
+        # refinement of a subset of the hypotheses for every start, deciding or giving up early,
+        # its followers joining a few at a time (the default 8, 1) or all at once (0)
+        for allowance, join in ((budget, 8), (budget, 1), (budget, 0), (20, 8)):
             new = explore_paths(
-                g, starts, question, max_steps, band, budget, True, quick, allowance, 0
+                g, starts, question, max_steps, band, budget, True, quick, allowance, 0, join
             )
             same_paths(new, ref)
 
@@ -586,3 +587,80 @@ def test_threads_on_the_scaling_recipe_and_their_check():
     for bad in (0, -1, 2.5, "2", True):
         with pytest.raises(InputError, match="threads must be an integer >= 1"):
             explore_paths(imap.graph, starts[:1], threads=bad)
+
+
+@pytest.mark.parametrize("join", [-1, 2.0, True, "8"])
+def test_refine_join_must_be_a_count(join):
+    g = chain()
+    with pytest.raises(InputError, match="refine_join"):
+        explore_paths(g, [0], refine_join=join)
+
+
+@pytest.mark.parametrize("join", [8, 3, 0])
+def test_refinement_joins_the_deepest_followers_a_few_at_a_time(monkeypatch, join):
+    """Each round of ``explore_refined`` adds to its subset at most ``join`` followers of the
+    round's walk, twice as many each round after, the deepest first (0: all); it decides as the
+    compiled search does. On the clean recipe map some walks have many followers, so a cap acts.
+    """
+    from bench_localisation import recipe
+    from lostmetric import _explore_kernel as kernel
+
+    imap = build_inference_map(*recipe(6000, 0.0))
+    g = imap.graph
+    order = np.argsort(g.codes, kind="stable").astype(np.int64)
+    class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
+    graph = kernel.search_graph(*g.csr, g.codes, g.sizes, class_ptr, order)
+    pairs = kernel.pair_depths(*g.csr, g.codes, class_ptr, order)
+    bound = kernel.bound_arrays(pairs, graph)
+    band = area_band(C).as_array()
+    scratch = kernel.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
+    bits, lst = np.zeros_like(scratch[4][0]), np.empty_like(scratch[5][0])
+    now = np.empty(bits.shape[0] * 64, dtype=np.bool_)
+    before = np.empty_like(now)
+    compiled_bounded = kernel.explore_bounded
+    rounds = []
+
+    def recording(start, h0, *args):
+        out = compiled_bounded(start, h0, *args)
+        rounds.append((set(h0[1][: h0[2]].tolist()), out[0], out[3].copy()))
+        return out
+
+    capped = 0
+    for start in np.unique(imap.location_area[::40]).tolist():
+        c = g.codes[start]
+        h0 = (bits, lst, kernel.start_hypotheses(start, kernel.WHERE_WAS_I, graph, bits, lst))
+        largest = kernel._largest_depth(start, h0, graph, pairs)
+        if largest[0] < 9:
+            continue
+        nw = graph[7][c]
+        args = (start, h0, largest, C.max_steps(), 20_000, band, True, graph, bound, pairs)
+        rest = (scratch, 20_000, 9, join)
+        compiled = kernel.explore_refined(*args, *rest, kernel.new_memo(h0, nw))
+        rounds.clear()
+        monkeypatch.setattr(kernel, "explore_bounded", recording)
+        twin = kernel.explore_refined.py_func(*args, *rest, kernel.new_memo(h0, nw))
+        monkeypatch.setattr(kernel, "explore_bounded", compiled_bounded)
+        assert (*twin[:4], twin[4].tolist(), twin[5]) == (
+            *compiled[:4],
+            compiled[4].tolist(),
+            compiled[5],
+        )
+        hypotheses = set(lst[: h0[2]].tolist())
+        for i in range(len(rounds) - 1):
+            k_set, status, walk = rounds[i]
+            assert status == 1
+            can = kernel.followers(walk, graph, now, before)
+            candidates = {p for p in hypotheses - k_set if can[p]}
+            joined = rounds[i + 1][0] - k_set
+            assert rounds[i + 1][0] >= k_set
+            assert joined <= candidates
+            assert len(joined) == (min(len(candidates), join * 2**i) if join else len(candidates))
+            capped += len(joined) < len(candidates)
+
+            if joined != candidates:
+                depth = {
+                    p: int(kernel._depth(start, order[class_ptr[c] + p], *pairs))
+                    for p in candidates
+                }
+                assert min(depth[p] for p in joined) >= max(depth[p] for p in candidates - joined)
+    assert (capped > 0) == (join > 0)

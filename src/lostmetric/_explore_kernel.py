@@ -1123,6 +1123,7 @@ def explore_refined(
     scratch,
     allowance,
     min_depth,
+    join,
     memo,
 ):
     """Where-was-i search by refining a subset ``K`` of the initial hypotheses ``H``.
@@ -1131,8 +1132,11 @@ def explore_refined(
     soon or sooner, so ``K``'s fewest localising steps are a lower bound of ``H``'s, and no walk
     for ``K`` within the step limit means none for ``H``. ``K`` starts as the hypothesis with the
     largest pair depth. Each round searches ``K`` up to ``max_steps`` (``explore_one`` with the
-    bound); when it finds a walk, every hypothesis of ``H`` that can follow that walk
-    (``followers``) joins ``K``. When none can, the walk tells the start apart from ``H`` too, so
+    bound); when it finds a walk, the hypotheses of ``H`` that can follow that walk
+    (``followers``) join ``K``: at most ``join`` in the first round and twice as many in each
+    round after, the deepest first (``d(start, h)``, ties in class order; ``join`` 0: all at
+    once). When none can,
+    the walk tells the start apart from ``H`` too, so
     its length is ``H``'s fewest localising steps, and ``H`` is searched with that step limit
     (the full search's answer, as in ``explore_bounded``). ``largest`` is
     ``_largest_depth(start, h0, graph, pairs)``.
@@ -1160,6 +1164,13 @@ def explore_refined(
     nk = np.int64(1)
     lower = np.int64(0)
     spent = 0
+    masks, ptr, idx, depth = pairs
+    class_areas = graph[5]
+    base = class_ptr[codes[start]]
+    joining = np.empty(max(1, n0), dtype=np.int64)
+    deeper = np.empty(max(1, n0), dtype=np.int64)
+    keep = np.empty(max(1, n0), dtype=np.int64)
+    most = np.int64(join) if join > 0 else np.int64(max(1, n0))
     while spent < allowance:
         st, n_steps, y, walk, expanded, memo = explore_bounded(
             start,
@@ -1186,10 +1197,21 @@ def explore_refined(
         for q in range(n0):
             p = h0_lst[q]
             if can[p] and not _has(k_bits, p):
-                k_bits[p >> 6] |= np.uint64(1) << np.uint64(p & 63)
-                k_lst[nk] = p
-                nk += 1
+                joining[added] = p
+                deeper[added] = -_depth(start, class_areas[base + p], masks, ptr, idx, depth)
                 added += 1
+        if added > most:
+            o = _stable_order(deeper, 0, added)
+            for i in range(most):
+                keep[i] = joining[o[i]]
+            for i in range(most):
+                joining[i] = keep[i]
+        for i in range(min(added, most)):
+            p = joining[i]
+            k_bits[p >> 6] |= np.uint64(1) << np.uint64(p & 63)
+            k_lst[nk] = p
+            nk += 1
+        most = min(2 * most, max(1, n0))
         if added == 0:
             memo = reset_memo(memo, h0, nwords[codes[start]])
             st, n_steps, y, walk, _, _, memo = explore_one(
@@ -1430,6 +1452,7 @@ def explore_span(
     quick_states,
     refine_states,
     refine_depth,
+    refine_join,
     pairs,
     bound,
     scratch,
@@ -1476,6 +1499,7 @@ def explore_span(
                 scratch,
                 refine_states,
                 refine_depth,
+                refine_join,
                 memo,
             )
             if not decided:

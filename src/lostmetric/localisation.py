@@ -63,6 +63,11 @@ REFINE_DEPTH = 9
 """Largest pair depth from which a start is searched on a subset of its hypotheses first. Measured
 on the scaling recipe (docs/core.md, Localisation at scale): it pays on long walks and costs on
 short ones; it never changes a walk."""
+REFINE_JOIN = 8
+"""Most followers of a round's walk that join the subset in the first round of that search (twice
+as many each round after, the deepest first; 0: all at once). Joining all at once made the subset
+nearly the whole class on the clean recipe maps' lost starts, so that each round cost about a
+full search (docs/core.md, Localisation at scale); it never changes a walk."""
 _EMPTY: frozenset[int] = frozenset()
 CHUNKS_PER_THREAD = 32
 """Pieces of work per thread in a parallel search, so that a few hard starts do not leave a
@@ -283,6 +288,7 @@ def explore_paths(
     quick_states: int = QUICK_STATES,
     refine_states: int = REFINE_STATES,
     refine_depth: int = REFINE_DEPTH,
+    refine_join: int = REFINE_JOIN,
     threads: int | None = None,
 ) -> list[LocalisationPath]:
     """Explore-mode paths for many start areas; each distinct start is searched once.
@@ -293,15 +299,20 @@ def explore_paths(
     or, with one or two moves left, by the classes all hypotheses can still follow. Once the pair
     depths exist, later starts skip the quick search. A start whose largest pair depth is at
     least ``refine_depth`` is first searched on a growing subset of its hypotheses
-    (``_explore_kernel.explore_refined``, at most ``refine_states`` states; 0 turns it off). The
-    walks found are the same either way; fewer states are expanded, so fewer starts exhaust the
-    budget.
+    (``_explore_kernel.explore_refined``, at most ``refine_states`` states; 0 turns it off), to
+    which at most ``refine_join`` followers of each walk it finds are added in the first round,
+    twice as many in each round after (0: all at once). The walks found are the same either way;
+    fewer states are expanded, so fewer starts exhaust the budget.
 
     ``threads`` (default: the CPUs this process may use) compute the pair depths and search the
     starts that need them in parallel, each start independently: the paths do not depend on it.
     """
     _check(question)
     max_states = search_budget(max_states)
+    if isinstance(refine_join, bool) or not isinstance(refine_join, int | np.integer):
+        raise InputError(f"refine_join must be an integer, not {refine_join!r}")
+    if refine_join < 0:
+        raise InputError(f"refine_join must be 0 (all at once) or more, not {refine_join}")
     q = k.WHERE_WAS_I if question == "where-was-i" else k.WHERE_AM_I
     n_threads = usable_threads(threads)
     indptr, indices = graph.csr
@@ -326,6 +337,7 @@ def explore_paths(
         int(quick_states),
         int(refine_states),
         int(refine_depth),
+        int(refine_join),
     )
     pairs, bounds = k.no_pairs()
     keys, have_pairs = 1, False
