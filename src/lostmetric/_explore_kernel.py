@@ -1135,9 +1135,8 @@ def explore_refined(
     bound); when it finds a walk, the hypotheses of ``H`` that can follow that walk
     (``followers``) join ``K``: at most ``join`` in the first round and twice as many in each
     round after, the deepest first (``d(start, h)``, ties in class order; ``join`` 0: all at
-    once). When none can,
-    the walk tells the start apart from ``H`` too, so
-    its length is ``H``'s fewest localising steps, and ``H`` is searched with that step limit
+    once). When none can, the walk tells the start apart from ``H`` too, so its length is
+    ``H``'s fewest localising steps, and ``H`` is searched with that step limit
     (the full search's answer, as in ``explore_bounded``). ``largest`` is
     ``_largest_depth(start, h0, graph, pairs)``.
 
@@ -1169,7 +1168,6 @@ def explore_refined(
     base = class_ptr[codes[start]]
     joining = np.empty(max(1, n0), dtype=np.int64)
     deeper = np.empty(max(1, n0), dtype=np.int64)
-    keep = np.empty(max(1, n0), dtype=np.int64)
     most = np.int64(join) if join > 0 else np.int64(max(1, n0))
     while spent < allowance:
         st, n_steps, y, walk, expanded, memo = explore_bounded(
@@ -1200,14 +1198,9 @@ def explore_refined(
                 joining[added] = p
                 deeper[added] = -_depth(start, class_areas[base + p], masks, ptr, idx, depth)
                 added += 1
-        if added > most:
-            o = _stable_order(deeper, 0, added)
-            for i in range(most):
-                keep[i] = joining[o[i]]
-            for i in range(most):
-                joining[i] = keep[i]
+        o = _stable_order(deeper, 0, added)
         for i in range(min(added, most)):
-            p = joining[i]
+            p = joining[o[i]]
             k_bits[p >> 6] |= np.uint64(1) << np.uint64(p & 63)
             k_lst[nk] = p
             nk += 1
