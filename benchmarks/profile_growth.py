@@ -77,8 +77,7 @@ def run(size: int, sigma: float, record: bool) -> None:
     starts = np.unique(imap.location_area[chosen]).astype(np.int64)
     indptr, indices = g.csr
     codes = g.codes
-    order = np.argsort(codes, kind="stable").astype(np.int64)
-    class_ptr = np.searchsorted(codes[order], np.arange(len(g.class_values) + 1))
+    order, class_ptr = loc._class_order(g)
     graph = k.search_graph(indptr, indices, codes, g.sizes, class_ptr, order)
     t = time.perf_counter()
     pairs = _pair_depths(indptr, indices, codes, class_ptr, order, 1)

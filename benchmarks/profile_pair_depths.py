@@ -17,6 +17,7 @@ import numpy as np
 from bench_localisation import recipe
 from lostmetric import _explore_kernel as k
 from lostmetric.inference_map import build_inference_map
+from lostmetric.localisation import _class_order
 
 PHASES = ("masks", "candidates", "slots", "witnesses", "rounds")
 
@@ -58,8 +59,7 @@ def main() -> None:
     for spec in ["warm", *args.maps.split(",")]:
         g = warm if spec == "warm" else build_inference_map(*recipe(*_spec(spec))).graph
         indptr, indices = g.csr
-        order = np.argsort(g.codes, kind="stable").astype(np.int64)
-        class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
+        order, class_ptr = _class_order(g)
         runs = [phases(indptr, indices, g.codes, class_ptr, order) for _ in range(2)]
         if spec == "warm":
             continue

@@ -90,15 +90,13 @@ def main() -> None:
         from bench_localisation import recipe
         from lostmetric import _explore_kernel as k
         from lostmetric.inference_map import build_inference_map
-        from lostmetric.localisation import area_band
+        from lostmetric.localisation import _class_order, area_band
         from lostmetric.metric import LostCriteria
 
         assert Path(k.__file__).is_relative_to(folder)
         g = build_inference_map(*recipe(args.locations, args.sigma)).graph
         band = area_band(LostCriteria()).as_array()
-        order = np.argsort(g.codes, kind="stable")
-        class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
-        areas = order.astype(np.int64)
+        areas, class_ptr = _class_order(g)
         graph = k.search_graph(*g.csr, g.codes, g.sizes, class_ptr, areas)
         pairs = k.pair_depths(*g.csr, g.codes, class_ptr, areas)
         bound = k.bound_arrays(pairs, graph)

@@ -44,8 +44,7 @@ for spec in sys.argv[2:]:
     chosen = choose_starts(imap.n_locations, 0.02, np.random.default_rng(0))
     starts = np.unique(imap.location_area[chosen]).astype(np.int64)
     indptr, indices = g.csr
-    order = np.argsort(g.codes, kind="stable").astype(np.int64)
-    class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
+    order, class_ptr = loc._class_order(g)
     graph = k.search_graph(indptr, indices, g.codes, g.sizes, class_ptr, order)
     pairs = _pair_depths(indptr, indices, g.codes, class_ptr, order, 1)
     bound = _bound_arrays(pairs, graph, 1)

@@ -13,6 +13,7 @@ from lostmetric.errors import InputError
 from lostmetric.formats import starmaze_graph
 from lostmetric.inference_map import AreaGraph, build_inference_map
 from lostmetric.localisation import (
+    _class_order,
     area_band,
     explore_path,
     explore_path_reference,
@@ -214,8 +215,7 @@ def test_followers_of_a_walk_by_hand():
     edges = [[0, 3], [3, 6], [1, 4], [4, 7], [2, 5]]
     g = AreaGraph(classes, [1.0] * 8, edges)
     codes = g.codes
-    order = np.argsort(codes, kind="stable").astype(np.int64)
-    class_ptr = np.searchsorted(codes[order], np.arange(len(g.class_values) + 1))
+    order, class_ptr = _class_order(g)
     graph = kernel.search_graph(*g.csr, codes, g.sizes, class_ptr, order)
     now, before = np.zeros(8, dtype=bool), np.zeros(8, dtype=bool)
     can = kernel.followers(np.array([0, 3, 6]), graph, now, before)
@@ -301,9 +301,8 @@ def naive_pair_depths(g):
 def kernel_pair_depths(g):
     from lostmetric import _explore_kernel as kernel
 
-    order = np.argsort(g.codes, kind="stable")
-    class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
-    pairs = kernel.pair_depths(*g.csr, g.codes, class_ptr, order.astype(np.int64))
+    order, class_ptr = _class_order(g)
+    pairs = kernel.pair_depths(*g.csr, g.codes, class_ptr, order)
     n = g.n_areas
     return {
         (b, h): int(kernel._depth(b, h, *pairs))
@@ -357,8 +356,7 @@ def test_indexed_dominance_and_the_memo_never_change_a_search(seed, n, k, questi
         return (*out[:3], out[3].tolist(), *out[4:6])
 
     g = AreaGraph(*random_graph(seed, n, k, degree=3.0))
-    order = np.argsort(g.codes, kind="stable").astype(np.int64)
-    class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
+    order, class_ptr = _class_order(g)
     graph = kernel.search_graph(*g.csr, g.codes, g.sizes, class_ptr, order)
     q = kernel.WHERE_WAS_I if question == "where-was-i" else kernel.WHERE_AM_I
     bounds = [(False, kernel.no_pairs()[1])]
@@ -562,8 +560,7 @@ def test_pair_depths_and_bound_in_threads_equal_the_serial_ones(seed, n, k, thre
         return [a for p in parts for a in (flat(p) if isinstance(p, tuple) else [p])]
 
     g = AreaGraph(*random_graph(seed, n, k, degree=1.5))
-    order = np.argsort(g.codes, kind="stable").astype(np.int64)
-    class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
+    order, class_ptr = _class_order(g)
     args = (*g.csr, g.codes, class_ptr, order)
     pairs = kernel.pair_depths(*args)
     search = kernel.search_graph(*g.csr, g.codes, g.sizes, class_ptr, order)
@@ -607,8 +604,7 @@ def test_refinement_joins_the_deepest_followers_a_few_at_a_time(monkeypatch, joi
 
     imap = build_inference_map(*recipe(6000, 0.0))
     g = imap.graph
-    order = np.argsort(g.codes, kind="stable").astype(np.int64)
-    class_ptr = np.searchsorted(g.codes[order], np.arange(len(g.class_values) + 1))
+    order, class_ptr = _class_order(g)
     graph = kernel.search_graph(*g.csr, g.codes, g.sizes, class_ptr, order)
     pairs = kernel.pair_depths(*g.csr, g.codes, class_ptr, order)
     bound = kernel.bound_arrays(pairs, graph)

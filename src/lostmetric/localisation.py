@@ -277,6 +277,14 @@ def explore_path(
     return explore_paths(graph, [start], question, max_steps, band, max_states, bound)[0]
 
 
+def _class_order(graph: AreaGraph) -> tuple[np.ndarray, np.ndarray]:
+    """The areas in class order (a stable sort of ``graph.codes``, int64) and where each class's
+    areas start in it (``class_ptr``, one more entry than there are classes): the class lists of
+    ``_explore_kernel``'s graph tuple and pair depths."""
+    order = np.argsort(graph.codes, kind="stable").astype(np.int64)
+    return order, np.searchsorted(graph.codes[order], np.arange(len(graph.class_values) + 1))
+
+
 def explore_paths(
     graph: AreaGraph,
     starts: Iterable[int],
@@ -323,8 +331,7 @@ def explore_paths(
         bad = starts[(starts < 0) | (starts >= graph.n_areas)][0]
         raise InputError(f"start area {bad} is not in the map")
     distinct, inverse = np.unique(starts, return_inverse=True)
-    order = np.argsort(codes, kind="stable").astype(np.int64)
-    class_ptr = np.searchsorted(codes[order], np.arange(len(graph.class_values) + 1))
+    order, class_ptr = _class_order(graph)
     search = k.search_graph(indptr, indices, codes, graph.sizes, class_ptr, order)
     bounded = bool(bound) and q == k.WHERE_WAS_I
     settings = (
