@@ -11,7 +11,14 @@ seconds, ms per start and share of the search time. Then, from a copy of the pac
 counter patched into ``explore_one`` (numba's cache off, so it compiles first), the mean states
 expanded per start and hypotheses per expanded state, per group, and the states expanded per
 start by the moves their successors have left (the step limit less their layer), split between
-searches whose limit is below the start's fewest steps and the others.
+searches whose limit is below the start's fewest steps and the others, and, per group and layer
+of the expanded state (the start's own is layer 1), the hypotheses per start summed over the
+states expanded, over those stepped (not read from the memo), over their successors that reach
+the bound's tests, and over those of them that the exact two- and three-move tests read.
+
+The map line also gives the mean size of a start's class and the mean degree of the map's areas:
+a search that steps each start's hypotheses over their neighbours at least once does at least
+their product of work per path (the floor, see docs/core.md, "Localisation at scale").
 """
 
 from __future__ import annotations
@@ -31,6 +38,8 @@ HERE = Path(__file__).resolve().parent
 GROUPS = ("steps 2-8", "steps >= 9", "proved lost", "exhausted")
 RECORD = "LOSTMETRIC_PROFILE_GROWTH_RECORD"
 LEFT = ("0", "1", "2", "3", "4", "5", "6-9", "10+")
+LAYERS = 12
+WORK = ("expanded", "stepped", "tested", "move-tested")
 
 
 def patch(folder: Path) -> None:
@@ -40,15 +49,37 @@ def patch(folder: Path) -> None:
     text = path.read_text().replace("cache=True", "cache=False")
     old = "    ) = scratch\n    h0_bits, h0_lst, n0 = h0\n"
     new = (
-        "    ) = scratch[:12]\n    rec, left = scratch[12], scratch[13]\n"
+        "    ) = scratch[:12]\n    rec, left, work = scratch[12], scratch[13], scratch[14]\n"
         "    h0_bits, h0_lst, n0 = h0\n"
     )
     old2 = "            a = area[s]\n            if last and steps == limit:\n"
     new2 = (
         "            a = area[s]\n            rec[0] += 1\n            rec[1] += hlen[s]\n"
         "            left[limit, limit - steps] += 1\n"
+        "            work[steps - 1, 0] += hlen[s]\n"
     )
-    for a, b in ((old, new), (old2, new2 + old2[len("            a = area[s]\n") :])):
+    old3 = "            if missing:\n                _step("
+    new3 = (
+        "            if missing:\n                work[steps - 1, 1] += hlen[s]\n"
+        "                _step("
+    )
+    old4 = (
+        "                if best_s >= 0:\n                    continue\n"
+        "                if use_bound and ("
+    )
+    new4 = (
+        "                if best_s >= 0:\n                    continue\n"
+        "                work[steps - 1, 2] += k\n"
+        "                if limit - steps == 2 or limit - steps == 3:\n"
+        "                    work[steps - 1, 3] += k\n"
+        "                if use_bound and ("
+    )
+    for a, b in (
+        (old, new),
+        (old2, new2 + old2[len("            a = area[s]\n") :]),
+        (old3, new3),
+        (old4, new4),
+    ):
         if text.count(a) != 1:
             raise SystemExit("profile_growth.py: the kernel changed; update its patch")
         text = text.replace(a, b)
@@ -89,8 +120,9 @@ def run(size: int, sigma: float, record: bool) -> None:
     counts = np.zeros(2, dtype=np.int64)
     criteria = LostCriteria()
     left = np.zeros((criteria.max_steps() + 2, criteria.max_steps() + 2), dtype=np.int64)
+    work = np.zeros((criteria.max_steps() + 2, len(WORK)), dtype=np.int64)
     if record:
-        scratch = (*scratch, counts, left)
+        scratch = (*scratch, counts, left, work)
     settings = (
         k.WHERE_WAS_I,
         criteria.max_steps(),
@@ -106,20 +138,30 @@ def run(size: int, sigma: float, record: bool) -> None:
     k.explore_span(starts[:2], graph, *settings, pairs, bound, scratch, True)
     rows = np.zeros((4, 4))
     by_left = np.zeros((4, 2, len(LEFT)), dtype=np.int64)
+    by_layer = np.zeros((4, LAYERS, len(WORK)), dtype=np.int64)
     for i in range(starts.size):
         counts[:] = 0
         left[:] = 0
+        work[:] = 0
         t = time.perf_counter()
         out = k.explore_span(starts[i : i + 1], graph, *settings, pairs, bound, scratch, True)
         dt = time.perf_counter() - t
         group = group_of(int(out[1][0]), int(out[2][0]))
         rows[group] += (1, dt, counts[0], counts[1])
+        by_layer[group, : LAYERS - 1] += work[1:LAYERS]
+        by_layer[group, LAYERS - 1] += work[LAYERS:].sum(axis=0)
         answer = int(out[2][0]) if out[1][0] == 1 else left.shape[0]
         for limit, moves in zip(*np.nonzero(left), strict=True):
             bucket = int(moves) if moves < 6 else (6 if moves < 10 else 7)
             by_left[group, int(limit >= answer), bucket] += left[limit, moves]
     total = rows[:, 1].sum()
-    print(f"{size:,} locations, sigma {sigma}: {starts.size:,} starts, {g.n_areas:,} areas")
+    class_size = np.bincount(codes)[codes[starts]].mean()
+    degree = np.diff(indptr).mean()
+    print(
+        f"{size:,} locations, sigma {sigma}: {starts.size:,} starts, {g.n_areas:,} areas; a start's"
+        f" class {class_size:.0f} areas, mean degree {degree:.2f},"
+        f" product {class_size * degree:.0f}"
+    )
     if not record:
         print(
             f"  pair depths {t_pairs:.2f} s ({pairs[2].shape[0]:,} stored pairs), bound tables "
@@ -148,6 +190,19 @@ def run(size: int, sigma: float, record: bool) -> None:
                 continue
             cells = "".join(f"{f'{b / n:.1f} / {a / n:.1f}':>14}" for b, a in g_rows.T)
             print(f"  {name:12}{cells}")
+        print("  hypotheses per start by the expanded state's layer (" + ", ".join(WORK) + ")")
+        for name, g_rows, n in zip(GROUPS, by_layer, rows[:, 0], strict=True):
+            if not n:
+                continue
+            total_row = g_rows.sum(axis=0) / n
+            print(f"  {name:12} all layers " + "".join(f"{x:12.0f}" for x in total_row))
+            for layer in range(LAYERS):
+                if g_rows[layer].any():
+                    label = f"{layer + 1}" if layer < LAYERS - 1 else f"{LAYERS}+"
+                    print(
+                        f"  {'':12} layer {label:4}"
+                        + "".join(f"{x / n:12.0f}" for x in g_rows[layer])
+                    )
     sys.stdout.flush()
 
 
