@@ -14,7 +14,8 @@ start by the moves their successors have left (the step limit less their layer),
 searches whose limit is below the start's fewest steps and the others, and, per group and layer
 of the expanded state (the start's own is layer 1), the hypotheses per start summed over the
 states expanded, over those stepped (not read from the memo), over their successors that reach
-the bound's tests, and over those of them that the exact two- and three-move tests read.
+the bound's tests, and over those of them with two or three moves left (which the exact move
+tests read unless the pair bound drops them first).
 
 The map line also gives the mean size of a start's class and the mean degree of the map's areas:
 a search that steps each start's hypotheses over their neighbours at least once does at least
