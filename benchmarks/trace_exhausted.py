@@ -1,0 +1,180 @@
+"""The step limits of each start that exhausts the search budget, on the scaling recipe's maps.
+
+Run: .venv/bin/python benchmarks/trace_exhausted.py [--maps 256000:0.3,256000:0] [--plain-states N]
+
+For each map (``locations:sigma`` of ``bench_localisation.recipe``; 2% of locations are starts,
+seed 0; where-was-i, explore mode, default criteria), searches every start as
+``explore_paths`` does (two threads for the pair depths and tables, one for the searches), then
+traces each exhausted start again through the plain-Python twins (``py_func``) of
+``explore_refined`` and ``explore_bounded``, with the compiled ``explore_one``. It prints the
+limits searched on the whole hypothesis set with the states each expanded, then searches alone,
+with the default budget, each limit that the doubling stride skipped just before the one that
+exhausted, stopping at the first that localises or exhausts. With ``--plain-states N`` it also
+runs the plain search (no bound, limit the step limit) with a budget of ``N`` states, which tells
+a start that is lost from one that needs more states.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from bench_localisation import recipe
+from lostmetric import _explore_kernel as k
+from lostmetric import localisation as loc
+from lostmetric.inference_map import build_inference_map
+from lostmetric.localisation import _bound_arrays, _pair_depths, area_band
+from lostmetric.metric import LostCriteria, choose_starts
+
+
+def fresh_memo(h0, graph, start):
+    return k.reset_memo(k.new_memo(h0, np.int64(1), np.bool_(True)), h0, graph[7][graph[2][start]])
+
+
+def trace(size: int, sigma: float, plain_states: int) -> None:
+    imap = build_inference_map(*recipe(size, sigma))
+    g = imap.graph
+    chosen = choose_starts(imap.n_locations, 0.02, np.random.default_rng(0))
+    starts = np.unique(imap.location_area[chosen]).astype(np.int64)
+    indptr, indices = g.csr
+    order, class_ptr = loc._class_order(g)
+    graph = k.search_graph(indptr, indices, g.codes, g.sizes, class_ptr, order)
+    pairs = _pair_depths(indptr, indices, g.codes, class_ptr, order, 2)
+    bound = _bound_arrays(pairs, graph, 2)
+    scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
+    criteria = LostCriteria()
+    band = area_band(criteria).as_array()
+    limit = criteria.max_steps()
+    budget = loc.MAX_STATES
+    settings = (
+        k.WHERE_WAS_I,
+        limit,
+        budget,
+        band,
+        True,
+        True,
+        loc.QUICK_STATES,
+        loc.REFINE_STATES,
+        loc.REFINE_DEPTH,
+        loc.REFINE_JOIN,
+    )
+    out = k.explore_span(starts, graph, *settings, pairs, bound, scratch, True)
+    exhausted = starts[out[1] < 0]
+    print(
+        f"{size:,} locations, sigma {sigma}: {exhausted.size} of {starts.size:,} starts exhausted"
+    )
+    compiled_one, compiled_bounded = k.explore_one, k.explore_bounded
+    searches: list[tuple[int, int, int, int]] = []
+
+    def recording_one(*args):
+        result = compiled_one(*args)
+        searches.append((int(args[3]), int(args[1][2]), int(result[4]), int(result[0])))
+        return result
+
+    h0_bits = np.zeros_like(scratch[4][0])
+    h0_lst = np.empty_like(scratch[5][0])
+    decided = 0
+    for s in exhausted:
+        h0 = (h0_bits, h0_lst, k.start_hypotheses(s, k.WHERE_WAS_I, graph, h0_bits, h0_lst))
+        largest = k._largest_depth(s, h0, graph, pairs)
+        searches.clear()
+        k.explore_one, k.explore_bounded = recording_one, compiled_bounded.py_func
+        try:
+            memo = fresh_memo(h0, graph, s)
+            done, status, _, _, _, lower, memo = k.explore_refined.py_func(
+                s,
+                h0,
+                largest,
+                limit,
+                budget,
+                band,
+                True,
+                graph,
+                bound,
+                pairs,
+                scratch,
+                loc.REFINE_STATES,
+                loc.REFINE_DEPTH,
+                loc.REFINE_JOIN,
+                memo,
+            )
+            if not done:
+                status, *_ = k.explore_bounded(
+                    s,
+                    h0,
+                    largest[0],
+                    limit,
+                    budget,
+                    band,
+                    True,
+                    graph,
+                    bound,
+                    scratch,
+                    lower,
+                    memo,
+                )
+        finally:
+            k.explore_one, k.explore_bounded = compiled_one, compiled_bounded
+        if status != -1:
+            raise SystemExit(f"trace_exhausted.py: start {s} was not exhausted when traced")
+        whole = [(lim, states, st) for lim, n, states, st in searches if n == h0[2]]
+        skipped = []
+        if len(whole) >= 2 and whole[-1][2] == -1 and whole[-2][2] == 0:
+            for lim in range(whole[-2][0] + 1, whole[-1][0]):
+                r = compiled_one(
+                    s,
+                    h0,
+                    np.int64(k.WHERE_WAS_I),
+                    lim,
+                    budget,
+                    band,
+                    True,
+                    graph,
+                    bound,
+                    np.bool_(True),
+                    scratch,
+                    fresh_memo(h0, graph, s),
+                )
+                skipped.append(
+                    f"{lim}: status {int(r[0])}, {int(r[1])} steps, {int(r[4]):,} states"
+                )
+                if r[0] != 0:
+                    decided += int(r[0] == 1)
+                    break
+        line = f"  start {s}: largest pair depth {largest[0]}; limits (states) "
+        line += ", ".join(f"{lim} ({states:,})" for lim, states, _ in whole)
+        if skipped:
+            line += "; skipped limits: " + "; ".join(skipped)
+        if plain_states:
+            r = compiled_one(
+                s,
+                h0,
+                np.int64(k.WHERE_WAS_I),
+                limit,
+                plain_states,
+                band,
+                True,
+                graph,
+                bound,
+                np.bool_(False),
+                scratch,
+                fresh_memo(h0, graph, s),
+            )
+            line += f"; plain search: status {int(r[0])}, {int(r[1])} steps, {int(r[4]):,} states"
+        print(line, flush=True)
+    print(f"  {decided} of {exhausted.size} localise at a skipped limit")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--maps", default="256000:0.3,256000:0")
+    ap.add_argument("--plain-states", type=int, default=0)
+    args = ap.parse_args()
+    for spec in args.maps.split(","):
+        size, sigma = spec.split(":")
+        trace(int(size), float(sigma), args.plain_states)
+
+
+if __name__ == "__main__":
+    main()
