@@ -11,7 +11,9 @@ limits searched on the whole hypothesis set with the states each expanded, then 
 with the default budget, each limit that the doubling stride skipped just before the one that
 exhausted, stopping at the first that localises or exhausts. With ``--plain-states N`` it also
 runs the plain search (no bound, limit the step limit) with a budget of ``N`` states, which tells
-a start that is lost from one that needs more states.
+a start that is lost from one that needs more states. With ``--force-refine N`` it also runs the
+refinement (compiled) on each exhausted start whatever its largest pair depth, with rounds of at
+most ``N`` states in all (``REFINE_STATES`` by default is 20,000), and prints what it decides.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ def fresh_memo(h0, graph, start):
     return k.reset_memo(k.new_memo(h0, np.int64(1), np.bool_(True)), h0, graph[7][graph[2][start]])
 
 
-def trace(size: int, sigma: float, plain_states: int) -> None:
+def trace(size: int, sigma: float, plain_states: int, force_refine: int) -> None:
     imap = build_inference_map(*recipe(size, sigma))
     g = imap.graph
     chosen = choose_starts(imap.n_locations, 0.02, np.random.default_rng(0))
@@ -162,6 +164,26 @@ def trace(size: int, sigma: float, plain_states: int) -> None:
                 fresh_memo(h0, graph, s),
             )
             line += f"; plain search: status {int(r[0])}, {int(r[1])} steps, {int(r[4]):,} states"
+        if force_refine:
+            done, status, steps, *_ = k.explore_refined(
+                s,
+                h0,
+                largest,
+                limit,
+                budget,
+                band,
+                True,
+                graph,
+                bound,
+                pairs,
+                scratch,
+                force_refine,
+                0,
+                loc.REFINE_JOIN,
+                fresh_memo(h0, graph, s),
+            )
+            verdict = f"status {int(status)}, {int(steps)} steps" if done else "undecided"
+            line += f"; refinement forced: {verdict}"
         print(line, flush=True)
     print(f"  {decided} of {exhausted.size} localise at a skipped limit")
 
@@ -170,10 +192,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maps", default="256000:0.3,256000:0")
     ap.add_argument("--plain-states", type=int, default=0)
+    ap.add_argument("--force-refine", type=int, default=0)
     args = ap.parse_args()
     for spec in args.maps.split(","):
         size, sigma = spec.split(":")
-        trace(int(size), float(sigma), args.plain_states)
+        trace(int(size), float(sigma), args.plain_states, args.force_refine)
 
 
 if __name__ == "__main__":
