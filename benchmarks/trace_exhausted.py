@@ -19,6 +19,7 @@ most ``N`` states in all (``REFINE_STATES`` by default is 20,000), and prints wh
 from __future__ import annotations
 
 import argparse
+import time
 
 import numpy as np
 
@@ -77,6 +78,7 @@ def trace(size: int, sigma: float, plain_states: int, force_refine: int) -> None
     h0_bits = np.zeros_like(scratch[4][0])
     h0_lst = np.empty_like(scratch[5][0])
     decided = 0
+    refine_seconds = 0.0
     for s in exhausted:
         h0 = (h0_bits, h0_lst, k.start_hypotheses(s, k.WHERE_WAS_I, graph, h0_bits, h0_lst))
         largest = k._largest_depth(s, h0, graph, pairs)
@@ -165,6 +167,7 @@ def trace(size: int, sigma: float, plain_states: int, force_refine: int) -> None
             )
             line += f"; plain search: status {int(r[0])}, {int(r[1])} steps, {int(r[4]):,} states"
         if force_refine:
+            t = time.perf_counter()
             done, status, steps, *_ = k.explore_refined(
                 s,
                 h0,
@@ -182,10 +185,13 @@ def trace(size: int, sigma: float, plain_states: int, force_refine: int) -> None
                 loc.REFINE_JOIN,
                 fresh_memo(h0, graph, s),
             )
+            refine_seconds += time.perf_counter() - t
             verdict = f"status {int(status)}, {int(steps)} steps" if done else "undecided"
             line += f"; refinement forced: {verdict}"
         print(line, flush=True)
     print(f"  {decided} of {exhausted.size} localise at a skipped limit")
+    if force_refine:
+        print(f"  the forced refinement took {refine_seconds:.1f} s in all")
 
 
 def main() -> None:
