@@ -20,11 +20,6 @@ tests read unless the pair bound drops them first).
 The map line also gives the mean size of a start's class and the mean degree of the map's areas:
 a search that steps each start's hypotheses over their neighbours at least once does at least
 their product of work per path (the floor, see docs/core.md, "Localisation at scale").
-
-``--without-stored-pairs`` searches with none of the pair depths' stored pairs (``d`` 0 or above
-2): every pair then reads as ``d`` 1 or 2 from the class masks, a weaker but still exact bound,
-with no refinement (which needs a depth of ``REFINE_DEPTH``) and no start found lost without a
-search; the pair depths are still computed and timed.
 """
 
 from __future__ import annotations
@@ -100,7 +95,7 @@ def group_of(status: int, steps: int) -> int:
     return 0 if steps <= 8 else 1
 
 
-def run(size: int, sigma: float, record: bool, stored: bool = True) -> None:
+def run(size: int, sigma: float, record: bool) -> None:
     from bench_localisation import recipe
     from lostmetric import _explore_kernel as k
     from lostmetric import localisation as loc
@@ -118,9 +113,6 @@ def run(size: int, sigma: float, record: bool, stored: bool = True) -> None:
     graph = k.search_graph(indptr, indices, codes, g.sizes, class_ptr, order)
     t = time.perf_counter()
     pairs = _pair_depths(indptr, indices, codes, class_ptr, order, 1)
-    n_stored = pairs[2].shape[0]
-    if not stored:
-        pairs = (pairs[0], np.zeros_like(pairs[1]), pairs[2][:0].copy(), pairs[3][:0].copy())
     t_pairs = time.perf_counter() - t
     t = time.perf_counter()
     bound = _bound_arrays(pairs, graph, 1)
@@ -173,8 +165,7 @@ def run(size: int, sigma: float, record: bool, stored: bool = True) -> None:
     )
     if not record:
         print(
-            f"  pair depths {t_pairs:.2f} s ({n_stored:,} stored pairs"
-            f"{'' if stored else ', not used'}), bound tables "
+            f"  pair depths {t_pairs:.2f} s ({pairs[2].shape[0]:,} stored pairs), bound tables "
             f"{t_bound:.2f} s, searches {total:.2f} s"
         )
     for name, (n, sec, states, hyp) in zip(GROUPS, rows, strict=True):
@@ -220,25 +211,22 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="128000,256000")
     ap.add_argument("--sigma", type=float, default=0.3)
-    ap.add_argument("--without-stored-pairs", action="store_true")
     args = ap.parse_args()
-    stored = not args.without_stored_pairs
     sizes = [int(x) for x in args.sizes.split(",")]
     record = bool(os.environ.get(RECORD))
     if record:
         for size in sizes:
-            run(size, args.sigma, True, stored)
+            run(size, args.sigma, True)
         return
     print(f"# time (load average {os.getloadavg()[0]:.2f})")
     for size in sizes:
-        run(size, args.sigma, False, stored)
+        run(size, args.sigma, False)
     print("# counts (a patched copy of the kernel)", flush=True)
     with tempfile.TemporaryDirectory(prefix="lm-growth-") as folder:
         patch(Path(folder))
         path = os.pathsep.join([folder, str(HERE)])
         env = {**os.environ, RECORD: "1", "PYTHONPATH": path}
         cmd = [sys.executable, __file__, "--sizes", args.sizes, "--sigma", str(args.sigma)]
-        cmd += [] if stored else ["--without-stored-pairs"]
         subprocess.run(cmd, env=env, check=True)
 
 
