@@ -21,53 +21,24 @@ import time
 
 import numpy as np
 
-from bench_localisation import recipe
+from bench_localisation import GROUPS, group_of, recipe_search, span_settings
 from lostmetric import _explore_kernel as k
-from lostmetric import localisation as loc
-from lostmetric.inference_map import build_inference_map
-from lostmetric.localisation import _bound_arrays, _pair_depths, area_band
-from lostmetric.metric import LostCriteria, choose_starts
-
-GROUPS = ("steps 2-8", "steps >= 9", "proved lost", "exhausted")
-
-
-def group_of(status: int, steps: int) -> int:
-    if status < 0:
-        return 3
-    if status == 0:
-        return 2
-    return 0 if steps <= 8 else 1
+from lostmetric.localisation import _bound_arrays, _pair_depths
 
 
 def run(size: int, sigma: float) -> None:
-    imap = build_inference_map(*recipe(size, sigma))
-    g = imap.graph
-    chosen = choose_starts(imap.n_locations, 0.02, np.random.default_rng(0))
-    starts = np.unique(imap.location_area[chosen]).astype(np.int64)
-    indptr, indices = g.csr
-    order, class_ptr = loc._class_order(g)
-    graph = k.search_graph(indptr, indices, g.codes, g.sizes, class_ptr, order)
+    imap, starts, graph, order, class_ptr = recipe_search(size, sigma)
+    indptr, indices = imap.graph.csr
+    codes = imap.graph.codes
     t = time.perf_counter()
-    pairs = _pair_depths(indptr, indices, g.codes, class_ptr, order, 1)
+    pairs = _pair_depths(indptr, indices, codes, class_ptr, order, 1)
     print(
         f"{size:,} locations, sigma {sigma}: {starts.size:,} starts; pair depths "
         f"{time.perf_counter() - t:.2f} s, {pairs[2].shape[0]:,} stored pairs",
         flush=True,
     )
     none = (pairs[0], np.zeros_like(pairs[1]), pairs[2][:0].copy(), pairs[3][:0].copy())
-    criteria = LostCriteria()
-    settings = (
-        k.WHERE_WAS_I,
-        criteria.max_steps(),
-        loc.MAX_STATES,
-        area_band(criteria).as_array(),
-        True,
-        True,
-        loc.QUICK_STATES,
-        loc.REFINE_STATES,
-        loc.REFINE_DEPTH,
-        loc.REFINE_JOIN,
-    )
+    settings = span_settings()
     answers: dict[str, list] = {}
     for name, chosen_pairs in (("with", pairs), ("without", none)) * 2:
         t = time.perf_counter()

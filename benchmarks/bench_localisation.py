@@ -24,7 +24,9 @@ import time
 
 import numpy as np
 
-from lostmetric.inference_map import build_inference_map
+from lostmetric import _explore_kernel as k
+from lostmetric import localisation as loc
+from lostmetric.inference_map import InferenceMap, build_inference_map
 from lostmetric.localisation import MAX_STATES, REFINE_JOIN, area_band, explore_paths
 from lostmetric.metric import LostCriteria, choose_starts, score_paths
 
@@ -43,6 +45,56 @@ def recipe(n: int, sigma: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]
     value = np.sin(1.3 * xy[:, 0]) + np.cos(0.9 * xy[:, 1]) + sigma * rng.normal(0.0, 1.0, n)
     edges = np.quantile(value, np.linspace(0.0, 1.0, N_CLASSES + 1))
     return xy, np.clip(np.searchsorted(edges, value, side="right") - 1, 0, N_CLASSES - 1)
+
+
+GROUPS = ("steps 2-8", "steps >= 9", "proved lost", "exhausted")
+"""The groups of starts of the profilers, by their fewest localising steps (``group_of``)."""
+
+
+def group_of(status: int, steps: int) -> int:
+    """The index in ``GROUPS`` of a start with the search's ``status`` and ``steps``."""
+    if status < 0:
+        return 3
+    if status == 0:
+        return 2
+    return 0 if steps <= 8 else 1
+
+
+def recipe_search(
+    n: int, sigma: float
+) -> tuple[InferenceMap, np.ndarray, tuple, np.ndarray, np.ndarray]:
+    """The recipe's map with ``n`` locations and what the kernel's profilers search on it.
+
+    Returns ``(imap, starts, graph, order, class_ptr)``: the distinct start areas of 2% of the
+    locations (seed 0, as ``evaluate_maps`` draws them), ``search_graph``'s graph and
+    ``localisation._class_order``'s areas in class order and class starts.
+    """
+    imap = build_inference_map(*recipe(n, sigma))
+    g = imap.graph
+    chosen = choose_starts(imap.n_locations, 0.02, np.random.default_rng(0))
+    starts = np.unique(imap.location_area[chosen]).astype(np.int64)
+    order, class_ptr = loc._class_order(g)
+    indptr, indices = g.csr
+    graph = k.search_graph(indptr, indices, g.codes, g.sizes, class_ptr, order)
+    return imap, starts, graph, order, class_ptr
+
+
+def span_settings(max_states: int = MAX_STATES) -> tuple:
+    """``explore_span``'s arguments between ``graph`` and ``pairs`` for where-was-i with the
+    bound and the default criteria and constants, as ``explore_paths`` passes them."""
+    criteria = LostCriteria()
+    return (
+        k.WHERE_WAS_I,
+        criteria.max_steps(),
+        max_states,
+        area_band(criteria).as_array(),
+        True,
+        True,
+        loc.QUICK_STATES,
+        loc.REFINE_STATES,
+        loc.REFINE_DEPTH,
+        loc.REFINE_JOIN,
+    )
 
 
 def main() -> None:

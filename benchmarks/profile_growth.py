@@ -36,7 +36,6 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-GROUPS = ("steps 2-8", "steps >= 9", "proved lost", "exhausted")
 RECORD = "LOSTMETRIC_PROFILE_GROWTH_RECORD"
 LEFT = ("0", "1", "2", "3", "4", "5", "6-9", "10+")
 LAYERS = 12
@@ -87,30 +86,15 @@ def patch(folder: Path) -> None:
     path.write_text(text)
 
 
-def group_of(status: int, steps: int) -> int:
-    if status < 0:
-        return 3
-    if status == 0:
-        return 2
-    return 0 if steps <= 8 else 1
-
-
 def run(size: int, sigma: float, record: bool) -> None:
-    from bench_localisation import recipe
+    from bench_localisation import GROUPS, group_of, recipe_search, span_settings
     from lostmetric import _explore_kernel as k
-    from lostmetric import localisation as loc
-    from lostmetric.inference_map import build_inference_map
-    from lostmetric.localisation import _bound_arrays, _pair_depths, area_band
-    from lostmetric.metric import LostCriteria, choose_starts
+    from lostmetric.localisation import _bound_arrays, _pair_depths
 
-    imap = build_inference_map(*recipe(size, sigma))
+    imap, starts, graph, order, class_ptr = recipe_search(size, sigma)
     g = imap.graph
-    chosen = choose_starts(imap.n_locations, 0.02, np.random.default_rng(0))
-    starts = np.unique(imap.location_area[chosen]).astype(np.int64)
     indptr, indices = g.csr
     codes = g.codes
-    order, class_ptr = loc._class_order(g)
-    graph = k.search_graph(indptr, indices, codes, g.sizes, class_ptr, order)
     t = time.perf_counter()
     pairs = _pair_depths(indptr, indices, codes, class_ptr, order, 1)
     t_pairs = time.perf_counter() - t
@@ -119,23 +103,12 @@ def run(size: int, sigma: float, record: bool) -> None:
     t_bound = time.perf_counter() - t
     scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
     counts = np.zeros(2, dtype=np.int64)
-    criteria = LostCriteria()
-    left = np.zeros((criteria.max_steps() + 2, criteria.max_steps() + 2), dtype=np.int64)
-    work = np.zeros((criteria.max_steps() + 2, len(WORK)), dtype=np.int64)
+    settings = span_settings()
+    max_steps = settings[1]
+    left = np.zeros((max_steps + 2, max_steps + 2), dtype=np.int64)
+    work = np.zeros((max_steps + 2, len(WORK)), dtype=np.int64)
     if record:
         scratch = (*scratch, counts, left, work)
-    settings = (
-        k.WHERE_WAS_I,
-        criteria.max_steps(),
-        loc.MAX_STATES,
-        area_band(criteria).as_array(),
-        True,
-        True,
-        loc.QUICK_STATES,
-        loc.REFINE_STATES,
-        loc.REFINE_DEPTH,
-        loc.REFINE_JOIN,
-    )
     k.explore_span(starts[:2], graph, *settings, pairs, bound, scratch, True)
     rows = np.zeros((4, 4))
     by_left = np.zeros((4, 2, len(LEFT)), dtype=np.int64)

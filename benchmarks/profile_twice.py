@@ -31,30 +31,17 @@ RUN = r"""
 import sys, time
 import numpy as np
 sys.path.insert(0, sys.argv[1])
-from bench_localisation import recipe
+from bench_localisation import recipe_search, span_settings
 from lostmetric import _explore_kernel as k
-from lostmetric import localisation as loc
-from lostmetric.inference_map import build_inference_map
-from lostmetric.localisation import _bound_arrays, _pair_depths, area_band
-from lostmetric.metric import LostCriteria, choose_starts
+from lostmetric.localisation import _bound_arrays, _pair_depths
 for spec in sys.argv[2:]:
     size, sigma = spec.split(":")
-    imap = build_inference_map(*recipe(int(size), float(sigma)))
-    g = imap.graph
-    chosen = choose_starts(imap.n_locations, 0.02, np.random.default_rng(0))
-    starts = np.unique(imap.location_area[chosen]).astype(np.int64)
-    indptr, indices = g.csr
-    order, class_ptr = loc._class_order(g)
-    graph = k.search_graph(indptr, indices, g.codes, g.sizes, class_ptr, order)
-    pairs = _pair_depths(indptr, indices, g.codes, class_ptr, order, 1)
+    imap, starts, graph, order, class_ptr = recipe_search(int(size), float(sigma))
+    indptr, indices = imap.graph.csr
+    pairs = _pair_depths(indptr, indices, imap.graph.codes, class_ptr, order, 1)
     bound = _bound_arrays(pairs, graph, 1)
     scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
-    c = LostCriteria()
-    band = area_band(c).as_array()
-    settings = (
-        k.WHERE_WAS_I, c.max_steps(), loc.MAX_STATES, band, True, True, loc.QUICK_STATES,
-        loc.REFINE_STATES, loc.REFINE_DEPTH, loc.REFINE_JOIN,
-    )
+    settings = span_settings()
     k.explore_span(starts[:2], graph, *settings, pairs, bound, scratch, True)
     best = np.inf
     for _ in range(2):

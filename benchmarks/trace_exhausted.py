@@ -23,12 +23,10 @@ import time
 
 import numpy as np
 
-from bench_localisation import recipe
+from bench_localisation import recipe_search, span_settings
 from lostmetric import _explore_kernel as k
 from lostmetric import localisation as loc
-from lostmetric.inference_map import build_inference_map
-from lostmetric.localisation import _bound_arrays, _pair_depths, area_band
-from lostmetric.metric import LostCriteria, choose_starts
+from lostmetric.localisation import _bound_arrays, _pair_depths
 
 
 def fresh_memo(h0, graph, start):
@@ -36,32 +34,13 @@ def fresh_memo(h0, graph, start):
 
 
 def trace(size: int, sigma: float, plain_states: int, force_refine: int) -> None:
-    imap = build_inference_map(*recipe(size, sigma))
-    g = imap.graph
-    chosen = choose_starts(imap.n_locations, 0.02, np.random.default_rng(0))
-    starts = np.unique(imap.location_area[chosen]).astype(np.int64)
-    indptr, indices = g.csr
-    order, class_ptr = loc._class_order(g)
-    graph = k.search_graph(indptr, indices, g.codes, g.sizes, class_ptr, order)
-    pairs = _pair_depths(indptr, indices, g.codes, class_ptr, order, 2)
+    imap, starts, graph, order, class_ptr = recipe_search(size, sigma)
+    indptr, indices = imap.graph.csr
+    pairs = _pair_depths(indptr, indices, imap.graph.codes, class_ptr, order, 2)
     bound = _bound_arrays(pairs, graph, 2)
     scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
-    criteria = LostCriteria()
-    band = area_band(criteria).as_array()
-    limit = criteria.max_steps()
-    budget = loc.MAX_STATES
-    settings = (
-        k.WHERE_WAS_I,
-        limit,
-        budget,
-        band,
-        True,
-        True,
-        loc.QUICK_STATES,
-        loc.REFINE_STATES,
-        loc.REFINE_DEPTH,
-        loc.REFINE_JOIN,
-    )
+    settings = span_settings()
+    limit, budget, band = settings[1], settings[2], settings[3]
     out = k.explore_span(starts, graph, *settings, pairs, bound, scratch, True)
     exhausted = starts[out[1] < 0]
     print(
@@ -79,6 +58,19 @@ def trace(size: int, sigma: float, plain_states: int, force_refine: int) -> None
     h0_lst = np.empty_like(scratch[5][0])
     decided = 0
     refine_seconds = 0.0
+
+    def refined(run, s, h0, largest, allowance, min_depth, memo):
+        return run(
+            s, h0, largest, limit, budget, band, True, graph, bound, pairs, scratch, allowance,
+            min_depth, loc.REFINE_JOIN, memo,
+        )  # fmt: skip
+
+    def alone(s, h0, lim, states, use_bound):
+        return compiled_one(
+            s, h0, np.int64(k.WHERE_WAS_I), lim, states, band, True, graph, bound,
+            np.bool_(use_bound), scratch, fresh_memo(h0, graph, s),
+        )  # fmt: skip
+
     for s in exhausted:
         h0 = (h0_bits, h0_lst, k.start_hypotheses(s, k.WHERE_WAS_I, graph, h0_bits, h0_lst))
         largest = k._largest_depth(s, h0, graph, pairs)
@@ -86,38 +78,14 @@ def trace(size: int, sigma: float, plain_states: int, force_refine: int) -> None
         k.explore_one, k.explore_bounded = recording_one, compiled_bounded.py_func
         try:
             memo = fresh_memo(h0, graph, s)
-            done, status, _, _, _, lower, memo = k.explore_refined.py_func(
-                s,
-                h0,
-                largest,
-                limit,
-                budget,
-                band,
-                True,
-                graph,
-                bound,
-                pairs,
-                scratch,
-                loc.REFINE_STATES,
-                loc.REFINE_DEPTH,
-                loc.REFINE_JOIN,
-                memo,
+            done, status, _, _, _, lower, memo = refined(
+                k.explore_refined.py_func, s, h0, largest, loc.REFINE_STATES, loc.REFINE_DEPTH, memo
             )
             if not done:
                 status, *_ = k.explore_bounded(
-                    s,
-                    h0,
-                    largest[0],
-                    limit,
-                    budget,
-                    band,
-                    True,
-                    graph,
-                    bound,
-                    scratch,
-                    lower,
+                    s, h0, largest[0], limit, budget, band, True, graph, bound, scratch, lower,
                     memo,
-                )
+                )  # fmt: skip
         finally:
             k.explore_one, k.explore_bounded = compiled_one, compiled_bounded
         if status != -1:
@@ -126,20 +94,7 @@ def trace(size: int, sigma: float, plain_states: int, force_refine: int) -> None
         skipped = []
         if len(whole) >= 2 and whole[-1][2] == -1 and whole[-2][2] == 0:
             for lim in range(whole[-2][0] + 1, whole[-1][0]):
-                r = compiled_one(
-                    s,
-                    h0,
-                    np.int64(k.WHERE_WAS_I),
-                    lim,
-                    budget,
-                    band,
-                    True,
-                    graph,
-                    bound,
-                    np.bool_(True),
-                    scratch,
-                    fresh_memo(h0, graph, s),
-                )
+                r = alone(s, h0, lim, budget, True)
                 skipped.append(
                     f"{lim}: status {int(r[0])}, {int(r[1])} steps, {int(r[4]):,} states"
                 )
@@ -151,39 +106,12 @@ def trace(size: int, sigma: float, plain_states: int, force_refine: int) -> None
         if skipped:
             line += "; skipped limits: " + "; ".join(skipped)
         if plain_states:
-            r = compiled_one(
-                s,
-                h0,
-                np.int64(k.WHERE_WAS_I),
-                limit,
-                plain_states,
-                band,
-                True,
-                graph,
-                bound,
-                np.bool_(False),
-                scratch,
-                fresh_memo(h0, graph, s),
-            )
+            r = alone(s, h0, limit, plain_states, False)
             line += f"; plain search: status {int(r[0])}, {int(r[1])} steps, {int(r[4]):,} states"
         if force_refine:
             t = time.perf_counter()
-            done, status, steps, *_ = k.explore_refined(
-                s,
-                h0,
-                largest,
-                limit,
-                budget,
-                band,
-                True,
-                graph,
-                bound,
-                pairs,
-                scratch,
-                force_refine,
-                0,
-                loc.REFINE_JOIN,
-                fresh_memo(h0, graph, s),
+            done, status, steps, *_ = refined(
+                k.explore_refined, s, h0, largest, force_refine, 0, fresh_memo(h0, graph, s)
             )
             refine_seconds += time.perf_counter() - t
             verdict = f"status {int(status)}, {int(steps)} steps" if done else "undecided"
