@@ -39,12 +39,12 @@ def run(size: int, sigma: float) -> None:
     )
     none = (pairs[0], np.zeros_like(pairs[1]), pairs[2][:0].copy(), pairs[3][:0].copy())
     settings = span_settings()
+    scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
     answers: dict[str, list] = {}
     for name, chosen_pairs in (("with", pairs), ("without", none)) * 2:
         t = time.perf_counter()
         bound = _bound_arrays(chosen_pairs, graph, 1)
         t_bound = time.perf_counter() - t
-        scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
         k.explore_span(starts[:2], graph, *settings, chosen_pairs, bound, scratch, True)
         rows = np.zeros((4, 2))
         found = []

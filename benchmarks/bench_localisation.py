@@ -79,14 +79,14 @@ def recipe_search(
     return imap, starts, graph, order, class_ptr
 
 
-def span_settings(max_states: int = MAX_STATES) -> tuple:
+def span_settings() -> tuple:
     """``explore_span``'s arguments between ``graph`` and ``pairs`` for where-was-i with the
     bound and the default criteria and constants, as ``explore_paths`` passes them."""
     criteria = LostCriteria()
     return (
         k.WHERE_WAS_I,
         criteria.max_steps(),
-        max_states,
+        MAX_STATES,
         area_band(criteria).as_array(),
         True,
         True,

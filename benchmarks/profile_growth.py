@@ -49,13 +49,12 @@ def patch(folder: Path) -> None:
     text = path.read_text().replace("cache=True", "cache=False")
     old = "    ) = scratch\n    h0_bits, h0_lst, n0 = h0\n"
     new = (
-        "    ) = scratch[:12]\n    rec, left, work = scratch[12], scratch[13], scratch[14]\n"
+        "    ) = scratch[:12]\n    left, work = scratch[12], scratch[13]\n"
         "    h0_bits, h0_lst, n0 = h0\n"
     )
     old2 = "            a = area[s]\n            if last and steps == limit:\n"
     new2 = (
-        "            a = area[s]\n            rec[0] += 1\n            rec[1] += hlen[s]\n"
-        "            left[limit, limit - steps] += 1\n"
+        "            a = area[s]\n            left[limit, limit - steps] += 1\n"
         "            work[steps - 1, 0] += hlen[s]\n"
     )
     old3 = "            if missing:\n                _step("
@@ -102,26 +101,24 @@ def run(size: int, sigma: float, record: bool) -> None:
     bound = _bound_arrays(pairs, graph, 1)
     t_bound = time.perf_counter() - t
     scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
-    counts = np.zeros(2, dtype=np.int64)
     settings = span_settings()
     max_steps = settings[1]
     left = np.zeros((max_steps + 2, max_steps + 2), dtype=np.int64)
     work = np.zeros((max_steps + 2, len(WORK)), dtype=np.int64)
     if record:
-        scratch = (*scratch, counts, left, work)
+        scratch = (*scratch, left, work)
     k.explore_span(starts[:2], graph, *settings, pairs, bound, scratch, True)
     rows = np.zeros((4, 4))
     by_left = np.zeros((4, 2, len(LEFT)), dtype=np.int64)
     by_layer = np.zeros((4, LAYERS, len(WORK)), dtype=np.int64)
     for i in range(starts.size):
-        counts[:] = 0
         left[:] = 0
         work[:] = 0
         t = time.perf_counter()
         out = k.explore_span(starts[i : i + 1], graph, *settings, pairs, bound, scratch, True)
         dt = time.perf_counter() - t
         group = group_of(int(out[1][0]), int(out[2][0]))
-        rows[group] += (1, dt, counts[0], counts[1])
+        rows[group] += (1, dt, left.sum(), work[:, 0].sum())
         by_layer[group, : LAYERS - 1] += work[1:LAYERS]
         by_layer[group, LAYERS - 1] += work[LAYERS:].sum(axis=0)
         answer = int(out[2][0]) if out[1][0] == 1 else left.shape[0]
