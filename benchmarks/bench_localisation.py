@@ -10,6 +10,10 @@ and lost starts, the RMSE and the growth of ms per path for each doubling of the
 thread count of ``--threads`` (default 1 and 2; the paths do not depend on it).
 ``--no-bound`` searches without the lower bound; ``--compare`` runs both and counts the starts
 whose walks differ where neither search exhausted its budget.
+``--side-grows`` keeps the recipe's density instead of its box: the box is 40 m wide at 32,000
+locations and its area grows with the walk (a larger building rather than a longer recording of
+one), which separates the classes' growth from the map's densification; ``--classes-grow`` makes the
+class count grow with the walk from 50 at 32,000 locations, so that the classes keep their size.
 ``--max-states N`` sets the search budget per start (default 20,000, ``MAX_STATES``);
 ``--refine-join`` the followers that join the refinement's subset in its first round, one run
 per value (default ``REFINE_JOIN``; 0: all at once, as before session 15; the paths do not depend
@@ -34,17 +38,23 @@ SIDE = 40.0
 STEP = 0.025
 TURN = 0.05
 N_CLASSES = 50
+DENSE_AT = 32_000
+"""``--side-grows`` and ``--classes-grow``: the map size with the recipe's 40 m box and 50
+classes."""
 
 
-def recipe(n: int, sigma: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Locations (metres) and classes of the issue's walk with ``n`` locations."""
+def recipe(
+    n: int, sigma: float, seed: int = 0, side: float = SIDE, n_classes: int = N_CLASSES
+) -> tuple[np.ndarray, np.ndarray]:
+    """Locations (metres) and classes of the issue's walk with ``n`` locations in a box ``side``
+    metres wide, in ``n_classes`` classes (the issue's: 40 m and 50 classes)."""
     rng = np.random.default_rng(seed)
     heading = np.cumsum(rng.normal(0.0, TURN, n))
-    raw = SIDE / 2 + np.cumsum(STEP * np.column_stack([np.cos(heading), np.sin(heading)]), axis=0)
-    xy = SIDE - np.abs(np.mod(raw, 2 * SIDE) - SIDE)
+    raw = side / 2 + np.cumsum(STEP * np.column_stack([np.cos(heading), np.sin(heading)]), axis=0)
+    xy = side - np.abs(np.mod(raw, 2 * side) - side)
     value = np.sin(1.3 * xy[:, 0]) + np.cos(0.9 * xy[:, 1]) + sigma * rng.normal(0.0, 1.0, n)
-    edges = np.quantile(value, np.linspace(0.0, 1.0, N_CLASSES + 1))
-    return xy, np.clip(np.searchsorted(edges, value, side="right") - 1, 0, N_CLASSES - 1)
+    edges = np.quantile(value, np.linspace(0.0, 1.0, n_classes + 1))
+    return xy, np.clip(np.searchsorted(edges, value, side="right") - 1, 0, n_classes - 1)
 
 
 GROUPS = ("steps 2-8", "steps >= 9", "proved lost", "exhausted")
@@ -60,16 +70,23 @@ def group_of(status: int, steps: int) -> int:
     return 0 if steps <= 8 else 1
 
 
+def grown_side(n: int) -> float:
+    """``--side-grows``: the box side (metres) that gives ``n`` locations the density of the
+    recipe's 40 m box at 32,000."""
+    return SIDE * (n / DENSE_AT) ** 0.5
+
+
 def recipe_search(
-    n: int, sigma: float
+    n: int, sigma: float, side: float = SIDE
 ) -> tuple[InferenceMap, np.ndarray, tuple, np.ndarray, np.ndarray]:
-    """The recipe's map with ``n`` locations and what the kernel's profilers search on it.
+    """The recipe's map with ``n`` locations (in a box ``side`` metres wide) and what the
+    kernel's profilers search on it.
 
     Returns ``(imap, starts, graph, order, class_ptr)``: the distinct start areas of 2% of the
     locations (seed 0, as ``evaluate_maps`` draws them), ``search_graph``'s graph and
     ``localisation._class_order``'s areas in class order and class starts.
     """
-    imap = build_inference_map(*recipe(n, sigma))
+    imap = build_inference_map(*recipe(n, sigma, side=side))
     g = imap.graph
     chosen = choose_starts(imap.n_locations, 0.02, np.random.default_rng(0))
     starts = np.unique(imap.location_area[chosen]).astype(np.int64)
@@ -119,6 +136,18 @@ def main() -> None:
     ap.add_argument(
         "--compare", action="store_true", help="also search without the bound; compare the walks"
     )
+    ap.add_argument(
+        "--side-grows",
+        action="store_true",
+        help=f"a box {SIDE:g} m wide at {DENSE_AT:,} locations, its area growing with the walk "
+        "(the recipe's density and mean degree at every size), instead of a fixed one",
+    )
+    ap.add_argument(
+        "--classes-grow",
+        action="store_true",
+        help=f"{N_CLASSES} classes at {DENSE_AT:,} locations and more in proportion to the walk "
+        "(classes of about the same size at every size), instead of a fixed count",
+    )
     args = ap.parse_args()
     criteria = LostCriteria()
 
@@ -150,7 +179,9 @@ def main() -> None:
     for sigma in [float(s) for s in args.sigmas.split(",")]:
         previous: dict[tuple[int, int], float] = {}
         for n in [int(v) for v in args.sizes.split(",")]:
-            xy, labels = recipe(n, sigma)
+            side = grown_side(n) if args.side_grows else SIDE
+            n_classes = round(N_CLASSES * n / DENSE_AT) if args.classes_grow else N_CLASSES
+            xy, labels = recipe(n, sigma, side=side, n_classes=n_classes)
             t = time.perf_counter()
             imap = build_inference_map(xy, labels)
             t_map = time.perf_counter() - t

@@ -1,6 +1,7 @@
 """Where the localisation search's growth with the map comes from: its starts, grouped.
 
 Run: .venv/bin/python benchmarks/profile_growth.py [--sizes 128000,256000] [--sigma 0.3]
+[--side-grows]
 
 For each size of the scaling recipe (``bench_localisation.recipe``; 2% of locations are starts,
 seed 0; where-was-i, explore mode, default criteria; one thread), computes the pair depths and
@@ -20,6 +21,8 @@ tests read unless the pair bound drops them first).
 The map line also gives the mean size of a start's class and the mean degree of the map's areas:
 a search that steps each start's hypotheses over their neighbours at least once does at least
 their product of work per path (the floor, see docs/core.md, "Localisation at scale").
+``--side-grows`` profiles the maps of ``bench_localisation.py --side-grows`` (the recipe's density
+at every size) instead.
 """
 
 from __future__ import annotations
@@ -85,12 +88,13 @@ def patch(folder: Path) -> None:
     path.write_text(text)
 
 
-def run(size: int, sigma: float, record: bool) -> None:
-    from bench_localisation import GROUPS, group_of, recipe_search, span_settings
+def run(size: int, sigma: float, record: bool, side_grows: bool) -> None:
+    from bench_localisation import GROUPS, SIDE, group_of, grown_side, recipe_search, span_settings
     from lostmetric import _explore_kernel as k
     from lostmetric.localisation import _bound_arrays, _pair_depths
 
-    imap, starts, graph, order, class_ptr = recipe_search(size, sigma)
+    side = grown_side(size) if side_grows else SIDE
+    imap, starts, graph, order, class_ptr = recipe_search(size, sigma, side)
     g = imap.graph
     indptr, indices = g.csr
     codes = g.codes
@@ -181,22 +185,24 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="128000,256000")
     ap.add_argument("--sigma", type=float, default=0.3)
+    ap.add_argument("--side-grows", action="store_true", help="the recipe's density at every size")
     args = ap.parse_args()
     sizes = [int(x) for x in args.sizes.split(",")]
     record = bool(os.environ.get(RECORD))
     if record:
         for size in sizes:
-            run(size, args.sigma, True)
+            run(size, args.sigma, True, args.side_grows)
         return
     print(f"# time (load average {os.getloadavg()[0]:.2f})")
     for size in sizes:
-        run(size, args.sigma, False)
+        run(size, args.sigma, False, args.side_grows)
     print("# counts (a patched copy of the kernel)", flush=True)
     with tempfile.TemporaryDirectory(prefix="lm-growth-") as folder:
         patch(Path(folder))
         path = os.pathsep.join([folder, str(HERE)])
         env = {**os.environ, RECORD: "1", "PYTHONPATH": path}
         cmd = [sys.executable, __file__, "--sizes", args.sizes, "--sigma", str(args.sigma)]
+        cmd += ["--side-grows"] if args.side_grows else []
         subprocess.run(cmd, env=env, check=True)
 
 
