@@ -202,3 +202,46 @@ def test_bad_criteria_and_options(capsys, demo_csv):
     assert code == 2 and "--start-fraction" in err and "(0, 1]" in err
     code, _, err = run(capsys, "plot-criteria", "-o", "fig.bmp")
     assert code == 2 and "unsupported figure type" in err
+
+
+def _starved(args):
+    return len(__import__("numpy").empty(2**62, dtype="uint8"))
+
+
+def _worker_killed(args):
+    from joblib import Parallel, delayed
+
+    def die():
+        import os
+        import signal
+
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    return sum(Parallel(n_jobs=2)(delayed(die)() for _ in range(2)))
+
+
+def _dask_worker_killed(args):
+    from types import SimpleNamespace
+
+    from distributed import KilledWorker
+
+    raise KilledWorker("fit-1", SimpleNamespace(address="tcp://127.0.0.1:1"), 3)
+
+
+@pytest.mark.parametrize(
+    "func, says",
+    [
+        (_starved, "out of memory;"),
+        (_worker_killed, "a worker process died (exit codes {SIGKILL(-9)})"),
+        (_dask_worker_killed, "a worker process died (KilledWorker)"),
+    ],
+)
+def test_memory_and_dead_workers_get_one_line_not_a_bug_report(capsys, monkeypatch, func, says):
+    from lostmetric.cli import metric_cmds
+
+    monkeypatch.setattr(metric_cmds, "cmd_starmaze", func)
+    code, out, err = run(capsys, "starmaze")
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"lostmetric starmaze: error: {says}")
+    assert "Traceback" not in err and "bug" not in err and "--jobs" in err

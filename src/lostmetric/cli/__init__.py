@@ -12,7 +12,9 @@ with a short message, after stopping local workers. Only a genuine bug prints a 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import importlib
+import re
 import signal
 import sys
 import traceback
@@ -25,6 +27,14 @@ EXIT_INPUT = 2
 EXIT_INTERRUPT = 130
 EXIT_TERMINATED = 128 + signal.SIGTERM
 BUG_REPORT = "this is a bug in lostmetric; please report it with the command line and the traceback"
+OUT_OF_MEMORY = (
+    "out of memory; fewer parallel jobs (--jobs of bench and search) need less, and so does a "
+    "map with fewer areas per class (docs/errors.md, 'Memory')"
+)
+WORKER_DIED = (
+    "a worker process died ({what}); the system may have run out of memory: fewer parallel "
+    "jobs (--jobs) need less (docs/errors.md, 'Memory')"
+)
 
 COMMAND_MODULES = [
     "lostmetric.cli.metric_cmds",
@@ -121,6 +131,16 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous)
 
 
+def _worker_exit(exc: BaseException) -> str:
+    """What a dead-worker error says of the worker: loky's exit codes, else its type."""
+    try:
+        text = " ".join(str(exc).split())
+    except Exception:  # an exception whose message cannot be made
+        text = ""
+    found = re.search(r"exit codes of the workers are (\{[^}]*\})", text)
+    return f"exit codes {found.group(1)}" if found else type(exc).__name__
+
+
 def _run(prog: str, args: argparse.Namespace) -> int:
     try:
         return int(args.func(args) or 0)
@@ -133,6 +153,14 @@ def _run(prog: str, args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f"{prog}: error: {' '.join(os_error_text(exc).split())}", file=sys.stderr)
         return EXIT_INPUT
+    except MemoryError:
+        stop_workers()
+        print(f"{prog}: error: {OUT_OF_MEMORY}", file=sys.stderr)
+        return EXIT_INPUT
+    except concurrent.futures.BrokenExecutor as exc:
+        stop_workers()
+        print(f"{prog}: error: {WORKER_DIED.format(what=_worker_exit(exc))}", file=sys.stderr)
+        return EXIT_INPUT
     except KeyboardInterrupt:
         stop_workers()
         print(f"{prog}: interrupted", file=sys.stderr)
@@ -141,7 +169,11 @@ def _run(prog: str, args: argparse.Namespace) -> int:
         stop_workers()
         print(f"{prog}: terminated", file=sys.stderr)
         return EXIT_TERMINATED
-    except Exception:
+    except Exception as exc:
+        distributed = sys.modules.get("distributed")
+        if distributed is not None and isinstance(exc, distributed.KilledWorker):
+            print(f"{prog}: error: {WORKER_DIED.format(what=_worker_exit(exc))}", file=sys.stderr)
+            return EXIT_INPUT
         traceback.print_exc()
         print(f"{prog}: {BUG_REPORT}", file=sys.stderr)
         return 1
