@@ -586,6 +586,49 @@ def test_threads_on_the_scaling_recipe_and_their_check():
             explore_paths(imap.graph, starts[:1], threads=bad)
 
 
+@pytest.mark.parametrize("threads, quick", [(1, 200), (2, 200), (2, 0), (1, 10**9)])
+def test_progress_counts_every_start_once_and_changes_nothing(threads, quick):
+    """``progress`` adds up to the starts given (repeats counted), with the plain searches first
+    (``quick``: the default, none, or all of them) and the rest in chunks; the paths are those
+    of a search without it."""
+    import threading
+
+    from bench_localisation import recipe
+
+    imap = build_inference_map(*recipe(6000, 0.3))
+    starts = imap.location_area[::25].tolist()
+    starts += starts[::3]
+    assert len(set(starts)) < len(starts)
+    band, limit = area_band(C), C.max_steps()
+    seen: list[int] = []
+    lock = threading.Lock()
+
+    def advance(n):
+        with lock:
+            seen.append(n)
+
+    run = dict(quick_states=quick, threads=threads)
+    got = explore_paths(imap.graph, starts, "where-was-i", limit, band, progress=advance, **run)
+    plain = explore_paths(imap.graph, starts, "where-was-i", limit, band, **run)
+    assert path_fields(got) == path_fields(plain)
+    assert sum(seen) == len(starts) and min(seen) > 0
+    assert len(seen) >= 32
+
+
+def test_evaluate_maps_progress_adds_up_to_its_start_count():
+    from bench_localisation import recipe
+
+    from lostmetric.metric import start_count
+
+    maps = [build_inference_map(*recipe(n, 0.3)) for n in (2000, 3001)]
+    seen: list[int] = []
+    for mode in ("explore", "recorded"):
+        seen.clear()
+        result = evaluate_maps(maps, C, mode=mode, start_fraction=0.07, progress=seen.append)
+        total = sum(start_count(m.n_locations, 0.07) for m in maps)
+        assert sum(seen) == total == result.n_paths
+
+
 @pytest.mark.parametrize("join", [-1, 2.0, True, "8"])
 def test_refine_join_must_be_a_count(join):
     g = chain()

@@ -73,6 +73,10 @@ CHUNKS_PER_THREAD = 32
 """Pieces of work per thread in a parallel search, so that a few hard starts do not leave a
 thread idle (noisy 256,000-location recipe map, 2 threads: 17.2 s with 8, 16.5 s with 32, 16.4 s
 with 128; `docs/core.md`)."""
+PROGRESS_PIECES = 64
+"""With ``progress``, ``explore_paths`` searches its starts in at least this many pieces (as many
+as there are starts, if fewer), so that progress is reported on one thread as well; the paths do
+not depend on the pieces."""
 _T = TypeVar("_T")
 _R = TypeVar("_R")
 
@@ -298,6 +302,7 @@ def explore_paths(
     refine_depth: int = REFINE_DEPTH,
     refine_join: int = REFINE_JOIN,
     threads: int | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> list[LocalisationPath]:
     """Explore-mode paths for many start areas; each distinct start is searched once.
 
@@ -314,6 +319,8 @@ def explore_paths(
 
     ``threads`` (default: the CPUs this process may use) compute the pair depths and search the
     starts that need them in parallel, each start independently: the paths do not depend on it.
+    ``progress``, if given, is called with the number of ``starts`` (repeats counted) whose
+    paths are done, each time a part of them is, from the searching thread.
     """
     _check(question)
     max_states = search_budget(max_states)
@@ -330,7 +337,8 @@ def explore_paths(
     if starts.size and (starts.min() < 0 or starts.max() >= graph.n_areas):
         bad = starts[(starts < 0) | (starts >= graph.n_areas)][0]
         raise InputError(f"start area {bad} is not in the map")
-    distinct, inverse = np.unique(starts, return_inverse=True)
+    distinct, inverse, repeats = np.unique(starts, return_inverse=True, return_counts=True)
+    weight = np.concatenate([[0], np.cumsum(repeats)])
     order, class_ptr = _class_order(graph)
     search = k.search_graph(indptr, indices, codes, graph.sizes, class_ptr, order)
     bounded = bool(bound) and q == k.WHERE_WAS_I
@@ -350,23 +358,37 @@ def explore_paths(
     keys, have_pairs = 1, False
     local = threading.local()
 
-    def span(chunk: np.ndarray) -> tuple[np.ndarray, ...]:
+    def span(piece: tuple[int, np.ndarray]) -> tuple[np.ndarray, ...]:
+        first, chunk = piece
         if getattr(local, "keys", None) != keys:
             local.scratch, local.keys = k.search_scratch(search, keys), keys
         done, *out = k.explore_span(
             chunk, search, *settings, pairs, bounds, local.scratch, have_pairs
         )
+        if progress is not None and done:
+            progress(int(weight[first + done] - weight[first]))
         return _first(done, *out)
 
     # bounded: the plain searches first, in order, until a start needs the pair depths
-    parts = [span(distinct)] if bounded or distinct.size == 0 else []
-    rest = distinct[sum(p[0].size for p in parts) :]
+    pieces = 1 if progress is None else PROGRESS_PIECES
+    parts = []
+    first = 0
+    if bounded or distinct.size == 0:
+        for chunk in np.array_split(distinct, max(1, min(pieces, distinct.size))):
+            parts.append(span((first, chunk)))
+            first += parts[-1][0].size
+            if parts[-1][0].size < chunk.size:
+                break
+    rest = distinct[first:]
     if rest.size:
         if bounded:
             pairs = _pair_depths(indptr, indices, codes, class_ptr, order, n_threads)
             bounds = _bound_arrays(pairs, search, n_threads)
             keys, have_pairs = (class_ptr.shape[0] - 1) ** 2, True
-        parts += _in_threads(span, np.array_split(rest, _n_chunks(rest.size, n_threads)), n_threads)
+        n_chunks = max(_n_chunks(rest.size, n_threads), min(pieces, rest.size))
+        chunks = np.array_split(rest, n_chunks)
+        offsets = first + np.concatenate([[0], np.cumsum([c.size for c in chunks])[:-1]])
+        parts += _in_threads(span, list(zip(offsets.tolist(), chunks, strict=True)), n_threads)
     status = np.concatenate([p[0] for p in parts])
     steps = np.concatenate([p[1] for p in parts])
     area = np.concatenate([p[2] for p in parts])
@@ -496,6 +518,7 @@ def localisation_paths(
     band: AreaBand | None = None,
     threads: int | None = None,
     max_states: int = MAX_STATES,
+    progress: Callable[[int], None] | None = None,
 ) -> list[LocalisationPath]:
     """Localisation paths from start locations of an inference map.
 
@@ -513,6 +536,9 @@ def localisation_paths(
         Threads of the explore search (``explore_paths``).
     max_states : int
         Search budget of each explore-mode start (``MAX_STATES``); recorded paths do not search.
+    progress : callable, optional
+        Called with the number of start locations whose paths are done, as parts of them are
+        (``explore_paths``); recorded paths report all at once.
     """
     _check(question, mode)
     starts = np.asarray(list(start_locations), dtype=np.int64)
@@ -528,6 +554,7 @@ def localisation_paths(
             band,
             max_states=max_states,
             threads=threads,
+            progress=progress,
         )
     else:
         seq, where = _collapsed(areas)
@@ -535,6 +562,8 @@ def localisation_paths(
             recorded_path(imap.graph, seq, question, max_steps, int(where[i]))
             for i in starts.tolist()
         ]
+        if progress is not None and paths:
+            progress(len(paths))
     for p, i in zip(paths, starts.tolist(), strict=True):
         p.start_index = i
     return paths

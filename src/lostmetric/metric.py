@@ -7,7 +7,7 @@ module scores localisation paths and pools them per benchmark.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,6 +38,7 @@ __all__ = [
     "f_steps",
     "rmse",
     "score_paths",
+    "start_count",
     "step_limit",
 ]
 
@@ -183,6 +184,7 @@ def evaluate_graphs(
     max_steps: int | None = None,
     threads: int | None = None,
     max_states: int = MAX_STATES,
+    progress: Callable[[int], None] | None = None,
 ) -> LostMetricResult:
     """The Lost Metric of explicit area graphs, every area a start once unless ``starts`` is given.
 
@@ -203,6 +205,8 @@ def evaluate_graphs(
     max_states : int
         Search budget per start: a start whose search expands more states is lost and counted
         in ``LostMetricResult.exhausted``.
+    progress : callable, optional
+        Called with the number of starts whose paths are done, as parts of them are.
     """
     if mode != "explore":
         raise InputError(f"mode {mode!r} needs a recorded path; area graphs support 'explore' only")
@@ -219,6 +223,7 @@ def evaluate_graphs(
             band=criteria.band(),
             max_states=budget,
             threads=threads,
+            progress=progress,
         )
         for p in found:
             p.map = g
@@ -231,10 +236,15 @@ def choose_starts(
     n_locations: int, fraction: float, rng: np.random.Generator, at_least: int = 1
 ) -> np.ndarray:
     """A seeded random ``fraction`` of location indices (at least ``at_least``, one), sorted."""
+    k = start_count(n_locations, fraction, at_least)
+    return np.sort(rng.choice(n_locations, size=k, replace=False))
+
+
+def start_count(n_locations: int, fraction: float, at_least: int = 1) -> int:
+    """How many start locations ``choose_starts`` draws."""
     if not 0 < fraction <= 1:
         raise InputError(f"start fraction must be in (0, 1], got {fraction}")
-    k = min(n_locations, max(1, int(at_least), int(round(fraction * n_locations))))
-    return np.sort(rng.choice(n_locations, size=k, replace=False))
+    return min(n_locations, max(1, int(at_least), int(round(fraction * n_locations))))
 
 
 def evaluate_maps(
@@ -248,6 +258,7 @@ def evaluate_maps(
     min_starts: int = 0,
     threads: int | None = None,
     max_states: int = MAX_STATES,
+    progress: Callable[[int], None] | None = None,
 ) -> LostMetricResult:
     """The Lost Metric benchmark of inference maps (paper section 6.1), pooled over the maps.
 
@@ -276,6 +287,9 @@ def evaluate_maps(
     max_states : int
         Search budget per explore-mode start: a start whose search expands more states is lost
         and counted in ``LostMetricResult.exhausted``.
+    progress : callable, optional
+        Called with the number of start locations whose paths are done, as parts of them are;
+        they number ``start_count(n_locations, start_fraction)`` a map when ``min_starts`` is 0.
 
     Returns
     -------
@@ -300,6 +314,7 @@ def evaluate_maps(
             band=criteria.band(),
             threads=threads,
             max_states=budget,
+            progress=progress,
         )
         for p in found:
             p.map = m

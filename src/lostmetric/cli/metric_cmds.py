@@ -16,7 +16,8 @@ from lostmetric.errors import InputError, InputWarning
 from lostmetric.formats import read_area_graph, read_path_csv, starmaze_graph, write_path_csv
 from lostmetric.inference_map import build_inference_map
 from lostmetric.localisation import MODES, QUESTIONS
-from lostmetric.metric import LostMetricResult, evaluate_graphs, evaluate_maps
+from lostmetric.metric import LostMetricResult, evaluate_graphs, evaluate_maps, start_count
+from lostmetric.progress import progress_bar
 from lostmetric.report.paths import result_record
 
 
@@ -165,17 +166,20 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         except InputError as exc:
             raise InputError(exc.what, name, exc.where) from None
         warn_empty_areas(maps[-1], name)
-    result = evaluate_maps(
-        maps,
-        criteria,
-        args.question,
-        args.mode,
-        args.start_fraction,
-        args.start_seed,
-        args.max_steps,
-        threads=args.threads,
-        max_states=args.max_states,
-    )
+    total = sum(start_count(m.n_locations, args.start_fraction) for m in maps)
+    with progress_bar("localising", total, options.show_progress(args), "starts") as advance:
+        result = evaluate_maps(
+            maps,
+            criteria,
+            args.question,
+            args.mode,
+            args.start_fraction,
+            args.start_seed,
+            args.max_steps,
+            threads=args.threads,
+            max_states=args.max_states,
+            progress=advance,
+        )
     if args.json:
         print_json(result_record(result, list(args.paths), True))
     else:
@@ -185,15 +189,19 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 def cmd_evaluate_map(args: argparse.Namespace) -> int:
     graph = read_area_graph(args.map, args.robot_area)
-    result = evaluate_graphs(
-        [graph],
-        _criteria(args),
-        args.question,
-        "explore",
-        max_steps=args.max_steps,
-        threads=args.threads,
-        max_states=args.max_states,
-    )
+    with progress_bar(
+        "localising", graph.n_areas, options.show_progress(args), "starts"
+    ) as advance:
+        result = evaluate_graphs(
+            [graph],
+            _criteria(args),
+            args.question,
+            "explore",
+            max_steps=args.max_steps,
+            threads=args.threads,
+            max_states=args.max_states,
+            progress=advance,
+        )
     if args.json:
         print_json(result_record(result, None, False, [graph.ids]))
     else:
@@ -315,6 +323,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="fraction of each map's locations used as starts (default 0.1)",
     )
     options.add_seed(p, "start", "the start locations", ("--seed",))
+    options.add_no_progress(p)
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser(
@@ -324,6 +333,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("map", metavar="MAP.json")
     add_metric_options(p, recorded=False)
+    options.add_no_progress(p)
     p.set_defaults(func=cmd_evaluate_map)
 
     p = sub.add_parser("starmaze", help="the paper's Starmaze under both questions")
