@@ -551,9 +551,18 @@ def test_threads_never_change_the_paths(seed, n, k, quick, threads):
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.integers(0, 100_000), st.integers(2, 120), st.integers(1, 5), st.integers(2, 4))
-def test_pair_depths_and_bound_in_threads_equal_the_serial_ones(seed, n, k, threads):
+@given(
+    st.integers(0, 100_000),
+    st.integers(2, 120),
+    st.integers(1, 5),
+    st.integers(2, 4),
+    st.sampled_from([1, 4096]),
+)
+def test_pair_depths_and_bound_in_threads_equal_the_serial_ones(seed, n, k, threads, wave):
+    """``wave`` 1 runs every round of the pair depths in threads, 4096 (``SERIAL_WAVE``) only
+    the large ones: the small maps here have none."""
     from lostmetric import _explore_kernel as kernel
+    from lostmetric import localisation
     from lostmetric.localisation import _bound_arrays, _pair_depths
 
     def flat(parts):
@@ -564,10 +573,32 @@ def test_pair_depths_and_bound_in_threads_equal_the_serial_ones(seed, n, k, thre
     args = (*g.csr, g.codes, class_ptr, order)
     pairs = kernel.pair_depths(*args)
     search = kernel.search_graph(*g.csr, g.codes, g.sizes, class_ptr, order)
-    for a, b in zip(flat(_pair_depths(*args, threads)), flat(pairs), strict=True):
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(localisation, "SERIAL_WAVE", wave)
+        threaded = _pair_depths(*args, threads)
+    for a, b in zip(flat(threaded), flat(pairs), strict=True):
         np.testing.assert_array_equal(a, b)
     serial = kernel.bound_arrays(pairs, search)
     for a, b in zip(flat(_bound_arrays(pairs, search, threads)), flat(serial), strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.3])
+def test_pair_rounds_in_threads_give_the_serial_depths_on_the_recipe(monkeypatch, sigma):
+    """Every round of the pair depths in threads (``SERIAL_WAVE`` 1) on maps whose depths need
+    many rounds gives the serial phase's depths exactly."""
+    from bench_localisation import recipe
+    from lostmetric import _explore_kernel as kernel
+    from lostmetric import localisation
+    from lostmetric.localisation import _pair_depths
+
+    g = build_inference_map(*recipe(6000, sigma)).graph
+    order, class_ptr = _class_order(g)
+    args = (*g.csr, g.codes, class_ptr, order)
+    serial = kernel.pair_depths(*args)
+    assert serial[3].max() >= 6 and (serial[3] > 3).sum() > 100
+    monkeypatch.setattr(localisation, "SERIAL_WAVE", 1)
+    for a, b in zip(_pair_depths(*args, 2), serial, strict=True):
         np.testing.assert_array_equal(a, b)
 
 
@@ -617,7 +648,6 @@ def test_progress_counts_every_start_once_and_changes_nothing(threads, quick):
 
 def test_evaluate_maps_progress_adds_up_to_its_start_count():
     from bench_localisation import recipe
-
     from lostmetric.metric import start_count
 
     maps = [build_inference_map(*recipe(n, 0.3)) for n in (2000, 3001)]

@@ -325,6 +325,39 @@ def pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth)
 
 
 @numba.njit(cache=True, nogil=True)
+def pair_round(wave, level, indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth):
+    """One round of ``pair_rounds`` for some of its removed pairs ``wave`` (all of depth
+    ``level``): each takes a witness from each pair one move before it, and the pairs whose move
+    loses its last witness get depth ``level + 1``; returns them (a pair may be listed twice
+    when two calls run at once). A witness count belongs to the move of its pair to the area of
+    the removed pair, so calls whose removed pairs have no area in common may run at once."""
+    out = np.empty(16, dtype=np.int64)
+    m = 0
+    for t in range(wave.shape[0]):
+        p = wave[t]
+        b2, h2 = owner[p], idx[p]
+        for j in range(indptr[b2], indptr[b2 + 1]):
+            b = indices[j]
+            c = codes[b]
+            for jj in range(indptr[h2], indptr[h2 + 1]):
+                h = indices[jj]
+                if codes[h] != c or h == b:
+                    continue
+                q = _find(idx, ptr[b], ptr[b + 1], h)
+                if q < 0 or depth[q] != 0:
+                    continue
+                i = _find(indices, indptr[b], indptr[b + 1], b2) - indptr[b]
+                witnesses[slot[q] + i] -= 1
+                if witnesses[slot[q] + i] == 0:
+                    depth[q] = level + 1
+                    if m == out.shape[0]:
+                        out = _grow(out, 2 * m, np.int64(0))
+                    out[m] = q
+                    m += 1
+    return out[:m]
+
+
+@numba.njit(cache=True, nogil=True)
 def pair_depths(indptr, indices, codes, class_ptr, class_areas):
     """How many moves from area ``b`` it takes to shake off a hypothesis ``h`` of its class.
 

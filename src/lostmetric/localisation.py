@@ -73,6 +73,8 @@ CHUNKS_PER_THREAD = 32
 """Pieces of work per thread in a parallel search, so that a few hard starts do not leave a
 thread idle (noisy 256,000-location recipe map, 2 threads: 17.2 s with 8, 16.5 s with 32, 16.4 s
 with 128; `docs/core.md`)."""
+SERIAL_WAVE = 4096
+"""``_pair_rounds`` runs a round of fewer removed pairs than this in one call, not in threads."""
 PROGRESS_PIECES = 64
 """With ``progress``, ``explore_paths`` searches its starts in at least this many pieces (as many
 as there are starts, if fewer), so that progress is reported on one thread as well; the paths do
@@ -220,7 +222,8 @@ def _bound_arrays(pairs: tuple, search: tuple, threads: int) -> tuple:
 
 
 def _pair_depths(indptr, indices, codes, class_ptr, class_areas, threads: int) -> tuple:
-    """``_explore_kernel.pair_depths``, its second and fourth phases on ranges in threads."""
+    """``_explore_kernel.pair_depths``, its second and fourth phases on ranges in threads and its
+    fifth round by round (``_pair_rounds``); the same arrays."""
     if threads == 1:
         return k.pair_depths(indptr, indices, codes, class_ptr, class_areas)
     n = codes.shape[0]
@@ -247,8 +250,28 @@ def _pair_depths(indptr, indices, codes, class_ptr, class_areas, threads: int) -
         list(zip(cuts[:-1], cuts[1:], strict=True)),
         threads,
     )
-    k.pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth)
+    _pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth, threads)
     return phase1[0], ptr, idx, depth
+
+
+def _pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth, threads: int):
+    """``_explore_kernel.pair_rounds`` round by round, each round's removed pairs in threads by
+    the range of their area (a witness count is only changed by the removed pairs of one area),
+    rounds of under ``SERIAL_WAVE`` pairs in one call; the depths are the same."""
+    wave = np.flatnonzero(depth == 3).astype(np.int64)
+    cuts = ptr[np.linspace(0, ptr.shape[0] - 1, _n_chunks(ptr.shape[0], threads) + 1).astype(int)]
+    level = 3
+    while wave.size:
+        args = (level, indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth)
+        if wave.size < SERIAL_WAVE:
+            found = [k.pair_round(wave, *args)]
+        else:
+            at = np.searchsorted(wave, cuts)
+            pieces = [(wave[a:b], args) for a, b in zip(at[:-1], at[1:], strict=True) if b > a]
+            found = _in_threads(lambda piece: k.pair_round(piece[0], *piece[1]), pieces, threads)
+        wave = np.sort(np.concatenate(found))
+        wave = wave[np.concatenate([wave[:1] >= 0, wave[1:] != wave[:-1]])]
+        level += 1
 
 
 def explore_path(
