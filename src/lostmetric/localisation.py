@@ -44,6 +44,7 @@ from typing import TypeVar
 import numpy as np
 
 from lostmetric import _explore_kernel as k
+from lostmetric.arrays import unique_ints
 from lostmetric.criteria import AreaBand, LostCriteria
 from lostmetric.errors import InputError
 from lostmetric.inference_map import AreaGraph, InferenceMap
@@ -269,8 +270,7 @@ def _pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth
             at = np.searchsorted(wave, cuts)
             pieces = [(wave[a:b], args) for a, b in zip(at[:-1], at[1:], strict=True) if b > a]
             found = _in_threads(lambda piece: k.pair_round(piece[0], *piece[1]), pieces, threads)
-        wave = np.sort(np.concatenate(found))
-        wave = wave[np.concatenate([wave[:1] >= 0, wave[1:] != wave[:-1]])]
+        wave = unique_ints(np.concatenate(found))
         level += 1
 
 

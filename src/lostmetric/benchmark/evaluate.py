@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lostmetric.arrays import unique_ints
 from lostmetric.benchmark.config import Configuration, Method, Settings
 from lostmetric.benchmark.store import ConfigResult
 from lostmetric.criteria import LostCriteria
@@ -184,7 +185,7 @@ def run_task(task: Task) -> ConfigResult:
         mean_steps=_nan_if_none(res.mean_steps),
         mean_area=_nan_if_none(res.mean_area),
         n_areas=float(res.n_areas) / max(1, len(maps)),
-        n_classes=int(np.unique(np.concatenate(labels)).size),
+        n_classes=int(unique_ints(np.concatenate(labels)).size),
         scores=np.asarray(res.scores, dtype=float),
         steps=np.asarray(res.steps, dtype=float),
         areas=np.asarray(res.area, dtype=float),

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from lostmetric.arrays import unique_ints
 from lostmetric.errors import InputError
 
 
@@ -62,9 +63,9 @@ class AreaGraph:
         if e.size and (e.min() < 0 or e.max() >= n):
             raise InputError("an edge names an area index out of range")
         e = np.sort(e[e[:, 0] != e[:, 1]], axis=1)
-        key = np.unique(e[:, 0] * n + e[:, 1])
+        key = unique_ints(e[:, 0] * n + e[:, 1])
         self.edges = np.column_stack([key // n, key % n])
-        both = np.unique(np.concatenate([key, (key % n) * n + key // n]))
+        both = unique_ints(np.concatenate([key, (key % n) * n + key // n]))
         self._indptr = np.searchsorted(both // n, np.arange(n + 1))
         self._indices = both % n
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from lostmetric.arrays import unique_ints
 from lostmetric.inference_map.grid import _owners_on_grid
 
 
@@ -57,7 +58,7 @@ def area_outlines(
     sx = (x1 - x0) / grid.shape[1]
     sy = (y1 - y0) / grid.shape[0]
     result: list[list[np.ndarray]] = [[] for _ in range(n_areas)]
-    for a in np.unique(grid[grid >= 0]).tolist():
+    for a in unique_ints(grid[grid >= 0]).tolist():
         mask = (grid == a).astype(np.uint8)
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         for cnt in contours:
