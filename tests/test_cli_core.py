@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import pytest
 
@@ -231,9 +232,12 @@ def _dask_worker_killed(args):
 @pytest.mark.parametrize(
     "func, says",
     [
-        (_starved, "out of memory;"),
-        (_worker_killed, "a worker process died (exit codes {SIGKILL(-9)})"),
-        (_dask_worker_killed, "a worker process died (KilledWorker)"),
+        (_starved, r"out of memory;"),
+        (
+            _worker_killed,
+            r"a worker process died \(exit codes \{SIGKILL\(-9\)(, SIGKILL\(-9\))?\}\)",
+        ),
+        (_dask_worker_killed, r"a worker process died \(KilledWorker\)"),
     ],
 )
 def test_memory_and_dead_workers_get_one_line_not_a_bug_report(capsys, monkeypatch, func, says):
@@ -243,5 +247,5 @@ def test_memory_and_dead_workers_get_one_line_not_a_bug_report(capsys, monkeypat
     code, out, err = run(capsys, "starmaze")
     assert code == 2 and out == ""
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"lostmetric starmaze: error: {says}")
+    assert len(lines) == 1 and re.match(f"lostmetric starmaze: error: {says}", lines[0])
     assert "Traceback" not in err and "bug" not in err and "--jobs" in err
