@@ -4,8 +4,9 @@ Each command lives in a module of this package that defines ``register(subparser
 ``register`` adds a parser whose ``func(args) -> int`` does the work. Options are checked where
 they are parsed, with the validators of :mod:`lostmetric.cli.options`.
 
-Every expected failure (bad input, an unusable path, a refused option) prints one line
-``lostmetric CMD: error: PATH: WHERE: WHAT`` and exits 2; Ctrl-C exits 130 and SIGTERM 143, each
+Every expected failure (bad input, an unusable path, a refused option, running out of memory, a
+worker process that dies) prints one line ``lostmetric CMD: error: PATH: WHERE: WHAT`` and exits
+2; Ctrl-C exits 130 and SIGTERM 143, each
 with a short message, after stopping local workers. Only a genuine bug prints a traceback.
 """
 
