@@ -287,41 +287,16 @@ def pair_witnesses(lo_q, hi_q, indptr, indices, codes, ptr, idx, owner, slot, wi
 
 @numba.njit(cache=True, nogil=True)
 def pair_rounds(indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth):
-    """Phase five of ``pair_depths``: from the pairs of depth 3, in order, each removed pair takes
-    a witness from each pair one move before it; a pair whose move loses its last witness leaves
-    in the next round (``depth``, set in place)."""
-    m = idx.shape[0]
-    wave = np.empty(16, dtype=np.int64)
-    size = 0
-    for q in range(m):
-        if depth[q] == 3:
-            if size == wave.shape[0]:
-                wave = _grow(wave, 2 * size, np.int64(0))
-            wave[size] = q
-            size += 1
-    done = 0
-    while done < size:
-        p = wave[done]
-        done += 1
-        b2, h2 = owner[p], idx[p]
-        for j in range(indptr[b2], indptr[b2 + 1]):
-            b = indices[j]
-            c = codes[b]
-            for jj in range(indptr[h2], indptr[h2 + 1]):
-                h = indices[jj]
-                if codes[h] != c or h == b:
-                    continue
-                q = _find(idx, ptr[b], ptr[b + 1], h)
-                if q < 0 or depth[q] != 0:
-                    continue
-                i = _find(indices, indptr[b], indptr[b + 1], b2) - indptr[b]
-                witnesses[slot[q] + i] -= 1
-                if witnesses[slot[q] + i] == 0:
-                    depth[q] = depth[p] + 1
-                    if size == wave.shape[0]:
-                        wave = _grow(wave, 2 * size, np.int64(0))
-                    wave[size] = q
-                    size += 1
+    """Phase five of ``pair_depths``: from the pairs of depth 3, round by round, each removed pair
+    takes a witness from each pair one move before it; a pair whose move loses its last witness
+    leaves in the next round (``depth``, set in place; ``pair_round``)."""
+    wave = np.nonzero(depth == 3)[0].astype(np.int64)
+    level = 3
+    while wave.shape[0]:
+        wave = pair_round(
+            wave, level, indptr, indices, codes, ptr, idx, owner, slot, witnesses, depth
+        )
+        level += 1
 
 
 @numba.njit(cache=True, nogil=True)
