@@ -350,7 +350,7 @@ def test_signals_stop_the_workers(tmp_path, sig):
     proc.stderr.close()
     assert alive == []
     if sig == "SIGTERM":
-        assert code == 143
+        assert code == 143, err[-3000:]
         assert err.strip() == "lostmetric bench: terminated"
 
 
