@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_localisation import SIDE, grown_side, recipe_search  # noqa: E402
+from bench_localisation import recipe_map  # noqa: E402
 from lostmetric import _explore_kernel as k  # noqa: E402
 from lostmetric import localisation as loc  # noqa: E402
 
@@ -49,9 +49,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=2)
     args = ap.parse_args()
     for spec in args.maps.split(","):
-        parts = spec.split(":")
-        n, sigma, grow = int(parts[0]), float(parts[1]), parts[2:] == ["grow"]
-        imap, _, _, order, class_ptr = recipe_search(n, sigma, grown_side(n) if grow else SIDE)
+        imap, _, _, order, class_ptr = recipe_map(spec)
         indptr, indices = imap.graph.csr
         codes = imap.graph.codes
         ptr, idx, owner, slot, witnesses, depth = first_phases(

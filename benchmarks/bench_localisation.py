@@ -96,6 +96,14 @@ def recipe_search(
     return imap, starts, graph, order, class_ptr
 
 
+def recipe_map(spec: str) -> tuple[InferenceMap, np.ndarray, tuple, np.ndarray, np.ndarray]:
+    """``recipe_search`` of a map named ``locations:sigma``, or ``locations:sigma:grow`` for the
+    ``--side-grows`` box."""
+    parts = spec.split(":")
+    n, sigma = int(parts[0]), float(parts[1])
+    return recipe_search(n, sigma, grown_side(n) if parts[2:] == ["grow"] else SIDE)
+
+
 def span_settings() -> tuple:
     """``explore_span``'s arguments between ``graph`` and ``pairs`` for where-was-i with the
     bound and the default criteria and constants, as ``explore_paths`` passes them."""

@@ -21,12 +21,10 @@ HERE = Path(__file__).resolve().parent
 
 
 def one(spec: str) -> None:
-    from bench_localisation import SIDE, grown_side, recipe_search
+    from bench_localisation import recipe_map
     from lostmetric.localisation import _bound_arrays, _pair_depths
 
-    parts = spec.split(":")
-    n, sigma, grow = int(parts[0]), float(parts[1]), parts[2:] == ["grow"]
-    imap, _, graph, order, class_ptr = recipe_search(n, sigma, grown_side(n) if grow else SIDE)
+    imap, _, graph, order, class_ptr = recipe_map(spec)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
     indptr, indices = imap.graph.csr
     t = time.perf_counter()
