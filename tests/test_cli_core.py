@@ -249,3 +249,46 @@ def test_memory_and_dead_workers_get_one_line_not_a_bug_report(capsys, monkeypat
     lines = err.strip().splitlines()
     assert len(lines) == 1 and re.match(f"lostmetric starmaze: error: {says}", lines[0])
     assert "Traceback" not in err and "bug" not in err and "--jobs" in err
+
+
+def _cleanup_fails_after(signal_error):
+    """A command stopped by ``signal_error`` whose clean-up then raises, as joblib's may when it
+    stops its workers: the error is raised while the signal unwinds."""
+
+    def func(args):
+        try:
+            raise signal_error
+        finally:
+            raise RuntimeError("the pool broke while it was stopped")
+
+    return func
+
+
+@pytest.mark.parametrize(
+    "stop, says, expected",
+    [("terminated", "terminated", 143), ("interrupted", "interrupted", 130)],
+)
+def test_an_error_while_a_signal_unwinds_still_reports_the_signal(
+    capsys, monkeypatch, stop, says, expected
+):
+    from lostmetric.cli import Terminated, metric_cmds
+
+    signal_error = Terminated() if stop == "terminated" else KeyboardInterrupt()
+    monkeypatch.setattr(metric_cmds, "cmd_starmaze", _cleanup_fails_after(signal_error))
+    code, out, err = run(capsys, "starmaze")
+    assert (code, out, err.strip()) == (expected, "", f"lostmetric starmaze: {says}")
+
+
+def test_a_bug_raised_while_handling_another_error_is_still_a_bug(capsys, monkeypatch):
+    from lostmetric.cli import metric_cmds
+
+    def func(args):
+        try:
+            raise ValueError("first")
+        finally:
+            raise RuntimeError("second")
+
+    monkeypatch.setattr(metric_cmds, "cmd_starmaze", func)
+    code, _, err = run(capsys, "starmaze")
+    assert code == 1 and "RuntimeError: second" in err and "ValueError: first" in err
+    assert err.strip().endswith("please report it with the command line and the traceback")

@@ -7,7 +7,8 @@ they are parsed, with the validators of :mod:`lostmetric.cli.options`.
 Every expected failure (bad input, an unusable path, a refused option, running out of memory, a
 worker process that dies) prints one line ``lostmetric CMD: error: PATH: WHERE: WHAT`` and exits
 2; Ctrl-C exits 130 and SIGTERM 143, each
-with a short message, after stopping local workers. Only a genuine bug prints a traceback.
+with a short message, after stopping local workers (also when a clean-up fails while the signal
+unwinds). Only a genuine bug prints a traceback.
 """
 
 from __future__ import annotations
@@ -145,39 +146,62 @@ def _worker_exit(exc: BaseException) -> str:
 def _run(prog: str, args: argparse.Namespace) -> int:
     try:
         return int(args.func(args) or 0)
-    except InputError as exc:
+    except KeyboardInterrupt:
+        return _stopped(prog, "interrupted", EXIT_INTERRUPT)
+    except Terminated:
+        return _stopped(prog, "terminated", EXIT_TERMINATED)
+    except Exception as exc:
+        return _failed(prog, exc)
+
+
+def _stopped(prog: str, what: str, code: int) -> int:
+    stop_workers()
+    print(f"{prog}: {what}", file=sys.stderr)
+    return code
+
+
+def _signal_behind(exc: BaseException) -> tuple[str, int] | None:
+    """``(message, exit code)`` when ``exc`` was raised while Ctrl-C or SIGTERM unwound the
+    command (an error of a clean-up, such as joblib stopping its workers), else None."""
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        seen.add(id(cause))
+        if isinstance(cause, KeyboardInterrupt):
+            return "interrupted", EXIT_INTERRUPT
+        if isinstance(cause, Terminated):
+            return "terminated", EXIT_TERMINATED
+        cause = cause.__context__
+    return None
+
+
+def _failed(prog: str, exc: Exception) -> int:
+    signalled = _signal_behind(exc)
+    if signalled is not None:
+        return _stopped(prog, *signalled)
+    if isinstance(exc, InputError):
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_INPUT
-    except BrokenPipeError:
+    if isinstance(exc, BrokenPipeError):
         sys.stderr.close()
         return 0
-    except OSError as exc:
+    if isinstance(exc, OSError):
         print(f"{prog}: error: {' '.join(os_error_text(exc).split())}", file=sys.stderr)
         return EXIT_INPUT
-    except MemoryError:
+    if isinstance(exc, MemoryError):
         stop_workers()
         print(f"{prog}: error: {OUT_OF_MEMORY}", file=sys.stderr)
         return EXIT_INPUT
-    except concurrent.futures.BrokenExecutor as exc:
-        stop_workers()
+    distributed = sys.modules.get("distributed")
+    killed = distributed is not None and isinstance(exc, distributed.KilledWorker)
+    if isinstance(exc, concurrent.futures.BrokenExecutor) or killed:
+        if not killed:
+            stop_workers()
         print(f"{prog}: error: {WORKER_DIED.format(what=_worker_exit(exc))}", file=sys.stderr)
         return EXIT_INPUT
-    except KeyboardInterrupt:
-        stop_workers()
-        print(f"{prog}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPT
-    except Terminated:
-        stop_workers()
-        print(f"{prog}: terminated", file=sys.stderr)
-        return EXIT_TERMINATED
-    except Exception as exc:
-        distributed = sys.modules.get("distributed")
-        if distributed is not None and isinstance(exc, distributed.KilledWorker):
-            print(f"{prog}: error: {WORKER_DIED.format(what=_worker_exit(exc))}", file=sys.stderr)
-            return EXIT_INPUT
-        traceback.print_exc()
-        print(f"{prog}: {BUG_REPORT}", file=sys.stderr)
-        return 1
+    traceback.print_exception(exc)
+    print(f"{prog}: {BUG_REPORT}", file=sys.stderr)
+    return 1
 
 
 if __name__ == "__main__":
