@@ -16,6 +16,10 @@ prints, for the ``N`` slowest starts that localise, the states of every step lim
 to the fewest steps, one by one, with the memo carried from limit to limit as
 ``explore_bounded`` carries it (its stride may skip some of them; a start whose largest pair
 depth is at least ``REFINE_DEPTH`` is first searched by the refinement, which may decide it).
+``--subsets N`` prints, for the ``N`` starts with the largest gaps among those that localise
+and are not refined first, the fewest steps (and the states of the limits it took) of the
+subsets of their ``m`` hypotheses with the largest pair depths, for ``m`` = 1, 2, 4, ..., 128: a
+lower bound of the start's fewest steps, which shows how tight a bound on such subsets is.
 """
 
 from __future__ import annotations
@@ -30,10 +34,12 @@ from lostmetric import _explore_kernel as k
 from lostmetric.localisation import REFINE_DEPTH, _bound_arrays, _pair_depths
 
 GAPS = ((0, 2), (3, 4), (5, 7), (8, 1000))
+SUBSETS = (1, 2, 4, 8, 16, 32, 64, 128)
 
 
-def limits(s, h0, depth, steps, memo, graph, bound, scratch, settings) -> tuple[list, tuple]:
-    """The states expanded at each step limit from ``max(2, 1 + depth)`` to ``steps``."""
+def limits(s, h0, depth, steps, memo, graph, bound, scratch, settings) -> tuple[list, int, tuple]:
+    """The states expanded at each step limit from ``max(2, 1 + depth)`` up to ``steps`` or the
+    first limit that localises; returns them, that limit (0 if none) and the memo."""
     _, _, max_states, band, use_band = settings[:5]
     memo = k.reset_memo(memo, h0, graph[7][graph[2][s]])
     out = []
@@ -54,10 +60,28 @@ def limits(s, h0, depth, steps, memo, graph, bound, scratch, settings) -> tuple[
         )
         memo = found[6]
         out.append(int(found[4]))
-    return out, memo
+        if found[0] == 1:
+            return out, limit, memo
+        if found[0] != 0 or not found[5]:
+            break
+    return out, 0, memo
 
 
-def gaps(spec: str, trace: int) -> None:
+def deepest(s, h0, m, pairs, graph, bits, lst) -> tuple[tuple, int]:
+    """The ``m`` hypotheses of ``h0`` with the largest pair depths ``d(s, h)`` (the first in
+    class order among equals) as a hypothesis set in ``bits`` and ``lst``, and their largest."""
+    base = graph[4][graph[2][s]]
+    n0 = int(h0[2])
+    d = np.array([k._depth(s, graph[5][base + h0[1][q]], *pairs) for q in range(n0)])
+    chosen = np.sort(h0[1][:n0][np.argsort(-d, kind="stable")[:m]])
+    bits[:] = 0
+    for q in chosen:
+        bits[q >> 6] |= np.uint64(1) << np.uint64(q & 63)
+    lst[: chosen.size] = chosen
+    return (bits, lst, np.int64(chosen.size)), int(d.max())
+
+
+def gaps(spec: str, trace: int, subsets: int) -> None:
     imap, starts, graph, order, class_ptr = recipe_map(spec)
     indptr, indices = imap.graph.csr
     pairs = _pair_depths(indptr, indices, imap.graph.codes, class_ptr, order, 1)
@@ -111,12 +135,28 @@ def gaps(spec: str, trace: int) -> None:
             )
     for _, seconds, _, s, depth, steps in slowest:
         h0 = (bits, lst, k.start_hypotheses(s, k.WHERE_WAS_I, graph, bits, lst))
-        states, memo = limits(s, h0, depth, steps, memo, graph, bound, scratch, settings)
+        states, _, memo = limits(s, h0, depth, steps, memo, graph, bound, scratch, settings)
         share = states[-1] / max(1, sum(states))
         refined = " (refined first: these limits are the fallback)" if depth >= REFINE_DEPTH else ""
         print(
             f"  start {s}: {seconds * 1e3:.0f} ms, largest pair depth {depth}, {steps} steps; "
             f"states per limit {states} ({share:.0%} in the last){refined}"
+        )
+    hard = sorted((r for r in rows if r[0] >= 5 and r[4] < REFINE_DEPTH), key=lambda r: -r[0])
+    sub_bits, sub_lst = np.zeros_like(bits), np.empty_like(lst)
+    for _, _, _, s, _, steps in hard[:subsets]:
+        h0 = (bits, lst, k.start_hypotheses(s, k.WHERE_WAS_I, graph, bits, lst))
+        found = []
+        for m in SUBSETS:
+            if m <= h0[2]:
+                sub, most = deepest(s, h0, m, pairs, graph, sub_bits, sub_lst)
+                states, fewest, memo = limits(
+                    s, sub, most, steps, memo, graph, bound, scratch, settings
+                )
+                found.append(f"{m}: {fewest} ({sum(states)})")
+        print(
+            f"  start {s}, {steps} steps; fewest steps of its m deepest (states): "
+            + ", ".join(found)
         )
 
 
@@ -124,9 +164,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maps", default="64000:0.3,128000:0.3,256000:0.3")
     ap.add_argument("--trace", type=int, default=0)
+    ap.add_argument("--subsets", type=int, default=0)
     args = ap.parse_args()
     for spec in args.maps.split(","):
-        gaps(spec, args.trace)
+        gaps(spec, args.trace, args.subsets)
 
 
 if __name__ == "__main__":
