@@ -88,7 +88,6 @@ def gaps(spec: str, trace: int, subsets: int) -> None:
     bound = _bound_arrays(pairs, graph, 1)
     scratch = k.search_scratch(graph, (class_ptr.shape[0] - 1) ** 2)
     settings = span_settings()
-    _, _, max_states, band, use_band = settings[:5]
     bits, lst = np.zeros_like(scratch[4][0]), np.empty_like(scratch[5][0])
     memo = k.new_memo((bits, lst, np.int64(0)), np.int64(1), np.bool_(True))
     k.explore_span(starts[:2], graph, *settings, pairs, bound, scratch, True)
@@ -102,23 +101,8 @@ def gaps(spec: str, trace: int, subsets: int) -> None:
         steps = int(out[2][0])
         h0 = (bits, lst, k.start_hypotheses(s, k.WHERE_WAS_I, graph, bits, lst))
         depth = int(k._largest_depth(s, h0, graph, pairs)[0])
-        memo = k.reset_memo(memo, h0, graph[7][graph[2][s]])
-        found = k.explore_one(
-            s,
-            h0,
-            np.int64(k.WHERE_WAS_I),
-            steps,
-            max_states,
-            band,
-            use_band,
-            graph,
-            bound,
-            np.bool_(True),
-            scratch,
-            memo,
-        )
-        memo = found[6]
-        rows.append((steps - max(2, depth + 1), seconds, found[4], s, depth, steps))
+        answering, _, memo = limits(s, h0, steps - 1, steps, memo, graph, bound, scratch, settings)
+        rows.append((steps - max(2, depth + 1), seconds, answering[-1], s, depth, steps))
     r = np.array(rows, dtype=float)
     slowest = [rows[j] for j in np.argsort(-r[:, 1], kind="stable")[:trace]]
     print(
