@@ -16,6 +16,8 @@ more moves left:
   (``bound_gap.py --trace``);
 - ``oracle``: kept only if the compiled search from the state localises within the moves left
   (a perfect bound on the set, computed by search);
+- ``exactN`` (``exact4``, ``exact5``, ...): kept only if the compiled search from it localises
+  within the moves left when at most ``N`` are left (an exact test of ``N`` moves);
 - ``refine``: dropped when a subset ``K`` of its hypotheses provably cannot be told apart within
   the moves left, ``K`` grown from the deepest hypothesis by the followers of each walk found, as
   ``explore_refined`` grows it, with at most ``--budget`` states of searches per state.
@@ -120,6 +122,7 @@ class Model:
         layer = [(start, frozenset(int(h) for h in members if h != start))]
         earlier: dict[int, list[frozenset]] = {start: [layer[0][1]]}
         counts = [1]
+        exact = int(mode[5:]) if mode.startswith("exact") else 3
         for x in range(1, steps):
             following = []
             for a, hypotheses in layer:
@@ -141,7 +144,7 @@ class Model:
                         continue
                     if any(old <= after for old in earlier.get(b, [])):
                         continue
-                    if left <= 3 or mode == "oracle":
+                    if left <= exact or mode == "oracle":
                         if not self.can_localise(b, after, left):
                             continue
                     elif mode == "refine" and self.subset_rules_out(b, after, left):
