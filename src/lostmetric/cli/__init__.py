@@ -195,8 +195,7 @@ def _failed(prog: str, exc: Exception) -> int:
     distributed = sys.modules.get("distributed")
     killed = distributed is not None and isinstance(exc, distributed.KilledWorker)
     if isinstance(exc, concurrent.futures.BrokenExecutor) or killed:
-        if not killed:
-            stop_workers()
+        stop_workers()
         print(f"{prog}: error: {WORKER_DIED.format(what=_worker_exit(exc))}", file=sys.stderr)
         return EXIT_INPUT
     traceback.print_exception(exc)
