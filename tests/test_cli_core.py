@@ -73,6 +73,12 @@ def test_the_search_budget_option_reaches_every_scoring_command(capsys, demo_csv
     assert {q["max_states"] for q in maze["questions"].values()} == {1}
     code, out, _ = run(capsys, "evaluate", str(demo_csv), "--max-states", "1")
     assert code == 0 and "search budget exhausted (1 states)" in out
+    hint = (
+        f"{tight['exhausted']:,} localisation paths exhausted the search budget and count as lost"
+    )
+    assert hint in " ".join(out.split())
+    _, out, _ = run(capsys, "evaluate", str(demo_csv))
+    assert "exhausted the search budget" not in out
     code, out, _ = run(capsys, "evaluate", str(demo_csv), "--mode", "recorded")
     assert code == 0 and "search budget exhausted " in out and "states)" not in out
     code, _, err = run(capsys, "demo", "--max-states", "0")

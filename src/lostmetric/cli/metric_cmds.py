@@ -144,7 +144,14 @@ def print_summary(
         f"criteria ω={c.omega:g} λ={c.lam:g} t_w={c.t_w:g} t_λ={c.t_lambda:g} "
         f"θ={c.theta:g} t_θ={c.t_theta:g}"
     )
-    Console().print(table)
+    console = Console()
+    console.print(table)
+    if result.exhausted:
+        paths = "path" if result.exhausted == 1 else "paths"
+        console.print(
+            f"{result.exhausted:,} localisation {paths} exhausted the search budget and count as "
+            "lost; a larger --max-states can lower the RMSE, never raise it"
+        )
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
