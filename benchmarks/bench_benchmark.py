@@ -5,8 +5,9 @@
 - the end-to-end time of ``lostmetric bench`` on that (now cached) dataset;
 - the reference workload: scikit-learn ``KMeans(n_clusters=N, n_init=1, random_state=0)`` fitted
   for the 20 N of ``geom:2:400:20`` (the issue's "20 default N", the grid of then) on the
-  dataset's ``blue`` training signatures (float32), in a fresh process with default threading (and on one thread), once before and once after the benchmark;
-  the benchmark's wall time over their mean (target <= 30);
+  dataset's ``blue`` training signatures (float32), in a fresh process with default threading
+  (and on one thread), once before and once after the benchmark; the benchmark's wall time over
+  their mean (target <= 30);
 - the fraction of the benchmark's time not spent fitting classifiers (target <= 15%);
 - unless ``--skip-dask``, the speed-up of a 2-worker over a 1-worker Dask cluster on the same work;
 - with ``--compare-grid``, the wall time of the refined default search next to that of the

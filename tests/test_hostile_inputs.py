@@ -115,6 +115,14 @@ SIMPLE = {
     "evaluate-max-steps-0": (["evaluate", CSV, "--max-steps", "0"], "--max-steps"),
     "evaluate-max-steps-negative": (["evaluate", CSV, "--max-steps", "-1"], "--max-steps"),
     "evaluate-max-steps-float": (["evaluate", CSV, "--max-steps", "1.5"], "--max-steps"),
+    "evaluate-max-steps-huge": (["evaluate", CSV, "--max-steps", "9" * 25], "--max-steps"),
+    "starmaze-max-steps-huge": (["starmaze", "--max-steps", "9" * 25], "--max-steps"),
+    "plot-criteria-name-too-long": (["plot-criteria", "-o", "{d}/" + "a" * 300 + ".png"], "-o"),
+    "demo-name-too-long": (["demo", "-o", "{d}/" + "a" * 300 + ".csv"], "-o"),
+    "demo-bad-criteria-writes-no-csv": (
+        ["demo", "--locations", "50", "-o", "{d}/demo.csv", "--criteria", "t_w=5", "t_lambda=1"],
+        "--criteria",
+    ),
     "evaluate-robot-area-negative": (["evaluate", CSV, "--robot-area", "-1"], "--robot-area"),
     "evaluate-robot-area-zero": (["evaluate", CSV, "--robot-area", "0"], "--robot-area"),
     "evaluate-robot-area-nan": (["evaluate", CSV, "--robot-area", "nan"], "--robot-area"),
@@ -525,6 +533,12 @@ PATH_CSV = {
     "5001-digits": ("t,x,y,theta,class\n0," + "9" * 5001 + ",0,0,1\n", "line 2"),
     "nul-bytes": ("t,x,y,theta,class\n0,0\x00,0,0,1\n", "path.csv"),
     "one-column-garbage": ("just some text\n", "missing column"),
+    "stray-quote": (
+        't,x,y,theta,class\n0,0,0,0,1\n1,1,1,0,"a\n2,2,2,0,1\n3,3,3,0,2\n',
+        "line 3: a quoted field runs on to line 5",
+    ),
+    "column-twice": ("t,x,y,theta,class,x\n0,0,0,0,1,5\n", "line 1: column(s) x"),
+    "underscore-number": ("t,x,y,theta,class\n0,1_0,0,0,1\n", "line 2: x is not a number"),
 }
 for _name, (_text, _needle) in PATH_CSV.items():
 
@@ -538,7 +552,7 @@ for _name, (_text, _needle) in PATH_CSV.items():
 @builder("csv-not-utf8")
 def _(d):
     (d / "path.csv").write_bytes(b"t,x,y,theta,class\n0,0,0,0,\xff\xfe\n")
-    return ["evaluate", str(d / "path.csv")], "UTF-8"
+    return ["evaluate", str(d / "path.csv")], "UTF-8 text file (byte 26 (0xff), line 2)"
 
 
 @builder("csv-binary")
@@ -555,6 +569,19 @@ def _(d):
 
 # --------------------------------------------------------------------------- area-graph JSON
 GRAPH = {
+    "size-401-digits": (
+        '{"areas": [{"id": "a", "class": 1, "size": 1' + "0" * 400 + "}]}",
+        "areas[0]: size must be a finite number, got a number of 401 digits",
+    ),
+    "sizes-add-up-beyond-float": (
+        json.dumps(
+            {
+                "areas": [{"id": k, "class": k % 2, "size": 1e308} for k in range(4)],
+                "edges": [[0, 1], [1, 2], [2, 3]],
+            }
+        ),
+        "areas[1]: the sizes add up to more than the largest float",
+    ),
     "deep-nesting": ("[" * 100_000 + "]" * 100_000, "nested"),
     "deep-70": ('{"areas": ' + "[" * 70 + "]" * 70 + "}", "nested"),
     "5001-digit-int": ('{"areas": [{"id": "a", "class": 1, "size": ' + "9" * 5001 + "}]}", "JSON"),
@@ -727,6 +754,25 @@ def _lying_npz(path: Path, member: str, shape: tuple[int, ...]) -> None:
 
 
 NPZ_FILES = ("poses.npz", "signatures.npz")
+
+
+@builder("npz-poses-text-timestamps")
+def _(d):
+    run = copy(d, "run")
+    with np.load(run / "poses.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays["t"] = arrays["t"].astype(str)
+    np.savez(run / "poses.npz", **arrays)
+    return ["inspect", str(run)], "poses.npz: array 't' holds <U"
+
+
+@builder("npz-signatures-complex")
+def _(d):
+    run = copy(d, "run")
+    with np.load(run / "signatures.npz") as data:
+        arrays = {k: data[k].astype(np.complex64) for k in data.files}
+    np.savez(run / "signatures.npz", **arrays)
+    return ["inspect", str(run)], "holds complex64 values, expected real numbers"
 
 
 @builder("npz-poses-huge-shape")

@@ -91,3 +91,21 @@ def test_overrides_and_validation():
         LostCriteria(t_w=2, t_lambda=1)
     with pytest.raises(InputError):
         LostCriteria(omega=float("nan"))
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, 2**62 + 1, 10**30, True, "7", float("nan")])
+def test_step_limit_refuses_what_the_compiled_search_cannot_count(bad):
+    from lostmetric.metric import step_limit
+
+    with pytest.raises(InputError, match="step limit must be an integer from 1 to"):
+        step_limit(LostCriteria(), bad)
+
+
+def test_step_limit_takes_integers_up_to_the_budget_cap():
+    from lostmetric.localisation import MAX_BUDGET
+    from lostmetric.metric import step_limit
+
+    assert step_limit(LostCriteria(), 5.0) == 5
+    assert step_limit(LostCriteria(), np.int64(12)) == 12
+    assert step_limit(LostCriteria(), MAX_BUDGET) == MAX_BUDGET
+    assert step_limit(LostCriteria(), None) == LostCriteria().max_steps()

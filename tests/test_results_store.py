@@ -245,3 +245,21 @@ def test_exhausted_round_trips_and_an_older_store_reads_it_as_unknown(tmp_path):
     with ResultStore(path) as store:
         store.put(counted)
         assert store.get("a").exhausted is None
+
+
+@pytest.mark.parametrize(
+    ("column", "value", "needle"),
+    [("params", "{not json", "Expecting property name"), ("scores", b"12345", "buffer size")],
+)
+def test_a_damaged_row_is_an_input_error_naming_store_and_key(tmp_path, column, value, needle):
+    db = tmp_path / "s.sqlite"
+    with ResultStore(db) as store:
+        store.put(_result("k1"))
+    with sqlite3.connect(db) as conn:
+        conn.execute(f"UPDATE results SET {column}=? WHERE key='k1'", (value,))
+    conn.close()
+    with ResultStore(db) as store, pytest.raises(InputError) as err:
+        store.query()
+    assert err.value.source == str(db)
+    assert err.value.where == "the row of key 'k1'"
+    assert needle in err.value.what

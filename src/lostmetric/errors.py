@@ -46,6 +46,8 @@ def parse_float(
     """
     where = None if line is None else f"line {line}"
     try:
+        if "_" in text:
+            raise ValueError(text)
         value = float(text)
     except ValueError:
         raise InputError(f"{name} is not a number ({text!r})", source, where) from None

@@ -58,6 +58,19 @@ class ClassifiedPath:
     source: str = ""
 
 
+def _first_bad_byte(source: str) -> str:
+    """Where the first byte that is not UTF-8 lies in ``source``: its offset and line."""
+    with open(source, "rb") as fh:
+        data = fh.read()
+    try:
+        data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        at = exc.start + (3 if data.startswith(b"\xef\xbb\xbf") else 0)
+        line = data.count(b"\n", 0, at) + 1
+        return f"byte {at} (0x{data[at]:02x}), line {line}"
+    return "it changed while being read"
+
+
 def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
     """Read a classified path; bad input raises ``InputError`` naming the file and line."""
     source = os.fspath(path)
@@ -81,11 +94,25 @@ def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
                     source,
                     "line 1",
                 )
+            twice = [c for c in PATH_COLUMNS if names.count(c) > 1]
+            if twice:
+                raise InputError(
+                    f"column(s) {', '.join(twice)} appear more than once in the header",
+                    source,
+                    "line 1",
+                )
             col = {c: names.index(c) for c in PATH_COLUMNS}
             t, x, y, th = [], [], [], []
             labels: list[Any] = []
+            ended = reader.line_num
             for row in reader:
-                line = reader.line_num
+                line, begun, ended = reader.line_num, ended + 1, reader.line_num
+                if line > begun and any("\n" in v or "\r" in v for v in row):
+                    raise InputError(
+                        f"a quoted field runs on to line {line} (a stray '\"'?)",
+                        source,
+                        f"line {begun}",
+                    )
                 if not row or all(not v.strip() for v in row):
                     continue
                 if len(row) < len(names):
@@ -105,7 +132,7 @@ def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
                         f"t goes backwards ({t[-1]} after {t[-2]})", source, f"line {line}"
                     )
         except UnicodeDecodeError:
-            raise InputError("not a UTF-8 text file", source) from None
+            raise InputError(f"not a UTF-8 text file ({_first_bad_byte(source)})", source) from None
         except csv.Error as exc:
             raise InputError(f"malformed CSV ({exc})", source) from None
     if not t:
@@ -147,6 +174,7 @@ def area_graph_from_json(
     ids: list[Any] = []
     index: dict[Any, int] = {}
     classes, sizes = [], []
+    total = 0.0
     for i, area in enumerate(areas):
         where = f"areas[{i}]"
         if not isinstance(area, dict):
@@ -163,14 +191,28 @@ def area_graph_from_json(
         if not isinstance(cls, str | int) or isinstance(cls, bool):
             raise InputError(f"class must be a string or an integer, got {cls!r}", source, where)
         size = area["size"]
-        if not isinstance(size, int | float) or isinstance(size, bool) or not math.isfinite(size):
-            raise InputError(f"size must be a finite number, got {size!r}", source, where)
-        if size < 0:
+        try:
+            value = float(size) if isinstance(size, int | float) else math.nan
+        except OverflowError:
+            value = math.inf
+        if isinstance(size, bool) or not math.isfinite(value):
+            shown = repr(size) if len(repr(size)) <= 40 else f"a number of {len(str(size))} digits"
+            raise InputError(f"size must be a finite number, got {shown}", source, where)
+        if value < 0:
             raise InputError(f"size must not be negative, got {size}", source, where)
+        value = value / robot_area if unit == "m2" else value
+        total += value
+        if not math.isfinite(total):
+            raise InputError(
+                "the sizes add up to more than the largest float"
+                + (f" (in robot areas of {robot_area:g} m2)" if unit == "m2" else ""),
+                source,
+                where,
+            )
         index[aid] = i
         ids.append(aid)
         classes.append(cls)
-        sizes.append(float(size) / robot_area if unit == "m2" else float(size))
+        sizes.append(value)
     edges = doc.get("edges", [])
     if not isinstance(edges, list):
         raise InputError("'edges' must be a list of [id, id] pairs", source, "edges")

@@ -18,6 +18,7 @@ from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria, f_area, f_lost, f
 from lostmetric.errors import InputError
 from lostmetric.inference_map import AreaGraph, InferenceMap
 from lostmetric.localisation import (
+    MAX_BUDGET,
     MAX_STATES,
     LocalisationPath,
     explore_paths,
@@ -167,12 +168,24 @@ def score_paths(
 
 
 def step_limit(criteria: LostCriteria, max_steps: int | None = None) -> int:
-    """The localisation step limit: ``max_steps`` (an integer >= 1) or the criteria's default."""
+    """The localisation step limit: ``max_steps`` (an integer in [1, ``MAX_BUDGET``]) or the
+    criteria's default."""
     if max_steps is None:
         return criteria.max_steps()
-    if isinstance(max_steps, bool) or int(max_steps) != max_steps or max_steps < 1:
-        raise InputError(f"the step limit must be an integer >= 1, got {max_steps!r}")
-    return int(max_steps)
+    try:
+        value = int(max_steps)
+    except (TypeError, ValueError, OverflowError):
+        value = None
+    if (
+        value is None
+        or isinstance(max_steps, bool)
+        or value != max_steps
+        or not 1 <= value <= MAX_BUDGET
+    ):
+        raise InputError(
+            f"the step limit must be an integer from 1 to {MAX_BUDGET}, got {max_steps!r}"
+        )
+    return value
 
 
 def evaluate_graphs(

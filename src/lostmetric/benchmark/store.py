@@ -369,7 +369,16 @@ class ResultStore:
     def _select(self, tail: str, values: Sequence) -> list[ConfigResult]:
         cur = self._conn.execute(f"SELECT * FROM results {tail}", list(values))
         names = [d[0] for d in cur.description]
-        return [_from_sql(dict(zip(names, raw, strict=True))) for raw in cur.fetchall()]
+        out = []
+        for raw in cur.fetchall():
+            row = dict(zip(names, raw, strict=True))
+            try:
+                out.append(_from_sql(row))
+            except (ValueError, TypeError, KeyError) as exc:
+                raise InputError(
+                    f"a damaged row: {exc}", self.path, f"the row of key {row.get('key')!r}"
+                ) from None
+        return out
 
 
 def check_store(path: str | os.PathLike) -> None:

@@ -28,7 +28,6 @@ from lostmetric.benchmark.store import ResultStore, check_store
 from lostmetric.cli import options
 from lostmetric.cli.output import finite, print_json
 from lostmetric.cli.source_cmds import read_options, signature_config
-from lostmetric.criteria import LostCriteria
 from lostmetric.errors import InputError
 from lostmetric.report.outputs import OUTPUT_MARKERS, write_outputs
 from lostmetric.report.tables import export_row, export_rows, format_table
@@ -162,7 +161,7 @@ def split_options(args: argparse.Namespace) -> SplitOptions:
 
 
 def _settings(args: argparse.Namespace, dataset: Any) -> Settings:
-    criteria = LostCriteria().with_overrides(args.criteria)
+    criteria = options.lost_criteria(args.criteria)
     scale = args.map_scale or ("spacing" if dataset.kind == "laser" else "robot")
     radius, area = scaled_map(scale, dataset.spacing, args.growth_radius, args.robot_area)
     return Settings(

@@ -15,7 +15,7 @@ from lostmetric.demo import demo_path, evaluate_demo
 from lostmetric.errors import InputError, InputWarning
 from lostmetric.formats import read_area_graph, read_path_csv, starmaze_graph, write_path_csv
 from lostmetric.inference_map import build_inference_map
-from lostmetric.localisation import MODES, QUESTIONS
+from lostmetric.localisation import MAX_BUDGET, MODES, QUESTIONS
 from lostmetric.metric import LostMetricResult, evaluate_graphs, evaluate_maps, start_count
 from lostmetric.progress import progress_bar
 from lostmetric.report.paths import result_record
@@ -46,7 +46,7 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
     options.add_criteria(p)
     p.add_argument(
         "--max-steps",
-        type=options.count,
+        type=options.count_up_to(MAX_BUDGET),
         default=None,
         help="step limit (default: where f_steps falls below 1e-3)",
     )
@@ -103,7 +103,7 @@ def warn_empty_areas(imap: Any, source: str) -> None:
 
 
 def _criteria(args: argparse.Namespace) -> LostCriteria:
-    return LostCriteria().with_overrides(args.criteria)
+    return options.lost_criteria(args.criteria)
 
 
 def _fmt(value: Any, digits: int = 4) -> str:
@@ -262,7 +262,7 @@ def cmd_plot_criteria(args: argparse.Namespace) -> int:
     from lostmetric.report.figures import plot_criteria, save_figure
 
     criteria = LostCriteria.paper_figure4() if args.figure4 else LostCriteria()
-    criteria = criteria.with_overrides(args.criteria)
+    criteria = options.lost_criteria(args.criteria, criteria)
     ax = plot_criteria(criteria)
     save_figure(ax.figure, args.out)
     wrote(args, args.out)
@@ -288,13 +288,12 @@ def cmd_plot_map(args: argparse.Namespace) -> int:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     start_seed = args.dataset_seed if args.start_seed is None else args.start_seed
+    criteria = _criteria(args)
     t, xy, theta, labels = demo_path(args.locations, args.dataset_seed)
-    if args.out:
-        write_path_csv(args.out, t, xy, theta, labels)
     result = evaluate_demo(
         xy,
         labels,
-        _criteria(args),
+        criteria,
         args.question,
         args.mode,
         start_seed,
@@ -302,6 +301,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         args.threads,
         args.max_states,
     )
+    if args.out:
+        write_path_csv(args.out, t, xy, theta, labels)
     if args.json:
         print_json(result_record(result, ["demo"], True))
     else:

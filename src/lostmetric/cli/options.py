@@ -217,6 +217,21 @@ def _nearest_existing(path: Path) -> Path:
     return path
 
 
+def _path_check(check: Callable[[str], Path]) -> Callable[[str], Path]:
+    """``check`` with the file system's own refusals (a name too long, a loop) as option errors."""
+
+    def parse(text: str) -> Path:
+        try:
+            return check(text)
+        except OSError as exc:
+            shown = text if len(text) <= 60 else text[:57] + "..."
+            raise argparse.ArgumentTypeError(f"{shown}: {exc.strerror or exc}") from None
+
+    parse.__name__ = check.__name__
+    parse.__doc__ = check.__doc__
+    return parse
+
+
 def _writable_parent(path: Path) -> None:
     parent = Path(os.path.abspath(path)).parent
     base = _nearest_existing(parent)
@@ -226,6 +241,7 @@ def _writable_parent(path: Path) -> None:
         raise argparse.ArgumentTypeError(f"{path}: folder {base} is not writable")
 
 
+@_path_check
 def output_file(text: str) -> Path:
     """A file to write: not a folder, inside a folder that exists or can be made, writable."""
     if not text:
@@ -239,6 +255,7 @@ def output_file(text: str) -> Path:
     return path
 
 
+@_path_check
 def output_path(text: str) -> Path:
     """A file or folder to write, checked as one later: its nearest folder must be writable."""
     if not text:
@@ -249,6 +266,7 @@ def output_path(text: str) -> Path:
     return path
 
 
+@_path_check
 def output_dir(text: str) -> Path:
     """A folder to write into: an existing writable folder, or one that can be made."""
     if not text:
@@ -264,6 +282,7 @@ def output_dir(text: str) -> Path:
     return path
 
 
+@_path_check
 def input_file(text: str) -> Path:
     """An existing regular file to read."""
     path = Path(text)
@@ -303,6 +322,14 @@ def plain_name(text: str) -> str:
 # Shared option definitions: every command spells these options the same way.
 
 CRITERIA_NAMES = "omega, lambda, t_w, t_lambda, theta, t_theta"
+
+
+def lost_criteria(overrides: list[str], base: LostCriteria | None = None) -> LostCriteria:
+    """``base`` (default: the paper's) with the ``--criteria`` overrides; errors name the option."""
+    try:
+        return (base or LostCriteria()).with_overrides(overrides)
+    except InputError as exc:
+        raise InputError(exc.what, where="argument --criteria") from None
 
 
 def add_criteria(p: Any, help: str | None = None) -> None:

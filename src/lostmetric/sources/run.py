@@ -478,4 +478,9 @@ def _read_npz(path: Path, required: tuple[str, ...] = ()) -> dict[str, np.ndarra
     for key in required:
         if key not in out:
             raise InputError(f"missing array {key!r}", source=path)
+    for key, arr in out.items():
+        if arr.dtype.kind not in "iuf":
+            raise InputError(
+                f"array {key!r} holds {arr.dtype} values, expected real numbers", source=path
+            )
     return out
