@@ -1341,34 +1341,6 @@ def test_corpus_is_large_and_broad(base, tmp_path, monkeypatch):
     assert {"signatures", "inspect", "simulate", "bench", "search", "results"} <= commands
 
 
-@pytest.mark.parametrize("name", sorted(CASES))
-def test_hostile_input(name, base, tmp_path, monkeypatch, capsys):
-    global MONKEY
-    MONKEY = monkeypatch
-    d = tmp_path / "case"
-    d.mkdir()
-    _decoys(d)
-    home = tmp_path / "home"
-    home.mkdir()
-    monkeypatch.setenv("LOSTMETRIC_HOME", str(home))
-    monkeypatch.chdir(d)
-    argv, needle = CASES[name](d)
-    argv = [a.replace("{base}", str(base)) for a in argv]
-    before, base_before = _listing(tmp_path), _listing(base)
-    code = main(argv)
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    command = argv[0] if argv and not argv[0].startswith("-") else ""
-    assert code == 2, f"exit {code}: {err}"
-    assert "Traceback" not in err, err
-    assert len(lines) == 1, err
-    prefix = f"lostmetric {command}: error: " if command in COMMANDS else "lostmetric: error: "
-    assert lines[0].startswith(prefix), err
-    assert needle in lines[0], f"{needle!r} not in {lines[0]!r}"
-    assert _listing(tmp_path) == before, "files were written, changed or removed"
-    assert _listing(base) == base_before
-
-
 # ------------------------------------------------- compare, dataset and the map-scale options
 def _table2(d: Path, name: str, data: bytes) -> Path:
     (d / name).mkdir()
@@ -1406,6 +1378,37 @@ def _(d):
 def _(d):
     bad = _table2(d, "bad", b"signature,module,best_n,rmse\nred,kmeans,five,0.3\n")
     return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "line 2"
+
+
+@builder("compare-table-method-twice")
+def _(d):
+    bad = _table2(d, "bad", _GOOD_TABLE + b"red,kmeans,9,0.1\n")
+    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "line 4: method red/kmeans"
+
+
+@builder("compare-table-short-row")
+def _(d):
+    bad = _table2(d, "bad", b"signature,module,best_n,rmse\n\n\nred,kmeans,0.3\n")
+    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "line 4: expected 4 fields"
+
+
+@builder("compare-table-rmse-out-of-range")
+def _(d):
+    bad = _table2(d, "bad", b"signature,module,best_n,rmse\nred,kmeans,5,-5\n")
+    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "rmse must be in [0, 1]"
+
+
+@builder("compare-table-header-only")
+def _(d):
+    bad = _table2(d, "bad", b"signature,module,best_n,rmse\n")
+    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "a header only"
+
+
+@builder("compare-out-holds-a-folder-of-its-name")
+def _(d):
+    a = _table2(d, "a", _GOOD_TABLE)
+    (d / "o" / "compare.png").mkdir(parents=True)
+    return ["compare", str(a), str(a), "--out", str(d / "o")], "compare.png: is a folder"
 
 
 @builder("compare-out-under-a-file")
@@ -1468,3 +1471,32 @@ COMMANDS = {
     "compare",
     "dataset",
 }
+
+
+# The test comes last, so that it sees every case registered above.
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_hostile_input(name, base, tmp_path, monkeypatch, capsys):
+    global MONKEY
+    MONKEY = monkeypatch
+    d = tmp_path / "case"
+    d.mkdir()
+    _decoys(d)
+    home = tmp_path / "home"
+    home.mkdir()
+    monkeypatch.setenv("LOSTMETRIC_HOME", str(home))
+    monkeypatch.chdir(d)
+    argv, needle = CASES[name](d)
+    argv = [a.replace("{base}", str(base)) for a in argv]
+    before, base_before = _listing(tmp_path), _listing(base)
+    code = main(argv)
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    command = argv[0] if argv and not argv[0].startswith("-") else ""
+    assert code == 2, f"exit {code}: {err}"
+    assert "Traceback" not in err, err
+    assert len(lines) == 1, err
+    prefix = f"lostmetric {command}: error: " if command in COMMANDS else "lostmetric: error: "
+    assert lines[0].startswith(prefix), err
+    assert needle in lines[0], f"{needle!r} not in {lines[0]!r}"
+    assert _listing(tmp_path) == before, "files were written, changed or removed"
+    assert _listing(base) == base_before

@@ -19,6 +19,18 @@ def _umask() -> int:
     return mask
 
 
+def _blame_target(exc: BaseException, prefix: Path, target: Path) -> None:
+    """Name ``target``, not our temporary file or folder (``prefix``...), in an ``OSError``."""
+    if not isinstance(exc, OSError):
+        return
+    for attr in ("filename", "filename2"):
+        name = getattr(exc, attr, None)
+        if isinstance(name, str | bytes | os.PathLike) and os.fsdecode(name).startswith(
+            os.fspath(prefix)
+        ):
+            setattr(exc, attr, os.fspath(target))
+
+
 @contextlib.contextmanager
 def atomic_path(target: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
     """Yield a temporary path next to ``target``; on success rename it to ``target``.
@@ -27,18 +39,24 @@ def atomic_path(target: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
     ``suffix`` keeps an extension that writers such as matplotlib or NumPy look at.
     """
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(
-        prefix=f".{target.name}.", suffix=suffix or target.suffix, dir=target.parent
-    )
+    prefix = target.parent / f".{target.name}."
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(
+            prefix=prefix.name, suffix=suffix or target.suffix, dir=target.parent
+        )
+    except OSError as exc:
+        _blame_target(exc, prefix, target)
+        raise
     os.close(fd)
     tmp_path = Path(tmp)
     try:
         yield tmp_path
         os.chmod(tmp_path, 0o666 & ~_umask())
         os.replace(tmp_path, target)
-    except BaseException:
+    except BaseException as exc:
         tmp_path.unlink(missing_ok=True)
+        _blame_target(exc, prefix, target)
         raise
 
 
@@ -95,9 +113,14 @@ def atomic_dir(target: str | os.PathLike, markers: tuple[str, ...] = ()) -> Iter
     """
     target = Path(target)
     check_dir_target(target, markers)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    sweep_stale(target)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-{os.getpid()}-", dir=target.parent))
+    prefix = target.parent / f".{target.name}."
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        sweep_stale(target)
+        tmp = Path(tempfile.mkdtemp(prefix=f"{prefix.name}tmp-{os.getpid()}-", dir=target.parent))
+    except OSError as exc:
+        _blame_target(exc, prefix, target)
+        raise
     try:
         yield tmp
         os.chmod(tmp, 0o777 & ~_umask())
@@ -108,8 +131,9 @@ def atomic_dir(target: str | os.PathLike, markers: tuple[str, ...] = ()) -> Iter
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         shutil.rmtree(tmp, ignore_errors=True)
+        _blame_target(exc, prefix, target)
         raise
 
 

@@ -55,7 +55,19 @@ def read_ranking(folder: str | Path, aliases: dict[str, str] | None = None) -> R
             missing = {"signature", "module", "rmse", "best_n"} - set(reader.fieldnames or [])
             if missing:
                 raise InputError(f"missing columns {sorted(missing)}", source=path, where="header")
-            for line, row in enumerate(reader, start=2):
+            seen: dict[str, int] = {}
+            for row in reader:
+                line = reader.line_num
+                if None in row.values() or None in row:
+                    raise InputError(
+                        f"expected {len(reader.fieldnames or [])} fields", path, f"line {line}"
+                    )
+                label = f"{aliases.get(row['signature'], row['signature'])}/{row['module']}"
+                if label in seen:
+                    raise InputError(
+                        f"method {label} is also on line {seen[label]}", path, f"line {line}"
+                    )
+                seen[label] = line
                 if not row["best_n"]:
                     continue
                 try:
@@ -66,8 +78,15 @@ def read_ranking(folder: str | Path, aliases: dict[str, str] | None = None) -> R
                     ) from None
                 if not math.isfinite(value):
                     continue
-                label = f"{aliases.get(row['signature'], row['signature'])}/{row['module']}"
+                if not 0 <= value <= 1 or n < 1:
+                    raise InputError(
+                        f"rmse must be in [0, 1] and best_n at least 1, got {value:g} and {n}",
+                        path,
+                        f"line {line}",
+                    )
                 rmse[label], best_n[label] = value, n
+            if not seen:
+                raise InputError("no methods (a header only)", path)
     except UnicodeDecodeError:
         raise InputError("not UTF-8 text", source=path) from None
     except csv.Error as exc:

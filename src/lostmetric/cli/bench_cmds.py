@@ -413,9 +413,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
         from lostmetric.report.html import save_png_svg
 
         out = Path(args.out)
+        for name in ("compare.csv", "compare.json", "compare.png", "compare.svg"):
+            if (out / name).is_dir():
+                raise InputError("is a folder; will not replace it with a file", out / name)
+        figure = plot_rankings(rankings)
         write_text(out / "compare.csv", format_table(rows, columns, "csv"))
         write_text(out / "compare.json", json.dumps(pairs, indent=2) + "\n")
-        save_png_svg(plot_rankings(rankings), out, "compare")
+        save_png_svg(figure, out, "compare")
         if not args.json:
             print(f"wrote {out / 'compare.csv'}, {out / 'compare.json'}, {out / 'compare.png'}")
     return 0
