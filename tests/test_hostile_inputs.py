@@ -260,6 +260,14 @@ SIMPLE = {
         ["signatures", "{base}/carmen.log", "-o", "{d}/o", "--max-range", "0"],
         "--max-range",
     ),
+    "signatures-max-range-underflows": (
+        ["signatures", "{base}/carmen.log", "-o", "{d}/o", "--max-range", "1e-300"],
+        "--max-range: must be from 0.001 to 1e+06 metres",
+    ),
+    "signatures-max-range-overflows": (
+        ["signatures", "{base}/carmen.log", "-o", "{d}/o", "--max-range", "1e300"],
+        "--max-range: must be from 0.001 to 1e+06 metres",
+    ),
     "signatures-pose-bogus": (
         ["signatures", "{base}/carmen.log", "-o", "{d}/o", "--pose", "gps"],
         "--pose",
@@ -1071,6 +1079,7 @@ def _(d):
 # ------------------------------------------------------------------------------ Carmen logs
 CARMEN_LOGS = {
     "flaser-0": ("FLASER 0 0 0 0 0 0 0 1.0 host 1.0\n", "line 1"),
+    "line-too-long": (flaser(0) + "PARAM x " + "9" * 4_000_000 + "\n", "line 2: line is longer"),
     "flaser-no-count": ("FLASER\n", "line 1"),
     "flaser-count-text": ("FLASER many 1 2 3\n", "line 1"),
     "flaser-count-wrong": (flaser(0).replace("FLASER 8", "FLASER 9"), "line 1"),

@@ -263,3 +263,13 @@ def test_a_damaged_row_is_an_input_error_naming_store_and_key(tmp_path, column, 
     assert err.value.source == str(db)
     assert err.value.where == "the row of key 'k1'"
     assert needle in err.value.what
+
+
+def test_markdown_export_keeps_one_line_per_row_whatever_the_cells_hold():
+    from dataclasses import replace
+
+    rows = [replace(_result("k1"), error="line one\nline | two\r\nthree"), _result("k2", n=7)]
+    md = export_rows(rows, "markdown").splitlines()
+    assert len(md) == 4
+    assert "line one<br>line \\| two<br>three" in md[2]
+    assert md[2].count(" | ") == md[0].count(" | ")

@@ -45,6 +45,9 @@ LASER_TYPES = ("range", "range-sorted")
 DEFAULT_MAX_RANGE = 30.0
 """Maximum range of the laser signatures, metres, for every log unless set: at least 98.6% of
 the returns of each of the five shared Carmen logs are nearer (``docs/signatures.md``)."""
+MAX_RANGE_LIMITS = (1e-3, 1e6)
+"""The maximum ranges accepted, metres: signatures are float32, so a far smaller or larger scale
+would underflow to 0 or overflow."""
 SIGNATURE_TYPES = STORED_CAMERA_TYPES + LASER_TYPES
 """Every signature type: the stored camera types and the laser types."""
 HUE_MEANS = ("circular", "arithmetic")
@@ -431,8 +434,9 @@ def _laser_readings(
         r = r[None]
     if r.ndim != 2 or r.shape[1] == 0:
         raise InputError(f"ranges must have shape (n, beams), got {r.shape}")
-    if not (np.isfinite(max_range) and max_range > 0):
-        raise InputError(f"max_range must be a positive number of metres, got {max_range!r}")
+    lo, hi = MAX_RANGE_LIMITS
+    if not (np.isfinite(max_range) and lo <= max_range <= hi):
+        raise InputError(f"max_range must be from {lo:g} to {hi:g} metres, got {max_range!r}")
     if int(sectors) != sectors or sectors < 1:
         raise InputError(f"sectors must be a positive integer, got {sectors!r}")
     limit = max_range if no_return is None else float(no_return)

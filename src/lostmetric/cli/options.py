@@ -20,6 +20,7 @@ from typing import Any
 from lostmetric.criteria import LostCriteria
 from lostmetric.errors import InputError
 from lostmetric.localisation import MAX_BUDGET, MAX_STATES
+from lostmetric.signatures import MAX_RANGE_LIMITS
 from lostmetric.sources.run import check_name
 
 MAX_SEED = 2**32 - 1
@@ -118,6 +119,15 @@ def count_or_zero(text: str) -> int:
     value = _int(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
+    return value
+
+
+def max_range(text: str) -> float:
+    """A laser's maximum range in metres, within `MAX_RANGE_LIMITS`."""
+    value = positive(text)
+    lo, hi = MAX_RANGE_LIMITS
+    if not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(f"must be from {lo:g} to {hi:g} metres, got {value:g}")
     return value
 
 
@@ -457,7 +467,7 @@ def add_source_options(p: argparse.ArgumentParser, pose: bool = True) -> None:
         )
     g.add_argument(
         "--max-range",
-        type=positive,
+        type=max_range,
         default=None,
         help="laser: maximum range of the signatures in metres (default 30)",
     )

@@ -74,6 +74,11 @@ def latex_escape(text: str) -> str:
     return "".join(_LATEX_SPECIALS.get(ch, ch) for ch in text)
 
 
+def _md_cell(text: str) -> str:
+    """A Markdown table cell: ``|`` escaped, line breaks as ``<br>`` (a break would end the row)."""
+    return "<br>".join(text.replace("|", "\\|").splitlines()) if text else text
+
+
 def format_table(rows: Sequence[dict], columns: Sequence[str], fmt: str) -> str:
     """Render dictionaries as a ``csv``, ``markdown`` or ``latex`` table over ``columns``."""
     if fmt == "csv":
@@ -87,7 +92,7 @@ def format_table(rows: Sequence[dict], columns: Sequence[str], fmt: str) -> str:
     if fmt == "markdown":
 
         def md(values: Sequence[str]) -> str:
-            return "| " + " | ".join(v.replace("|", "\\|") for v in values) + " |"
+            return "| " + " | ".join(_md_cell(v) for v in values) + " |"
 
         lines = [md(columns), "| " + " | ".join("---" for _ in columns) + " |"]
         lines += [md(r) for r in cells]

@@ -49,6 +49,9 @@ NO_RETURN_SHARE = 1e-3
 """The largest reading of a log is its no-return value when it makes up this share of readings..."""
 NO_RETURN_RATIO = 4.0
 """...and is at least this many times the median reading (11.8 to 53 in the five shared logs)."""
+MAX_LINE_CHARS = 4_000_000
+"""Longest line read, in characters: a FLASER line of 180 ranges is about 1,500; this bounds
+the memory one line of a small compressed file can take."""
 MAX_JUMP = 1000.0
 """A clock that jumps forward by more than this many median scan intervals is unusable."""
 _GZIP_MAGIC = b"\x1f\x8b"
@@ -115,7 +118,13 @@ def read_carmen_log(path: str | os.PathLike) -> CarmenLog:
     ln = 0
     try:
         with _open_text(path) as fh:
-            for ln, line in enumerate(fh, start=1):
+            for ln, line in enumerate(iter(lambda: fh.readline(MAX_LINE_CHARS + 1), ""), start=1):
+                if len(line) > MAX_LINE_CHARS:
+                    raise InputError(
+                        f"line is longer than {MAX_LINE_CHARS:,} characters (not a Carmen log?)",
+                        path,
+                        f"line {ln}",
+                    )
                 parts = line.split()
                 if not parts:
                     continue
