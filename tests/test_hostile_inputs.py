@@ -536,7 +536,10 @@ PATH_CSV = {
     "t-backwards": ("t,x,y,theta,class\n1,0,0,0,1\n0,1,1,0,1\n", "line 3"),
     "short-row": ("t,x,y,theta,class\n0,0,0\n", "line 2"),
     "empty-class": ("t,x,y,theta,class\n0,0,0,0, \n", "line 2"),
-    "huge-coordinate": ("t,x,y,theta,class\n0,1e300,0,0,1\n1,0,1e300,0,2\n2,1,1,0,1\n", "1e+07"),
+    "huge-coordinate": (
+        "t,x,y,theta,class\n0,1e300,0,0,1\n1,0,1e300,0,2\n2,1,1,0,1\n",
+        "line 2: location (1e+300, 0) lies beyond ±1e+07 m",
+    ),
     "beyond-double": ("t,x,y,theta,class\n0,1e400,0,0,1\n", "line 2"),
     "5001-digits": ("t,x,y,theta,class\n0," + "9" * 5001 + ",0,0,1\n", "line 2"),
     "nul-bytes": ("t,x,y,theta,class\n0,0\x00,0,0,1\n", "path.csv"),
@@ -1079,6 +1082,10 @@ def _(d):
 # ------------------------------------------------------------------------------ Carmen logs
 CARMEN_LOGS = {
     "flaser-0": ("FLASER 0 0 0 0 0 0 0 1.0 host 1.0\n", "line 1"),
+    "flaser-range-beyond-float32": (
+        flaser(0, ranges="1 2 3 1e300 5 6 7 8"),
+        "line 1: FLASER range",
+    ),
     "line-too-long": (flaser(0) + "PARAM x " + "9" * 4_000_000 + "\n", "line 2: line is longer"),
     "flaser-no-count": ("FLASER\n", "line 1"),
     "flaser-count-text": ("FLASER many 1 2 3\n", "line 1"),
@@ -1433,7 +1440,7 @@ case("dataset-unknown-file", ["dataset", "{{base}}/graph.json", "--out", "{d}/o"
 case(
     "dataset-train-fraction-one",
     ["dataset", "{{base}}/carmen.log", "--out", "{d}/o", "--train-fraction", "1"],
-    "--train-fraction",
+    "argument --train-fraction: must be a fraction in (0, 1)",
 )
 case(
     "dataset-test-runs-zero",

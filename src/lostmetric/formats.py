@@ -28,7 +28,7 @@ import numpy as np
 from lostmetric.atomic import atomic_path
 from lostmetric.criteria import PIONEER_AREA_M2
 from lostmetric.errors import InputError, parse_float
-from lostmetric.inference_map import AreaGraph
+from lostmetric.inference_map import MAX_COORDINATE_M, AreaGraph
 from lostmetric.jsonfile import read_json, require_regular_file
 
 PATH_COLUMNS = ("t", "x", "y", "theta", "class")
@@ -122,6 +122,12 @@ def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
                 t.append(parse_float(row[col["t"]], "t", source, line))
                 x.append(parse_float(row[col["x"]], "x", source, line))
                 y.append(parse_float(row[col["y"]], "y", source, line))
+                if max(abs(x[-1]), abs(y[-1])) > MAX_COORDINATE_M:
+                    raise InputError(
+                        f"location ({x[-1]:g}, {y[-1]:g}) lies beyond ±{MAX_COORDINATE_M:g} m",
+                        source,
+                        f"line {line}",
+                    )
                 th.append(parse_float(row[col["theta"]], "theta", source, line))
                 label = row[col["class"]].strip()
                 if not label:

@@ -122,6 +122,14 @@ def count_or_zero(text: str) -> int:
     return value
 
 
+def open_fraction(text: str) -> float:
+    """A fraction in (0, 1): a share that must leave something on both sides."""
+    value = number(text)
+    if not 0 < value < 1:
+        raise argparse.ArgumentTypeError(f"must be a fraction in (0, 1), got {value:g}")
+    return value
+
+
 def max_range(text: str) -> float:
     """A laser's maximum range in metres, within `MAX_RANGE_LIMITS`."""
     value = positive(text)
@@ -537,7 +545,7 @@ def add_hue_mean(p: Any) -> None:
 def add_split_options(g: Any) -> None:
     """How one recording is split into a training run and test runs."""
     g.add_argument("--split", choices=["length", "time", "index"], default="length")
-    g.add_argument("--train-fraction", type=fraction, default=0.4, help="training share (0.4)")
+    g.add_argument("--train-fraction", type=open_fraction, default=0.4, help="training share (0.4)")
     g.add_argument(
         "--test-runs",
         type=count_up_to(MAX_RUNS),

@@ -52,6 +52,7 @@ NO_RETURN_RATIO = 4.0
 MAX_LINE_CHARS = 4_000_000
 """Longest line read, in characters: a FLASER line of 180 ranges is about 1,500; this bounds
 the memory one line of a small compressed file can take."""
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
 MAX_JUMP = 1000.0
 """A clock that jumps forward by more than this many median scan intervals is unusable."""
 _GZIP_MAGIC = b"\x1f\x8b"
@@ -159,6 +160,13 @@ def read_carmen_log(path: str | os.PathLike) -> CarmenLog:
                     if not np.isfinite(vals[n:]).all() or not np.isfinite(ts):
                         raise InputError(
                             "FLASER pose or timestamp is not finite", path, f"line {ln}"
+                        )
+                    if (np.abs(vals[:n]) > _FLOAT32_MAX).any():
+                        raise InputError(
+                            "FLASER range beyond the float32 scans' range "
+                            f"({np.abs(vals[:n]).max():g} m)",
+                            path,
+                            f"line {ln}",
                         )
                     ranges.append(vals[:n])
                     corr.append(vals[n : n + 3])
