@@ -298,3 +298,22 @@ def test_a_bug_raised_while_handling_another_error_is_still_a_bug(capsys, monkey
     code, _, err = run(capsys, "starmaze")
     assert code == 1 and "RuntimeError: second" in err and "ValueError: first" in err
     assert err.strip().endswith("please report it with the command line and the traceback")
+
+
+@pytest.mark.parametrize(
+    ("labels", "expected"),
+    [
+        (["1", "2", "-3"], [1, 2, -3]),
+        (["1", "01", "2"], ["1", "01", "2"]),
+        (["7", "+7"], ["7", "+7"]),
+        (["a", "1"], ["a", "1"]),
+    ],
+)
+def test_path_csv_labels_are_integers_only_when_each_is_written_one_way(tmp_path, labels, expected):
+    from lostmetric.formats import read_path_csv
+
+    rows = "".join(f"{i},{i},0,0,{c}\n" for i, c in enumerate(labels))
+    (tmp_path / "p.csv").write_text("t,x,y,theta,class\n" + rows)
+    got = read_path_csv(tmp_path / "p.csv").labels
+    assert list(got) == expected
+    assert len(set(got)) == len(set(labels))

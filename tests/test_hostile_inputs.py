@@ -128,6 +128,10 @@ SIMPLE = {
     "evaluate-robot-area-nan": (["evaluate", CSV, "--robot-area", "nan"], "--robot-area"),
     "evaluate-robot-area-inf": (["evaluate", CSV, "--robot-area", "inf"], "--robot-area"),
     "evaluate-growth-radius-0": (["evaluate", CSV, "--growth-radius", "0"], "--growth-radius"),
+    "evaluate-growth-radius-underflows": (
+        ["evaluate", CSV, "--growth-radius", "1e-300"],
+        "path.csv: growth radius 1e-300 m (from the robot area, or given) is below 1e-06 m",
+    ),
     "evaluate-growth-radius-nan": (["evaluate", CSV, "--growth-radius", "nan"], "--growth-radius"),
     "evaluate-cell-size-negative": (["evaluate", CSV, "--cell-size", "-1"], "--cell-size"),
     "evaluate-cell-size-tiny": (

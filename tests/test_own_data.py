@@ -119,3 +119,18 @@ def test_tutorial_on_a_carmen_log(workdir, capsys):
     assert two == (workdir / "my-building-direct" / "table2.csv").read_text()
     rows = two.splitlines()
     assert len(rows) == 1 + 4 and {r.split(",")[0] for r in rows[1:]} == {"range", "range-sorted"}
+
+
+def test_a_test_recording_equal_to_a_training_one_is_warned_about(workdir, capsys):
+    import shutil as _shutil
+
+    a = write_folder(workdir / "a", 0)
+    b = write_folder(workdir / "b", 1)
+    _shutil.copytree(a, workdir / "a-copy")
+    argv = ["dataset", "--train", str(a), "--test", str(b), "--radii", "8,18", "--json", "-o"]
+    assert main([*argv[:4], str(workdir / "a-copy"), *argv[4:], "same"]) == 0
+    same = __import__("json").loads(capsys.readouterr().out)["warnings"]
+    assert any("holds the same data as training recording" in w for w in same), same
+    assert main([*argv, "apart"]) == 0
+    apart = __import__("json").loads(capsys.readouterr().out)["warnings"]
+    assert not any("same data" in w for w in apart), apart

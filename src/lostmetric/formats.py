@@ -58,6 +58,15 @@ class ClassifiedPath:
     source: str = ""
 
 
+def _canonical_int(text: str) -> bool:
+    """Whether ``text`` is an integer written one way only (``7``, ``-7``; not ``07``, ``+7``,
+    ``7_0``): such labels are read as integers, so no two texts become one class."""
+    try:
+        return str(int(text)) == text
+    except ValueError:
+        return False
+
+
 def _first_bad_byte(source: str) -> str:
     """Where the first byte that is not UTF-8 lies in ``source``: its offset and line."""
     with open(source, "rb") as fh:
@@ -143,10 +152,8 @@ def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
             raise InputError(f"malformed CSV ({exc})", source) from None
     if not t:
         raise InputError("the path is empty (a header but no rows)", source)
-    try:
+    if all(_canonical_int(v) for v in labels):
         labels = [int(v) for v in labels]
-    except ValueError:
-        pass
     return ClassifiedPath(np.array(t), np.column_stack([x, y]), np.array(th), labels, source)
 
 

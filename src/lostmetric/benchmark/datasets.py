@@ -361,6 +361,14 @@ def build_dataset(
     ]
     meta: dict = {"sources": [_source_name(s) for s in train + test], "warnings": warnings}
     if test:
+        seen = {_same_data_key(r): str(s) for s, r in zip(train, runs, strict=False)}
+        for s, r in zip(test, runs[len(train) :], strict=True):
+            if _same_data_key(r) in seen:
+                warnings.append(
+                    f"test recording {s} holds the same data as training recording "
+                    f"{seen[_same_data_key(r)]}: its scores measure recall, not localisation "
+                    "in a new run"
+                )
         train_runs = [replace(r, name=f"train-{i}") for i, r in enumerate(runs[: len(train)])]
         test_runs = [replace(r, name=f"test-{i}") for i, r in enumerate(runs[len(train) :])]
     elif len(train) == 1:
@@ -374,6 +382,13 @@ def build_dataset(
     name = name or _stem(runs[0].meta.get("source", {}).get("path") or _source_name(train[0]))
     Dataset(name, train_runs, test_runs, meta).save(out)
     return Path(out)
+
+
+def _same_data_key(run) -> bytes:
+    """A run's timestamps, poses and signatures as bytes: equal for the same recording."""
+    parts = [np.ascontiguousarray(run.t).tobytes(), np.ascontiguousarray(run.odom).tobytes()]
+    parts += [np.ascontiguousarray(run.signatures[k]).tobytes() for k in sorted(run.signatures)]
+    return hashlib.sha256(b"".join(parts)).digest()
 
 
 def _source_name(source) -> str:

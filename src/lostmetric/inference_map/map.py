@@ -30,6 +30,9 @@ GRID_CELLS_PER_RADIUS = 50
 MAX_COORDINATE_M = 1e7
 """Locations beyond ±10,000 km are refused: UTM coordinates fit, and region areas computed at
 that offset agree with those at the origin to 1e-8 m² (``build_inference_map`` centres them)."""
+MIN_GROWTH_RADIUS_M = 1e-6
+"""Smallest growth radius, metres (a micrometre): below it the regions' areas lose their
+precision and, far below, underflow to 0."""
 
 MAX_GRID_CELLS = 10**9
 """The ``grid`` method refuses a bounding box of more than 10⁹ cells (at the default cell size
@@ -216,6 +219,11 @@ def path_geometry(
         raise InputError(
             f"growth radius {radius:g} m (from the robot area, or given) exceeds "
             f"{MAX_COORDINATE_M:g} m"
+        )
+    if radius < MIN_GROWTH_RADIUS_M:
+        raise InputError(
+            f"growth radius {radius:g} m (from the robot area, or given) is below "
+            f"{MIN_GROWTH_RADIUS_M:g} m: its region areas would underflow"
         )
     cell = radius / GRID_CELLS_PER_RADIUS if cell_size is None else float(cell_size)
     if not math.isfinite(cell) or cell <= 0:
