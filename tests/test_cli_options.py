@@ -15,6 +15,7 @@ import pytest
 
 from lostmetric.cli import build_parser, main
 from lostmetric.demo import demo_path, evaluate_demo
+from lostmetric.errors import InputError
 from lostmetric.metric import LostCriteria
 from lostmetric.report.inspect_plot import inspect_figure, save_inspect_figure
 from lostmetric.report.paths import path_record, result_record
@@ -227,6 +228,12 @@ def test_run_signatures_and_sign_dataset(camera_run):
     assert all(r.frames is None for r in signed.runs)
     np.testing.assert_array_equal(signed.test[0].signatures["hue"], full.signatures["hue"])
     assert sign_dataset(ds, cfg, frames=True).train[0].frames is not None
+    bad = Dataset(
+        "d", [replace(camera_run, name="a")], [replace(camera_run, name="b", frames=None)]
+    )
+    with pytest.raises(InputError) as err:
+        sign_dataset(bad, cfg)
+    assert err.value.where.startswith("run b")
 
 
 def test_inspect_figure_keeps_the_backend(camera_run, tmp_path):

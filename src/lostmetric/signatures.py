@@ -754,7 +754,11 @@ def sign_dataset(
     """
 
     def sign(run: Any) -> Any:
-        out = sign_run(run, cfg, max_range)
+        try:
+            out = sign_run(run, cfg, max_range)
+        except InputError as exc:
+            where = f"run {run.name}" + (f", {exc.where}" if exc.where else "")
+            raise InputError(exc.what, where=where) from None
         return out if frames else dataclasses.replace(out, frames=None)
 
     return dataclasses.replace(

@@ -91,7 +91,11 @@ def cmd_signatures(args: argparse.Namespace) -> int:
         raise InputError("-o names the source itself; write the run to another folder", path)
     if source_kind(path) == "dataset":
         ds = Dataset.load(path, frames=True)
-        sign_dataset(ds, cfg, args.max_range, frames=args.frames).save(args.out)
+        try:
+            signed = sign_dataset(ds, cfg, args.max_range, frames=args.frames)
+        except InputError as exc:
+            raise InputError(exc.what, path, exc.where) from None
+        signed.save(args.out)
         wrote(args, args.out, text=f": dataset of {len(ds.runs)} runs", runs=len(ds.runs))
         return 0
     with _progress(not args.no_progress) as bar:
