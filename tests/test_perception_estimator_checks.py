@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+import pytest
 from sklearn.cluster import AgglomerativeClustering
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
@@ -20,3 +22,13 @@ ESTIMATORS = [cls(n_classes=3, random_state=0) for cls in MODULES.values()] + [
 @parametrize_with_checks(ESTIMATORS)
 def test_sklearn_contract(estimator, check):
     check(estimator)
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_predict_takes_any_real_dtype_whatever_the_fit_had(name):
+    X = np.random.default_rng(0).random((300, 16))
+    for fit_dtype in (np.float32, np.float64):
+        est = MODULES[name](n_classes=4, random_state=0).fit(X.astype(fit_dtype))
+        same = est.predict(X.astype(fit_dtype))
+        for other in (X.astype(np.float32), X, X.astype(fit_dtype).tolist()):
+            np.testing.assert_array_equal(est.predict(other), same)

@@ -20,6 +20,7 @@ import dataclasses
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from numbers import Real
 from typing import Any
 
 import numpy as np
@@ -61,10 +62,14 @@ class LostCriteria:
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
-            if not isinstance(value, int | float) or not math.isfinite(value):
+            if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
                 raise InputError(f"criterion {field.name} must be a finite number, got {value!r}")
+            if not isinstance(value, int | float):
+                object.__setattr__(self, field.name, float(value))
         if self.omega < 0 or self.lam < 0:
             raise InputError("criteria omega and lambda must be >= 0")
+        if self.t_w < 0:
+            raise InputError(f"criterion t_w must be >= 0 (areas are), got {self.t_w:g}")
         if not 0 <= self.theta <= 1:
             raise InputError(
                 f"criterion theta must be in [0, 1] (f_steps lies in [0, 1]), got {self.theta:g}"

@@ -356,7 +356,16 @@ def explore_paths(
     indptr, indices = graph.csr
     codes = graph.codes
     band_arr = band.as_array() if band is not None else np.zeros(4)
-    starts = np.asarray(list(starts), dtype=np.int64).reshape(-1)
+    try:
+        given = np.asarray(list(starts))
+    except (TypeError, ValueError):
+        raise InputError("start areas must be integer area indices") from None
+    if given.size and (given.dtype.kind not in "iu" or given.ndim != 1):
+        raise InputError(
+            f"start areas must be a flat sequence of integer area indices, got {given.dtype} "
+            f"of shape {given.shape}"
+        )
+    starts = given.astype(np.int64).reshape(-1)
     if starts.size and (starts.min() < 0 or starts.max() >= graph.n_areas):
         bad = starts[(starts < 0) | (starts >= graph.n_areas)][0]
         raise InputError(f"start area {bad} is not in the map")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
@@ -167,6 +168,11 @@ def score_paths(
     )
 
 
+def _check_criteria(criteria: object) -> None:
+    if not isinstance(criteria, LostCriteria):
+        raise InputError(f"criteria must be a LostCriteria, got {type(criteria).__name__}")
+
+
 def step_limit(criteria: LostCriteria, max_steps: int | None = None) -> int:
     """The localisation step limit: ``max_steps`` (an integer in [1, ``MAX_BUDGET``]) or the
     criteria's default."""
@@ -223,8 +229,17 @@ def evaluate_graphs(
     """
     if mode != "explore":
         raise InputError(f"mode {mode!r} needs a recorded path; area graphs support 'explore' only")
+    _check_criteria(criteria)
     limit = step_limit(criteria, max_steps)
     budget = search_budget(max_states)
+    graphs = list(graphs)
+    if starts is not None:
+        starts = list(starts)
+        if len(starts) != len(graphs):
+            raise InputError(
+                f"starts must hold one sequence of start areas per graph: {len(graphs)} graphs, "
+                f"{len(starts)} sequences"
+            )
     paths: list[LocalisationPath] = []
     for g, graph in enumerate(graphs):
         start_areas = range(graph.n_areas) if starts is None else starts[g]
@@ -308,8 +323,16 @@ def evaluate_maps(
     -------
     LostMetricResult
     """
+    maps = list(maps)
     if len(maps) == 0:
         raise InputError("no maps to evaluate")
+    _check_criteria(criteria)
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0):
+        raise InputError(f"seed must be a non-negative integer or None, got {seed!r}")
+    if isinstance(start_fraction, bool) or not isinstance(start_fraction, Real):
+        raise InputError(f"start fraction must be a number in (0, 1], got {start_fraction!r}")
+    if isinstance(min_starts, bool) or not isinstance(min_starts, Integral) or min_starts < 0:
+        raise InputError(f"min_starts must be an integer >= 0, got {min_starts!r}")
     rng = np.random.default_rng(seed)
     limit = step_limit(criteria, max_steps)
     budget = search_budget(max_states)

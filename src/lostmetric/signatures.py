@@ -30,6 +30,7 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from numbers import Integral, Real
 from typing import Any
 
 import cv2
@@ -92,26 +93,36 @@ class SignatureConfig:
     panorama_rows: tuple[int, int] | None = None
 
     def __post_init__(self) -> None:
-        def pair(value, kind, name):
+        def number(value, name, integer=False):
+            ok = isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)
+            if not ok or (integer and int(value) != value):
+                what = "an integer" if integer else "a finite number"
+                raise InputError(f"{name} must be {what}, got {value!r}")
+            return int(value) if integer else float(value)
+
+        def pair(value, name, integer=False):
             try:
                 a, b = value
-                return kind(a), kind(b)
             except (TypeError, ValueError):
                 raise InputError(f"{name} must be a pair of numbers, got {value!r}") from None
+            return number(a, name, integer), number(b, name, integer)
 
         if self.centre is not None:
-            object.__setattr__(self, "centre", pair(self.centre, float, "centre"))
-        object.__setattr__(self, "radii", pair(self.radii, float, "radii"))
+            object.__setattr__(self, "centre", pair(self.centre, "centre"))
+        object.__setattr__(self, "radii", pair(self.radii, "radii"))
         if self.panorama_rows is not None:
             object.__setattr__(
-                self, "panorama_rows", pair(self.panorama_rows, int, "panorama_rows")
+                self, "panorama_rows", pair(self.panorama_rows, "panorama_rows", True)
             )
-        if int(self.sectors) != self.sectors or self.sectors < 1:
+        object.__setattr__(self, "sectors", number(self.sectors, "sectors", True))
+        if self.sectors < 1:
             raise InputError(f"sectors must be a positive integer, got {self.sectors!r}")
         for name in ("gaussian_ksize", "median_ksize"):
-            k = getattr(self, name)
-            if int(k) != k or k < 0 or (k > 1 and k % 2 == 0):
+            k = number(getattr(self, name), name, True)
+            if k < 0 or (k > 1 and k % 2 == 0):
                 raise InputError(f"{name} must be 0, 1 or an odd positive integer, got {k!r}")
+            object.__setattr__(self, name, k)
+        object.__setattr__(self, "gaussian_sigma", number(self.gaussian_sigma, "gaussian_sigma"))
         if self.gaussian_ksize > 1 and not self.gaussian_sigma > 0:
             raise InputError(f"gaussian_sigma must be > 0, got {self.gaussian_sigma!r}")
         if self.hue_mean not in HUE_MEANS:
@@ -330,6 +341,10 @@ def camera_signatures(
         One array per type in `STORED_CAMERA_TYPES` (units in the module docstring).
     """
     cfg = SignatureConfig() if cfg is None else cfg
+    if not isinstance(cfg, SignatureConfig):
+        raise InputError(f"cfg must be a SignatureConfig, got {type(cfg).__name__}")
+    if isinstance(chunk, bool) or not isinstance(chunk, Integral) or chunk < 1:
+        raise InputError(f"chunk must be an integer >= 1, got {chunk!r}")
     frames = _check_frames(frames, source)
     n, h, w, _ = frames.shape
     try:

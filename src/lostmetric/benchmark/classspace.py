@@ -18,6 +18,7 @@ import time
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from numbers import Integral
 
 import numpy as np
 
@@ -346,6 +347,25 @@ def next_probe(
     return None if probe in tried else probe
 
 
+def _integer(value: object) -> bool:
+    return isinstance(value, Integral) and not isinstance(value, bool)
+
+
+def _check_run_arguments(n_grid, seeds, n_jobs, max_n, bootstrap_seed) -> None:
+    """`InputError` unless `run_benchmark`'s counts are what it would use as given."""
+    if isinstance(n_grid, str | bytes) or not isinstance(n_grid, Sequence | np.ndarray):
+        raise InputError(f"n_grid must be a sequence of class counts, got {n_grid!r}")
+    if len(n_grid) == 0 or not all(_integer(n) and n >= 1 for n in n_grid):
+        raise InputError(f"n_grid must hold integers >= 1, got {list(n_grid)!r:.80}")
+    if not _integer(seeds) or seeds < 1:
+        raise InputError(f"seeds must be an integer >= 1, got {seeds!r}")
+    for name, value in (("n_jobs", n_jobs), ("max_n", max_n)):
+        if value is not None and (not _integer(value) or value < 1):
+            raise InputError(f"{name} must be an integer >= 1 or None, got {value!r}")
+    if not _integer(bootstrap_seed) or bootstrap_seed < 0:
+        raise InputError(f"bootstrap_seed must be an integer >= 0, got {bootstrap_seed!r}")
+
+
 def run_benchmark(
     dataset: ResolvedDataset | str | os.PathLike,
     methods: Sequence[Method | str],
@@ -392,6 +412,7 @@ def run_benchmark(
         Largest ``N`` the refinement may try; default the number of training signatures the
         modules are fitted on.
     """
+    _check_run_arguments(n_grid, seeds, n_jobs, max_n, bootstrap_seed)
     settings = settings or Settings()
     start = time.perf_counter()
     if not isinstance(dataset, ResolvedDataset):

@@ -14,8 +14,29 @@ from lostmetric.errors import InputError
 
 
 def encode_classes(labels: Sequence[Any] | np.ndarray) -> tuple[np.ndarray, list[Any]]:
-    """Integer codes for class labels, in order of first appearance, and the class of each code."""
-    arr = np.asarray(labels)
+    """Integer codes for class labels, in order of first appearance, and the class of each code.
+
+    Labels are any hashable values, one per item; NaN is refused (no two NaNs are equal, so
+    each would be a class of its own).
+    """
+    try:
+        n = len(labels)
+    except TypeError:
+        raise InputError(
+            f"class labels must be a sequence, one per location, got {type(labels).__name__}"
+        ) from None
+    arr = np.asarray(labels) if n else np.zeros(0, dtype=np.int64)
+    if arr.dtype.kind in "iub" and arr.ndim != 1:
+        raise InputError(
+            f"class labels must be one per location, got an array of shape {arr.shape}"
+        )
+    if arr.dtype.kind == "f" and arr.ndim == 1:
+        bad = np.flatnonzero(np.isnan(arr))
+        if bad.size:
+            raise InputError(
+                f"class label {bad[0]} is NaN (give unclassified locations a class of their own, "
+                "or leave them out)"
+            )
     if arr.dtype.kind in "iub":
         values, first, inverse = np.unique(arr, return_index=True, return_inverse=True)
         order = np.argsort(first, kind="stable")
@@ -23,10 +44,26 @@ def encode_classes(labels: Sequence[Any] | np.ndarray) -> tuple[np.ndarray, list
         rank[order] = np.arange(len(order))
         return rank[inverse].astype(np.int64), [v.item() for v in values[order]]
     index: dict[Any, int] = {}
-    codes = np.fromiter(
-        (index.setdefault(v, len(index)) for v in labels), dtype=np.int64, count=len(labels)
-    )
+    try:
+        codes = np.fromiter(
+            (index.setdefault(_nan_checked(v, i), len(index)) for i, v in enumerate(labels)),
+            dtype=np.int64,
+            count=n,
+        )
+    except TypeError as exc:
+        raise InputError(
+            f"class labels must be hashable values, one per location ({exc})"
+        ) from None
     return codes, list(index)
+
+
+def _nan_checked(label: Any, i: int) -> Any:
+    if isinstance(label, float | np.floating) and label != label:
+        raise InputError(
+            f"class label {i} is NaN (give unclassified locations a class of their own, "
+            "or leave them out)"
+        )
+    return label
 
 
 class AreaGraph:
@@ -52,14 +89,30 @@ class AreaGraph:
         ids: Sequence[Any] | None = None,
     ):
         self.codes, self.class_values = encode_classes(classes)
-        self.sizes = np.asarray(sizes, dtype=float).reshape(-1)
+        try:
+            self.sizes = np.asarray(sizes, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InputError("area sizes must be numbers, one per area") from None
         if len(self.sizes) != len(self.codes):
             raise InputError(f"{len(self.codes)} classes but {len(self.sizes)} sizes")
         if not np.all(np.isfinite(self.sizes)) or np.any(self.sizes < 0):
             raise InputError("area sizes must be finite and >= 0")
-        self.ids = list(range(len(self.codes))) if ids is None else list(ids)
-        e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
         n = len(self.codes)
+        self.ids = list(range(n)) if ids is None else list(ids)
+        if len(self.ids) != n:
+            raise InputError(f"{n} areas but {len(self.ids)} ids")
+        try:
+            e = np.asarray(edges)
+        except (TypeError, ValueError):
+            raise InputError("edges must be pairs of area indices, shape (n_edges, 2)") from None
+        if e.size == 0:
+            e = np.zeros((0, 2), dtype=np.int64)
+        elif e.ndim != 2 or e.shape[1] != 2 or e.dtype.kind not in "iu":
+            raise InputError(
+                "edges must be integer pairs of area indices, shape (n_edges, 2), got "
+                f"{e.dtype} of shape {e.shape}"
+            )
+        e = e.astype(np.int64)
         if e.size and (e.min() < 0 or e.max() >= n):
             raise InputError("an edge names an area index out of range")
         e = np.sort(e[e[:, 0] != e[:, 1]], axis=1)

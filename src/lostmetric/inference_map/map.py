@@ -10,6 +10,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from numbers import Real
 from typing import Any
 
 import numpy as np
@@ -210,8 +211,17 @@ def path_geometry(
 ) -> PathGeometry:
     """The regions of a path's locations, before classes are known (see ``build_inference_map``)."""
     pts = _validate_path(xy, None)
-    if not (isinstance(robot_area, int | float) and math.isfinite(robot_area) and robot_area > 0):
+    if not (
+        isinstance(robot_area, Real)
+        and not isinstance(robot_area, bool)
+        and math.isfinite(robot_area)
+        and robot_area > 0
+    ):
         raise InputError(f"robot area must be a positive number of square metres, got {robot_area}")
+    robot_area = float(robot_area)
+    for name, value in (("growth radius", growth_radius), ("cell size", cell_size)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, Real)):
+            raise InputError(f"{name} must be a number of metres, got {value!r}")
     radius = robot_radius(robot_area) if growth_radius is None else float(growth_radius)
     if not math.isfinite(radius) or radius <= 0:
         raise InputError(f"growth radius must be a positive number of metres, got {growth_radius}")
@@ -285,9 +295,9 @@ def build_inference_map(
         raise InputError("the precomputed geometry belongs to other locations")
     g = geometry
     n = len(g.xy)
-    if len(labels) != n:
-        raise InputError(f"{n} locations but {len(labels)} class labels")
     codes, class_values = encode_classes(labels)
+    if len(codes) != n:
+        raise InputError(f"{n} locations but {len(codes)} class labels")
     merge = g.overlap[codes[g.overlap[:, 0]] == codes[g.overlap[:, 1]]]
     adjacency = coo_matrix((np.ones(len(merge)), (merge[:, 0], merge[:, 1])), shape=(n, n))
     n_areas, comp = connected_components(adjacency, directed=False)

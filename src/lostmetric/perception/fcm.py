@@ -604,7 +604,13 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         rng = check_random_state(self.random_state)
         x_sq = np.einsum("ij,ij->i", X, X)
         u = self._initial_memberships(X, x_sq, n_classes, m, rng)
-        centres, n_iter, objective = _iterate(X, x_sq, u, m, tol, max_iter)
+        try:
+            centres, n_iter, objective = _iterate(X, x_sq, u, m, tol, max_iter)
+        except ZeroDivisionError:
+            raise InputError(
+                f"{type(self).__name__}: every membership of a sample vanished (its distances "
+                "to the centres are out of float range); rescale the signatures or the init"
+            ) from None
         self.m_ = m
         self.cluster_centers_ = centres
         self.labels_ = u.argmax(axis=1).astype(np.intp)

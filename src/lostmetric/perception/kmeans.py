@@ -118,5 +118,5 @@ class KMeansModule(ClusterMixin, BaseEstimator):
     def predict(self, X) -> np.ndarray:
         """Nearest centre of each sample (n_samples,)."""
         check_is_fitted(self, "kmeans_")
-        X = check_signatures(self, X, reset=False)
+        X = check_signatures(self, X, reset=False).astype(self.cluster_centers_.dtype, copy=False)
         return self.kmeans_.predict(X).astype(np.intp)

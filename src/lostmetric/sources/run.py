@@ -321,6 +321,17 @@ class Dataset:
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str):
+            raise InputError(f"a dataset name must be a string, got {self.name!r}")
+        for part in ("train", "test"):
+            runs = getattr(self, part)
+            if not isinstance(runs, list | tuple) or not all(isinstance(r, Run) for r in runs):
+                raise InputError(f"a dataset's {part} runs must be a list of Run, got {runs!r:.60}")
+        if not isinstance(self.meta, dict):
+            raise InputError(f"a dataset's meta must be a dict, got {type(self.meta).__name__}")
+        scene = self.meta.get("scene")
+        if scene is not None and not isinstance(scene, str):
+            raise InputError(f"meta['scene'] must be a scene name (a string), got {scene!r}")
         names = [r.name for r in self.runs]
         dup = {n for n in names if names.count(n) > 1}
         if dup:

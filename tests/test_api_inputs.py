@@ -1,0 +1,212 @@
+"""The Python API refuses bad arguments with an `InputError` that names them (an audit's cases)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import lostmetric as lm
+from lostmetric.errors import InputError
+from lostmetric.inference_map import AreaGraph
+from lostmetric.metric import evaluate_graphs, evaluate_maps
+from lostmetric.signatures import SignatureConfig
+from lostmetric.sources.run import Run
+
+XY = np.column_stack([np.arange(6) * 0.05, np.zeros(6)])
+
+
+@pytest.fixture(scope="module")
+def small_map():
+    rng = np.random.default_rng(0)
+    return lm.build_inference_map(
+        np.cumsum(rng.random((300, 2)) - 0.5, 0) * 0.1, np.arange(300) % 4
+    )
+
+
+@pytest.mark.parametrize(
+    ("labels", "match"),
+    [
+        (np.array([0, 0, np.nan, np.nan, np.nan, 1.0]), "class label 2 is NaN"),
+        ([0, 0, math.nan, 1, 1, 1], "class label 2 is NaN"),
+        (np.zeros((6, 2), int), r"one per location, got an array of shape \(6, 2\)"),
+        ([[1]] * 6, "one per location"),
+        (3, "must be a sequence, one per location, got int"),
+        (None, "got NoneType"),
+        ([0, 1, 2], "6 locations but 3 class labels"),
+    ],
+)
+def test_build_inference_map_refuses_bad_labels(labels, match):
+    with pytest.raises(InputError, match=match):
+        lm.build_inference_map(XY, labels)
+
+
+def test_hashable_labels_of_any_kind_still_work():
+    labels = [("a", 1)] * 3 + [("b", 2)] * 3
+    assert lm.build_inference_map(XY, labels).n_areas == 2
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"growth_radius": "a"}, "growth radius must be a number of metres"),
+        ({"cell_size": "x"}, "cell size must be a number of metres"),
+        ({"robot_area": True}, "robot area must be a positive number"),
+    ],
+)
+def test_build_inference_map_refuses_bad_geometry_arguments(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        lm.build_inference_map(XY, [0] * 6, **kwargs)
+
+
+def test_numpy_scalars_are_numbers():
+    robot = lm.build_inference_map(XY, [0] * 6, robot_area=np.float32(0.0418))
+    assert robot.n_areas == 1
+    crit = lm.LostCriteria(t_theta=np.int64(10), omega=np.float32(5))
+    assert crit == lm.LostCriteria() and type(crit.omega) is float
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"omega": True}, "omega must be a finite number"), ({"t_w": -2, "t_lambda": -1}, "t_w")],
+)
+def test_criteria_refuse_booleans_and_negative_areas(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        lm.LostCriteria(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("edges", "ids", "match"),
+    [
+        ([[0, 1, 2], [1, 2, 3]], None, r"shape \(n_edges, 2\), got int64 of shape \(2, 3\)"),
+        ([[0, 1.9]], None, "integer pairs"),
+        ([0, 1, 1, 2], None, "integer pairs"),
+        ([[0, 1]], ["a", "b"], "4 areas but 2 ids"),
+    ],
+)
+def test_area_graph_refuses_what_it_would_reshape_or_truncate(edges, ids, match):
+    with pytest.raises(InputError, match=match):
+        AreaGraph(list("abab"), [1.0] * 4, edges, ids)
+
+
+def test_area_graph_takes_empty_edges_and_refuses_text_sizes():
+    assert AreaGraph(list("ab"), [1, 2], []).edges.shape == (0, 2)
+    with pytest.raises(InputError, match="area sizes must be numbers"):
+        AreaGraph(list("ab"), ["x", 2], [])
+
+
+def test_evaluate_graphs_reads_a_generator_once(small_map):
+    g = small_map.graph
+    assert evaluate_graphs(iter([g])).n_areas == evaluate_graphs([g]).n_areas == g.n_areas
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"starts": [[1.7]]}, "integer area indices, got float64"),
+        ({"starts": [[0], [1]]}, "one sequence of start areas per graph: 1 graphs, 2"),
+        ({"criteria": None}, "criteria must be a LostCriteria, got NoneType"),
+    ],
+)
+def test_evaluate_graphs_refuses_bad_arguments(small_map, kwargs, match):
+    with pytest.raises(InputError, match=match):
+        evaluate_graphs([small_map.graph], **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"seed": -1}, "seed must be a non-negative integer"),
+        ({"seed": 1.5}, "seed must be a non-negative integer"),
+        ({"seed": "a"}, "seed must be a non-negative integer"),
+        ({"start_fraction": "0.1"}, "start fraction must be a number"),
+        ({"min_starts": -5}, "min_starts must be an integer >= 0"),
+        ({"criteria": {}}, "criteria must be a LostCriteria, got dict"),
+    ],
+)
+def test_evaluate_maps_refuses_bad_arguments(small_map, kwargs, match):
+    with pytest.raises(InputError, match=match):
+        evaluate_maps([small_map], **kwargs)
+
+
+def test_evaluate_maps_takes_numpy_seeds_and_iterables(small_map):
+    a = evaluate_maps([small_map], seed=0)
+    b = evaluate_maps(iter([small_map]), seed=np.int64(0))
+    np.testing.assert_array_equal(a.scores, b.scores)
+
+
+@pytest.mark.parametrize(
+    ("args", "meta", "match"),
+    [
+        ((None,), {}, "dataset name must be a string, got None"),
+        ((5,), {}, "dataset name must be a string, got 5"),
+        (("d",), {"scene": 5}, r"meta\['scene'\] must be a scene name"),
+    ],
+)
+def test_dataset_refuses_what_it_could_save_but_not_load(args, meta, match):
+    run = Run("a", np.arange(5.0), np.zeros((5, 3)))
+    with pytest.raises(InputError, match=match):
+        lm.Dataset(*args, [run], [], meta)
+
+
+def test_dataset_refuses_runs_that_are_not_runs():
+    run = Run("a", np.arange(5.0), np.zeros((5, 3)))
+    with pytest.raises(InputError, match="train runs must be a list of Run"):
+        lm.Dataset("d", None, [])
+    with pytest.raises(InputError, match="test runs must be a list of Run"):
+        lm.Dataset("d", [run], [1])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"sectors": "a"}, "sectors must be an integer"),
+        ({"sectors": math.nan}, "sectors must be an integer"),
+        ({"sectors": True}, "sectors must be an integer"),
+        ({"gaussian_ksize": "a"}, "gaussian_ksize must be an integer"),
+        ({"gaussian_sigma": "a"}, "gaussian_sigma must be a finite number"),
+        ({"centre": (math.nan, 150)}, "centre must be a finite number"),
+        ({"panorama_rows": (10.7, 50.2)}, "panorama_rows must be an integer"),
+    ],
+)
+def test_signature_config_refuses_what_it_would_truncate(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        SignatureConfig(**kwargs)
+
+
+def test_signature_config_takes_integral_floats_as_integers():
+    cfg = SignatureConfig(sectors=128.0, gaussian_ksize=5.0)
+    assert cfg == SignatureConfig() and type(cfg.sectors) is int
+
+
+def test_camera_signatures_refuse_a_dict_config_and_a_bad_chunk():
+    frames = np.zeros((1, 300, 300, 3), np.uint8)
+    with pytest.raises(InputError, match="cfg must be a SignatureConfig, got dict"):
+        lm.camera_signatures(frames, {"sectors": 8})
+    with pytest.raises(InputError, match="chunk must be an integer >= 1"):
+        lm.camera_signatures(frames, chunk="a")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"seeds": 0}, "seeds must be an integer >= 1, got 0"),
+        ({"seeds": 1.5}, "seeds must be an integer >= 1"),
+        ({"n_grid": [4.5]}, "n_grid must hold integers >= 1"),
+        ({"n_grid": ["4"]}, "n_grid must hold integers >= 1"),
+        ({"n_grid": 4}, "n_grid must be a sequence"),
+        ({"n_jobs": 0}, "n_jobs must be an integer >= 1 or None"),
+        ({"max_n": "x"}, "max_n must be an integer >= 1 or None"),
+    ],
+)
+def test_run_benchmark_refuses_counts_it_would_change(kwargs, match, tmp_path):
+    with pytest.raises(InputError, match=match):
+        lm.run_benchmark(tmp_path / "no-dataset-needed", ["intensity/kmeans"], **kwargs)
+
+
+def test_fcm_with_centres_out_of_float_range_is_an_input_error():
+    X = np.random.default_rng(0).random((300, 8)).astype(np.float32)
+    est = lm.make_module("fcm", 2, init=[[0.0] * 8, [1e10] * 8])
+    with np.errstate(all="ignore"), pytest.raises(InputError, match="membership of a sample"):
+        est.fit(X)
