@@ -210,3 +210,14 @@ def test_fcm_with_centres_out_of_float_range_is_an_input_error():
     est = lm.make_module("fcm", 2, init=[[0.0] * 8, [1e10] * 8])
     with np.errstate(all="ignore"), pytest.raises(InputError, match="membership of a sample"):
         est.fit(X)
+
+
+def test_a_run_that_cannot_be_saved_names_where_it_was_to_go(tmp_path):
+    run = Run("a", np.arange(5.0), np.zeros((5, 3)), meta={"x": object()})
+    with pytest.raises(InputError) as err:
+        run.save(tmp_path / "m1")
+    assert err.value.source == str(tmp_path / "m1")
+    with pytest.raises(InputError) as err:
+        lm.Dataset("d", [run], []).save(tmp_path / "ds")
+    assert err.value.source == str(tmp_path / "ds" / "a")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

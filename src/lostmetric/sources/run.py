@@ -205,7 +205,9 @@ class Run:
         return replace(self, signatures=sigs)
 
     # ----------------------------------------------------------------- on disk
-    def _write(self, path: Path) -> None:
+    def _write(self, path: Path, shown: Path | None = None) -> None:
+        """Write the run's files into ``path``; errors name ``shown`` (the final place)."""
+        shown = path if shown is None else shown
         path.mkdir(parents=True, exist_ok=True)
         meta = dict(self.meta)
         head = {
@@ -221,7 +223,7 @@ class Run:
         try:
             text = json.dumps(head, indent=2, sort_keys=False, allow_nan=False)
         except (TypeError, ValueError) as exc:
-            raise InputError(f"run meta is not JSON-serialisable: {exc}", source=path) from exc
+            raise InputError(f"run meta is not JSON-serialisable: {exc}", source=shown) from exc
         (path / "run.json").write_text(text + "\n", encoding="utf-8")
         poses: dict[str, Any] = {"t": self.t, "odom": self.odom}
         if self.truth is not None:
@@ -234,14 +236,14 @@ class Run:
         if self.frames is not None:
             (path / "frames").mkdir()
             for i, frame in enumerate(self.frames):
-                png = encode_png(frame, source=path, where=f"frame {i}")
+                png = encode_png(frame, source=shown, where=f"frame {i}")
                 (path / "frames" / f"{i:06d}.png").write_bytes(png)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the run directory atomically (replacing an existing one) and return its path."""
         path = Path(path)
         with atomic_dir(path, markers=("run.json",)) as tmp:
-            self._write(tmp)
+            self._write(tmp, path)
         return path
 
     @classmethod
@@ -387,7 +389,7 @@ class Dataset:
             raise InputError(f"dataset meta is not JSON-serialisable: {exc}", source=path) from exc
         with atomic_dir(path, markers=("dataset.json",)) as tmp:
             for run in self.runs:
-                run._write(tmp / run.name)
+                run._write(tmp / run.name, path / run.name)
             (tmp / "dataset.json").write_text(text + "\n", encoding="utf-8")
         return path
 
