@@ -1382,46 +1382,23 @@ def _(d):
     return ["compare", str(d / "empty"), str(_table2(d, "a", _GOOD_TABLE))], str(d / "empty")
 
 
-@builder("compare-table-not-utf8")
-def _(d):
-    bad = _table2(d, "bad", b"\xff\xfe\x00garbage")
-    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "not UTF-8"
+_HEAD = b"signature,module,best_n,rmse\n"
+COMPARE_TABLES = {
+    "not-utf8": (b"\xff\xfe\x00garbage", "not UTF-8"),
+    "missing-columns": (b"signature,module\nred,kmeans\n", "missing columns"),
+    "bad-number": (_HEAD + b"red,kmeans,five,0.3\n", "line 2"),
+    "method-twice": (_GOOD_TABLE + b"red,kmeans,9,0.1\n", "line 4: method red/kmeans"),
+    "short-row": (_HEAD + b"\n\nred,kmeans,0.3\n", "line 4: expected 4 fields"),
+    "rmse-out-of-range": (_HEAD + b"red,kmeans,5,-5\n", "rmse must be in [0, 1]"),
+    "header-only": (_HEAD, "a header only"),
+}
+for _name, (_data, _needle) in COMPARE_TABLES.items():
 
+    def _build(d: Path, data=_data, needle=_needle) -> tuple[list[str], str]:
+        bad = _table2(d, "bad", data)
+        return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], needle
 
-@builder("compare-table-missing-columns")
-def _(d):
-    bad = _table2(d, "bad", b"signature,module\nred,kmeans\n")
-    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "missing columns"
-
-
-@builder("compare-table-bad-number")
-def _(d):
-    bad = _table2(d, "bad", b"signature,module,best_n,rmse\nred,kmeans,five,0.3\n")
-    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "line 2"
-
-
-@builder("compare-table-method-twice")
-def _(d):
-    bad = _table2(d, "bad", _GOOD_TABLE + b"red,kmeans,9,0.1\n")
-    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "line 4: method red/kmeans"
-
-
-@builder("compare-table-short-row")
-def _(d):
-    bad = _table2(d, "bad", b"signature,module,best_n,rmse\n\n\nred,kmeans,0.3\n")
-    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "line 4: expected 4 fields"
-
-
-@builder("compare-table-rmse-out-of-range")
-def _(d):
-    bad = _table2(d, "bad", b"signature,module,best_n,rmse\nred,kmeans,5,-5\n")
-    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "rmse must be in [0, 1]"
-
-
-@builder("compare-table-header-only")
-def _(d):
-    bad = _table2(d, "bad", b"signature,module,best_n,rmse\n")
-    return ["compare", str(_table2(d, "a", _GOOD_TABLE)), str(bad)], "a header only"
+    CASES[f"compare-table-{_name}"] = _build
 
 
 @builder("compare-out-holds-a-folder-of-its-name")
