@@ -363,11 +363,11 @@ def build_dataset(
     if test:
         seen = {_same_data_key(r): str(s) for s, r in zip(train, runs, strict=False)}
         for s, r in zip(test, runs[len(train) :], strict=True):
-            if _same_data_key(r) in seen:
+            same = seen.get(_same_data_key(r))
+            if same is not None:
                 warnings.append(
-                    f"test recording {s} holds the same data as training recording "
-                    f"{seen[_same_data_key(r)]}: its scores measure recall, not localisation "
-                    "in a new run"
+                    f"test recording {s} holds the same data as training recording {same}: "
+                    "its scores measure recall, not localisation in a new run"
                 )
         train_runs = [replace(r, name=f"train-{i}") for i, r in enumerate(runs[: len(train)])]
         test_runs = [replace(r, name=f"test-{i}") for i, r in enumerate(runs[len(train) :])]
