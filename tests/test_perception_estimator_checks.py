@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from sklearn.cluster import AgglomerativeClustering
+from sklearn.datasets import make_blobs
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from lostmetric.perception import MODULES
@@ -26,7 +27,7 @@ def test_sklearn_contract(estimator, check):
 
 @pytest.mark.parametrize("name", sorted(MODULES))
 def test_predict_takes_any_real_dtype_whatever_the_fit_had(name):
-    X = np.random.default_rng(0).random((300, 16))
+    X, _ = make_blobs(300, n_features=16, centers=4, random_state=0)
     for fit_dtype in (np.float32, np.float64):
         est = MODULES[name](n_classes=4, random_state=0).fit(X.astype(fit_dtype))
         same = est.predict(X.astype(fit_dtype))
