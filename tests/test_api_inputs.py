@@ -221,3 +221,19 @@ def test_a_run_that_cannot_be_saved_names_where_it_was_to_go(tmp_path):
         lm.Dataset("d", [run], []).save(tmp_path / "ds")
     assert err.value.source == str(tmp_path / "ds" / "a")
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("source", ["", None, 5])
+def test_open_run_refuses_an_empty_or_missing_source(source):
+    with pytest.raises(InputError, match="a source must be a non-empty path or carmen:NAME"):
+        lm.open_run(source)
+
+
+def test_complex_locations_are_refused_not_cast():
+    with pytest.raises(InputError, match="locations must be real numbers"):
+        lm.build_inference_map(XY + 1j, [0] * 6)
+
+
+def test_a_frame_array_of_the_wrong_shape_is_reported_as_given():
+    with pytest.raises(InputError, match=r"got \(3, 300, 300\)"):
+        lm.camera_signatures(np.zeros((3, 300, 300), np.uint8))

@@ -303,13 +303,10 @@ def _hypot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def _check_frames(frames: np.ndarray, source: str | None) -> np.ndarray:
-    frames = np.asarray(frames)
-    if frames.ndim == 3:
-        frames = frames[None]
+    given = np.asarray(frames)
+    frames = given[None] if given.ndim == 3 else given
     if frames.ndim != 4 or frames.shape[3] != 3:
-        raise InputError(
-            f"frames must be RGB (n, H, W, 3) or (H, W, 3), got {frames.shape}", source
-        )
+        raise InputError(f"frames must be RGB (n, H, W, 3) or (H, W, 3), got {given.shape}", source)
     if frames.dtype != np.uint8:
         raise InputError(f"frames must be uint8, got {frames.dtype}", source)
     return frames

@@ -147,9 +147,11 @@ class InferenceMap:
 
 def _validate_path(xy: ArrayLike, labels: Sequence[Any] | np.ndarray | None) -> np.ndarray:
     try:
+        if np.iscomplexobj(xy):
+            raise TypeError("complex")
         pts = np.asarray(xy, dtype=float)
     except (TypeError, ValueError):
-        raise InputError("locations must be numbers") from None
+        raise InputError("locations must be real numbers") from None
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise InputError(f"locations must have shape (n, 2), got {pts.shape}")
     if len(pts) == 0:

@@ -20,6 +20,8 @@ from lostmetric.sources.run import Run
 
 def source_path(spec: str | os.PathLike) -> Path:
     """The local path of a source: ``carmen:NAME`` is downloaded once, anything else is a path."""
+    if not isinstance(spec, str | os.PathLike) or not str(spec):
+        raise InputError(f"a source must be a non-empty path or carmen:NAME, got {spec!r}")
     text = str(spec)
     if text.startswith("carmen:"):
         return fetch_carmen(text.split(":", 1)[1])
