@@ -62,6 +62,12 @@ def test_bench_writes_outputs_and_rerun_skips(data, tmp_path, capsys):
     assert (out / "report.html").exists() and (out / "comparison.json").exists()
     settings = json.loads((out / "settings.json").read_text())
     assert settings["N grid"] == [3, 6] and settings["setting question"] == "where-was-i"
+    import numpy
+    import sklearn
+
+    assert settings["version numpy"] == numpy.__version__
+    assert settings["version scikit-learn"] == sklearn.__version__
+    assert settings["results version"] >= 1
     table = (out / "table2.csv").read_text()
     assert main(argv) == 0
     assert "0 configurations computed, 6 taken from the store" in capsys.readouterr().out
@@ -187,6 +193,17 @@ def test_search_resumes(data, tmp_path, capsys):
         == 0
     )
     assert "tpe-study" in capsys.readouterr().out
+    assert {k: summary[k] for k in ("sampler", "seed", "n_range", "batch", "method")} == {
+        "sampler": "nsga2",
+        "seed": 0,
+        "n_range": [2, 20],
+        "batch": 2,
+        "method": "hue/kmeans",
+    }
+    for change in (["--sampler-seed", "7"], ["--n-range", "3:20"], ["--batch", "1"]):
+        assert main([*base, "--trials", "6", *change]) == 2  # the last --n-range counts
+        err = capsys.readouterr().err
+        assert "was made with sampler nsga2, seed 0, N range 2:20 and batch 2" in err, err
 
 
 @pytest.mark.slow

@@ -335,6 +335,10 @@ SIMPLE = {
         "{d}/mine",
     ),
     "bench-store-folder": (["bench", "{base}/ds", "--store", "{d}/sub.png"], "{d}/sub.png"),
+    "bench-store-inside-out": (
+        ["bench", "{base}/ds", "--out", "{d}/o", "--store", "{d}/o/s.db"],
+        "{d}/o/s.db: the results store must not be inside the --out folder",
+    ),
     "bench-store-under-file": (["bench", "{base}/ds", "--store", "{d}/f.txt/s.db"], "{d}/f.txt"),
     "bench-store-foreign-sqlite": (["bench", "{base}/ds", "--store", "{d}/app.db"], "{d}/app.db"),
     "bench-store-junk": (["bench", "{base}/ds", "--store", "{d}/f.txt"], "{d}/f.txt"),

@@ -153,3 +153,21 @@ def test_figure9_map_comes_from_the_fitted_labels_without_refitting(report, monk
     again = evaluate.build_maps(ds.test[:1], [expected], run.settings)[0]
     assert imap.n_areas == again.n_areas
     np.testing.assert_array_equal(imap.labels, again.labels)
+
+
+def test_an_svg_figure_is_the_same_bytes_every_time(tmp_path):
+    from matplotlib.figure import Figure
+
+    from lostmetric.report.figures import save_figure
+
+    def draw(path):
+        fig = Figure()
+        ax = fig.subplots()
+        ax.plot([0, 1, 2], [2, 0, 1])
+        ax.imshow([[0, 1], [1, 0]], extent=(0, 2, 0, 2))
+        save_figure(fig, path)
+
+    draw(tmp_path / "a.svg")
+    draw(tmp_path / "b.svg")
+    a, b = (tmp_path / "a.svg").read_bytes(), (tmp_path / "b.svg").read_bytes()
+    assert b"clip-path" in a and a == b

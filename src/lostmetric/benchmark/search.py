@@ -27,7 +27,6 @@ from lostmetric.benchmark.config import (
 )
 from lostmetric.benchmark.datasets import ResolvedDataset
 from lostmetric.benchmark.evaluate import Task, load_dataset, signatures_of
-from lostmetric.benchmark.execution import connect, default_jobs
 from lostmetric.benchmark.store import ConfigResult, ResultStore, readonly_uri
 from lostmetric.errors import InputError
 from lostmetric.perception.leader import median_distance
@@ -57,6 +56,8 @@ class SearchOutcome:
     objectives: str
     best: list[dict] = field(default_factory=list)
     failed_trials: int = 0
+    search: dict = field(default_factory=dict)
+    method: str = ""
 
     def summary(self) -> dict:
         return {
@@ -66,8 +67,23 @@ class SearchOutcome:
             "new_trials": self.new_trials,
             "failed_trials": self.failed_trials,
             "objectives": self.objectives,
+            "method": self.method,
+            **self.search,
             "best": self.best,
         }
+
+
+DEFAULT_BATCH = 2
+"""Trials a search asks at once unless told: fixed, not the worker count, since the trials a
+seed gives depend on it."""
+
+
+def _describe_search(attrs: dict) -> str:
+    low, high = attrs["n_range"]
+    return (
+        f"sampler {attrs['sampler']}, seed {attrs['seed']}, N range {low}:{high} and batch "
+        f"{attrs['batch']}"
+    )
 
 
 def make_sampler(name: str, seed: int, n_trials: int):
@@ -124,7 +140,8 @@ def run_search(
     seed : int
         Sampler seed.
     batch : int, optional
-        Trials asked and evaluated together (default: the number of workers).
+        Trials asked and evaluated together (default `DEFAULT_BATCH`, whatever the workers, so
+        that a seed gives the same trials on any machine and backend).
     scheduler, n_jobs, progress
         As for :func:`lostmetric.benchmark.execution.run_tasks`.
     """
@@ -162,21 +179,23 @@ def run_search(
     except (ValueError, SQLAlchemyError) as exc:
         reason = " ".join(str(exc).split())[:200]
         raise InputError(f"cannot open the Optuna study {name!r} ({reason})", storage) from None
+    batch = DEFAULT_BATCH if batch is None else max(1, int(batch))
+    asked = {"sampler": sampler, "seed": int(seed), "n_range": [low, high], "batch": batch}
+    made = study.user_attrs.get("lostmetric_search")
+    if made is None:
+        study.set_user_attr("lostmetric_search", asked)
+    elif made != asked:
+        raise InputError(
+            f"the Optuna study {name!r} was made with {_describe_search(made)}, not "
+            f"{_describe_search(asked)}; give another study name (--study-name) or storage to "
+            "search with those",
+            storage,
+        )
     for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         study.enqueue_trial(stale.params, skip_if_exists=False)
         study.tell(stale.number, state=TrialState.FAIL)
     scaled = scaled_params(method.module)
     scale = signature_scale(dataset, method.signature) if scaled else 1.0
-    if batch is None:
-        if scheduler is not None:
-            owned = isinstance(scheduler, str)
-            client = connect(scheduler) if owned else scheduler
-            batch = max(1, len(client.scheduler_info().get("workers", {})))
-            if owned:
-                client.close()
-        else:
-            batch = default_jobs() if n_jobs is None else n_jobs
-    batch = max(1, int(batch))
 
     def finished() -> int:
         states = (TrialState.COMPLETE, TrialState.PRUNED)
@@ -217,6 +236,8 @@ def run_search(
         failed_trials=failed,
         objectives=objectives,
         best=[_describe(t) for t in _best(study, two)],
+        search=asked,
+        method=method.label,
     )
 
 

@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import dataclasses
 import json
+import os
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -205,11 +206,22 @@ def _params(items: list[str]) -> dict[str, dict]:
     return out
 
 
+def _store_outside(store: str | Path, out: str | Path) -> None:
+    """Refuse a results store inside ``--out``: the output folder is replaced as a whole."""
+    if Path(os.path.abspath(store)).is_relative_to(os.path.abspath(out)):
+        raise InputError(
+            "the results store must not be inside the --out folder, which each run replaces "
+            "as a whole; keep it beside it",
+            store,
+        )
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     """Run the class-space benchmark and write Table 2, curves and the report."""
     check_store(args.store or _store_default())
     if args.out:
         check_dir_target(args.out, OUTPUT_MARKERS)
+        _store_outside(args.store or _store_default(), args.out)
     n_grid = parse_n_grid(args.n_grid)
     if args.seeds is None:
         args.seeds = DEFAULT_SEEDS
@@ -323,7 +335,11 @@ def cmd_search(args: argparse.Namespace) -> int:
     size = dataset.train_size(args.train_stride)
     if size and high >= size:
         high = max(low, size - 1)
-        print(f"N range capped at {high}: N at or above the {size} training signatures")
+        print(
+            f"lostmetric search: note: N range capped at {high}: N at or above the {size} "
+            "training signatures",
+            file=sys.stderr,
+        )
     folder = Path(args.out) if args.out else _store_default().parent
     storage = args.storage or f"sqlite:///{folder / 'optuna.sqlite'}"
     check_storage(storage)
@@ -491,7 +507,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     s.add_argument(
         "--batch",
         type=options.count_up_to(options.MAX_JOBS),
-        help="trials evaluated in parallel (default: workers)",
+        help="trials asked and evaluated together (default 2, whatever the workers: a seed's "
+        "trials depend on it)",
     )
     options.add_out(s, options.output_dir, "write search.json here", "DIR")
     s.set_defaults(func=cmd_search)

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from matplotlib import colormaps
+from matplotlib import colormaps, rc_context
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 
@@ -49,7 +49,7 @@ def save_figure(
         raise InputError(
             f"unsupported figure type {suffix or '(none)'}; use {', '.join(FIGURE_SUFFIXES)}", path
         )
-    with atomic_path(path, suffix=suffix) as tmp:
+    with atomic_path(path, suffix=suffix) as tmp, rc_context({"svg.hashsalt": "lostmetric"}):
         fig.savefig(
             tmp,
             dpi="figure" if dpi is None else dpi,

@@ -14,6 +14,7 @@ import math
 import platform
 from collections import defaultdict
 from collections.abc import Sequence
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -21,6 +22,7 @@ import numpy as np
 
 from lostmetric import __version__
 from lostmetric.atomic import write_text
+from lostmetric.benchmark.config import RESULTS_VERSION
 from lostmetric.benchmark.evaluate import load_dataset, map_pose
 from lostmetric.criteria import LostCriteria
 from lostmetric.report.figures import new_figure, plot_criteria, plot_inference_map, save_figure
@@ -272,9 +274,25 @@ def run_settings(run: BenchmarkRun) -> dict:
         "wall time (s)": round(run.seconds, 2),
         **run.options,
         "lostmetric": __version__,
+        "results version": RESULTS_VERSION,
         "python": platform.python_version(),
+        **{f"version {k}": v for k, v in _library_versions().items()},
         "machine": platform.platform(),
     }
+
+
+RESULT_LIBRARIES = ("numpy", "scipy", "scikit-learn", "numba", "opencv-python-headless", "mujoco")
+"""The installed libraries whose version can change a result, recorded with every run."""
+
+
+def _library_versions() -> dict[str, str]:
+    out = {}
+    for name in RESULT_LIBRARIES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "not installed"
+    return out
 
 
 def write_report(
