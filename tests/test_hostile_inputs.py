@@ -350,6 +350,14 @@ SIMPLE = {
         ["bench", "{base}/ds", "--params", "kmeans", "--store", "{d}/s.db"],
         "--params",
     ),
+    "bench-params-unknown-name": (
+        ["bench", "{base}/ds", "--modules", "kmeans", "--params", 'kmeans={{"bogus": 1}}'],
+        "KMeansModule has no parameter(s) ['bogus']",
+    ),
+    "bench-params-unused-module": (
+        ["bench", "{base}/ds", "--modules", "kmeans", "--params", 'fcm={{"m": 2}}'],
+        "parameters given for module(s) fcm, which this run does not use",
+    ),
     "bench-params-list": (
         ["bench", "{base}/ds", "--params", "kmeans=[1]", "--store", "{d}/s.db"],
         "--params",

@@ -35,7 +35,13 @@ from lostmetric.benchmark.execution import run_tasks
 from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_comparison
 from lostmetric.benchmark.store import ConfigResult, ResultStore
 from lostmetric.errors import InputError
-from lostmetric.perception.plugins import MODULES, is_deterministic, min_classes, resolve_module
+from lostmetric.perception.plugins import (
+    MODULES,
+    is_deterministic,
+    make_module,
+    min_classes,
+    resolve_module,
+)
 from lostmetric.signatures import PAPER_SIGNATURE_TYPES
 
 DEFAULT_GRID = geometric_grid(2, 400, 10)
@@ -269,13 +275,22 @@ def select_methods(
             raise InputError(
                 f"unknown signature type {sig!r} for this dataset (it has: {', '.join(have)})"
             )
-    for mod in dict.fromkeys(m for _, m in pairs):
+    used = list(dict.fromkeys(m for _, m in pairs))
+    for mod in used:
         try:
             resolve_module(mod)
         except InputError:
             raise
         except Exception as exc:
             raise InputError(f"unknown perception module {mod!r} ({exc})") from None
+        if params.get(mod):
+            make_module(mod, 2, **params[mod])  # unknown parameter names fail here, not per fit
+    unused = [m for m in params if m not in used]
+    if unused:
+        raise InputError(
+            f"parameters given for module(s) {', '.join(unused)}, which this run does not use "
+            f"(its modules: {', '.join(used)})"
+        )
     return [Method(s, m, make_params(params.get(m))) for s, m in pairs]
 
 

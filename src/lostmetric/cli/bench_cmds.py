@@ -498,7 +498,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--objectives",
         choices=["rmse", "rmse,classes"],
         default="rmse,classes",
-        help="minimise RMSE only, or RMSE and the number of classes",
+        metavar="{rmse | rmse,classes}",
+        help="minimise RMSE only, or RMSE and the number of classes (default rmse,classes)",
     )
     s.add_argument("--n-range", default="2:400", help="range of N, LOW:HIGH")
     s.add_argument("--storage", help="Optuna storage URL (default sqlite in --out or the home)")
