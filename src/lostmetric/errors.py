@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import os
+from numbers import Integral, Real
+from typing import TypeGuard
 
 
 class InputError(ValueError):
@@ -54,6 +56,17 @@ def parse_float(
     if not math.isfinite(value):
         raise InputError(f"{name} {nonfinite} ({text!r})", source, where)
     return value
+
+
+def is_integer(value: object) -> TypeGuard[int]:
+    """Whether ``value`` is an integer argument: any ``numbers.Integral`` (NumPy's too) but a
+    ``bool``. Typed as a guard for ``int``, which NumPy integers stand in for."""
+    return isinstance(value, Integral) and not isinstance(value, bool)
+
+
+def is_real(value: object) -> TypeGuard[float]:
+    """Whether ``value`` is a number argument: any ``numbers.Real`` (NumPy's too) but a ``bool``."""
+    return isinstance(value, Real) and not isinstance(value, bool)
 
 
 class InputWarning(UserWarning):

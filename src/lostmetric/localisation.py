@@ -38,7 +38,6 @@ import threading
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from numbers import Integral
 from typing import TypeVar
 
 import numpy as np
@@ -46,7 +45,7 @@ import numpy as np
 from lostmetric import _explore_kernel as k
 from lostmetric.arrays import unique_ints
 from lostmetric.criteria import AreaBand, LostCriteria
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, is_integer
 from lostmetric.inference_map import AreaGraph, InferenceMap
 
 QUESTIONS = ("where-was-i", "where-am-i")
@@ -128,11 +127,7 @@ def _check(question: str, mode: str | None = None) -> None:
 
 def search_budget(max_states: object) -> int:
     """``max_states`` as an int; ``InputError`` unless it is an integer in [1, ``MAX_BUDGET``]."""
-    if (
-        isinstance(max_states, bool)
-        or not isinstance(max_states, Integral)
-        or not 1 <= int(max_states) <= MAX_BUDGET
-    ):
+    if not is_integer(max_states) or not 1 <= int(max_states) <= MAX_BUDGET:
         raise InputError(
             f"the search budget must be an integer from 1 to {MAX_BUDGET} states, "
             f"got {max_states!r}"
@@ -174,7 +169,7 @@ def _band_score(y: float, band: AreaBand | None) -> float:
 def usable_threads(threads: int | None = None) -> int:
     """``threads`` (an integer >= 1), or the CPUs this process may use when ``None``."""
     if threads is not None:
-        if isinstance(threads, bool) or not isinstance(threads, Integral) or threads < 1:
+        if not is_integer(threads) or threads < 1:
             raise InputError(f"threads must be an integer >= 1, got {threads!r}")
         return int(threads)
     try:

@@ -9,14 +9,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria, f_area, f_lost, f_steps
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, is_integer, is_real
 from lostmetric.inference_map import AreaGraph, InferenceMap
 from lostmetric.localisation import (
     MAX_BUDGET,
@@ -327,11 +326,11 @@ def evaluate_maps(
     if len(maps) == 0:
         raise InputError("no maps to evaluate")
     _check_criteria(criteria)
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0):
+    if seed is not None and (not is_integer(seed) or seed < 0):
         raise InputError(f"seed must be a non-negative integer or None, got {seed!r}")
-    if isinstance(start_fraction, bool) or not isinstance(start_fraction, Real):
+    if not is_real(start_fraction):
         raise InputError(f"start fraction must be a number in (0, 1], got {start_fraction!r}")
-    if isinstance(min_starts, bool) or not isinstance(min_starts, Integral) or min_starts < 0:
+    if not is_integer(min_starts) or min_starts < 0:
         raise InputError(f"min_starts must be an integer >= 0, got {min_starts!r}")
     rng = np.random.default_rng(seed)
     limit = step_limit(criteria, max_steps)

@@ -30,13 +30,12 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from numbers import Integral, Real
 from typing import Any
 
 import cv2
 import numpy as np
 
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, is_integer, is_real
 
 PAPER_SIGNATURE_TYPES = ("red", "green", "blue", "hue", "saturation", "intensity")
 """The paper's six camera signature types (Table 2 columns)."""
@@ -94,7 +93,7 @@ class SignatureConfig:
 
     def __post_init__(self) -> None:
         def number(value, name, integer=False):
-            ok = isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)
+            ok = is_real(value) and math.isfinite(value)
             if not ok or (integer and int(value) != value):
                 what = "an integer" if integer else "a finite number"
                 raise InputError(f"{name} must be {what}, got {value!r}")
@@ -340,7 +339,7 @@ def camera_signatures(
     cfg = SignatureConfig() if cfg is None else cfg
     if not isinstance(cfg, SignatureConfig):
         raise InputError(f"cfg must be a SignatureConfig, got {type(cfg).__name__}")
-    if isinstance(chunk, bool) or not isinstance(chunk, Integral) or chunk < 1:
+    if not is_integer(chunk) or chunk < 1:
         raise InputError(f"chunk must be an integer >= 1, got {chunk!r}")
     frames = _check_frames(frames, source)
     n, h, w, _ = frames.shape

@@ -18,7 +18,6 @@ import time
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from numbers import Integral
 
 import numpy as np
 
@@ -34,7 +33,7 @@ from lostmetric.benchmark.evaluate import Task, run_task
 from lostmetric.benchmark.execution import run_tasks
 from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_comparison
 from lostmetric.benchmark.store import ConfigResult, ResultStore
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, is_integer
 from lostmetric.perception.plugins import (
     MODULES,
     is_deterministic,
@@ -362,22 +361,18 @@ def next_probe(
     return None if probe in tried else probe
 
 
-def _integer(value: object) -> bool:
-    return isinstance(value, Integral) and not isinstance(value, bool)
-
-
 def _check_run_arguments(n_grid, seeds, n_jobs, max_n, bootstrap_seed) -> None:
     """`InputError` unless `run_benchmark`'s counts are what it would use as given."""
     if isinstance(n_grid, str | bytes) or not isinstance(n_grid, Sequence | np.ndarray):
         raise InputError(f"n_grid must be a sequence of class counts, got {n_grid!r}")
-    if len(n_grid) == 0 or not all(_integer(n) and n >= 1 for n in n_grid):
+    if len(n_grid) == 0 or not all(is_integer(n) and n >= 1 for n in n_grid):
         raise InputError(f"n_grid must hold integers >= 1, got {list(n_grid)!r:.80}")
-    if not _integer(seeds) or seeds < 1:
+    if not is_integer(seeds) or seeds < 1:
         raise InputError(f"seeds must be an integer >= 1, got {seeds!r}")
     for name, value in (("n_jobs", n_jobs), ("max_n", max_n)):
-        if value is not None and (not _integer(value) or value < 1):
+        if value is not None and (not is_integer(value) or value < 1):
             raise InputError(f"{name} must be an integer >= 1 or None, got {value!r}")
-    if not _integer(bootstrap_seed) or bootstrap_seed < 0:
+    if not is_integer(bootstrap_seed) or bootstrap_seed < 0:
         raise InputError(f"bootstrap_seed must be an integer >= 0, got {bootstrap_seed!r}")
 
 

@@ -10,7 +10,6 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from numbers import Real
 from typing import Any
 
 import numpy as np
@@ -19,7 +18,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from lostmetric.criteria import PIONEER_AREA_M2
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, is_real
 from lostmetric.inference_map.area_graph import AreaGraph, encode_classes
 from lostmetric.inference_map.exact import _regions_exact
 from lostmetric.inference_map.grid import _regions_grid
@@ -213,16 +212,11 @@ def path_geometry(
 ) -> PathGeometry:
     """The regions of a path's locations, before classes are known (see ``build_inference_map``)."""
     pts = _validate_path(xy, None)
-    if not (
-        isinstance(robot_area, Real)
-        and not isinstance(robot_area, bool)
-        and math.isfinite(robot_area)
-        and robot_area > 0
-    ):
+    if not (is_real(robot_area) and math.isfinite(robot_area) and robot_area > 0):
         raise InputError(f"robot area must be a positive number of square metres, got {robot_area}")
     robot_area = float(robot_area)
     for name, value in (("growth radius", growth_radius), ("cell size", cell_size)):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, Real)):
+        if value is not None and not is_real(value):
             raise InputError(f"{name} must be a number of metres, got {value!r}")
     radius = robot_radius(robot_area) if growth_radius is None else float(growth_radius)
     if not math.isfinite(radius) or radius <= 0:

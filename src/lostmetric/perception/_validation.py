@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import numbers
-from typing import cast
-
 import numpy as np
 from sklearn.base import BaseEstimator
 from sklearn.metrics import pairwise_distances_argmin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, is_integer, is_real
 
 
 def check_signatures(
@@ -51,7 +48,7 @@ def check_signatures(
 
 def check_int(value, what: str, name: str, minimum: int = 1) -> int:
     """Return ``value`` as an int, or raise InputError if it is not an integer >= minimum."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+    if not is_integer(value):
         raise InputError(f"{name}: {what} must be an integer >= {minimum}, got {value!r}")
     if value < minimum:
         raise InputError(f"{name}: {what} must be >= {minimum}, got {value}")
@@ -73,12 +70,11 @@ def check_positive(
     value, what: str, name: str, *, allow_zero: bool = False, upper: float | None = None
 ) -> float:
     """Return ``value`` as a float, or raise InputError if it is out of range."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_real(value):
         raise InputError(f"{name}: {what} must be a finite number, got {value!r}")
-    number = cast(float, value)  # a Real (int, float, numpy scalar), compared as it is
-    if not np.isfinite(number):
+    if not np.isfinite(value):  # a Real (int, float, numpy scalar), compared as it is
         raise InputError(f"{name}: {what} must be a finite number, got {value!r}")
-    if number < 0 or (number == 0 and not allow_zero) or (upper is not None and number > upper):
+    if value < 0 or (value == 0 and not allow_zero) or (upper is not None and value > upper):
         bound = ">= 0" if allow_zero else "> 0"
         if upper is not None:
             bound += f" and <= {upper}"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from numbers import Integral
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -11,7 +10,7 @@ from sklearn.cluster import KMeans
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, is_integer
 from lostmetric.perception._seeding import kmeans_plusplus
 from lostmetric.perception._validation import (
     check_enough_samples,
@@ -88,11 +87,7 @@ class KMeansModule(ClusterMixin, BaseEstimator):
         check_enough_samples(X, n_classes, name)
         random_state = self.random_state
         init = "k-means++"
-        if (
-            isinstance(self.n_init, Integral)
-            and not isinstance(self.n_init, bool)
-            and self.n_init == 1
-        ):
+        if is_integer(self.n_init) and self.n_init == 1:
             random_state = check_random_state(random_state)
             init = X[kmeans_plusplus(X - X.mean(axis=0), n_classes, random_state)[1]]
         try:
