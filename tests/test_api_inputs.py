@@ -237,3 +237,27 @@ def test_complex_locations_are_refused_not_cast():
 def test_a_frame_array_of_the_wrong_shape_is_reported_as_given():
     with pytest.raises(InputError, match=r"got \(3, 300, 300\)"):
         lm.camera_signatures(np.zeros((3, 300, 300), np.uint8))
+
+
+HUGE = 10**400  # an integer beyond the float range: math.isfinite raises OverflowError on it
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: lm.LostCriteria(omega=HUGE), "criterion omega must be a finite number"),
+        (lambda: SignatureConfig(gaussian_sigma=HUGE), "gaussian_sigma must be a finite"),
+        (lambda: lm.build_inference_map(XY, [0] * 6, robot_area=HUGE), "robot area"),
+    ],
+)
+def test_integers_beyond_the_float_range_are_refused_not_overflowed(call, match):
+    with pytest.raises(InputError, match=match):
+        call()
+
+
+def test_is_finite_real_on_the_edges():
+    from lostmetric.errors import is_finite_real
+
+    assert is_finite_real(np.float32(1.5)) and is_finite_real(2**1000)
+    assert not is_finite_real(HUGE) and not is_finite_real(math.inf)
+    assert not is_finite_real(True) and not is_finite_real("1") and not is_finite_real(1j)

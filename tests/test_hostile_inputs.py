@@ -1073,6 +1073,27 @@ SCENES = {
     ),
     "deep": ("[" * 50_000 + "]" * 50_000, "nested"),
     "nan": ('{"name": "x", "bounds": [0, 0, NaN, 5], "walls": []}', "NaN"),
+    "int-400-digits": (
+        '{"name": "x", "bounds": [0, 0, ' + "9" * 400 + ', 5], "walls": []}',
+        "integer of 400 digits",
+    ),
+    "wall-height-huge": (
+        '{"name": "x", "bounds": [0, 0, 5, 5], "walls": [], "wall_height": 1e300}',
+        "wall_height must be at most 1000 m",
+    ),
+    "wall-thickness-huge": (
+        '{"name": "x", "bounds": [0, 0, 5, 5], '
+        '"walls": [{"from": [1, 1], "to": [2, 1], "thickness": 1e300}]}',
+        "walls[0].thickness must be at most",
+    ),
+    "light-grid-fraction": (
+        '{"name": "x", "bounds": [0, 0, 5, 5], "walls": [], "light": {"grid": [2.5, 2]}}',
+        "light.grid must be two integers",
+    ),
+    "light-diffuse-negative": (
+        '{"name": "x", "bounds": [0, 0, 5, 5], "walls": [], "light": {"diffuse": -3}}',
+        "light.diffuse must lie in 0..1",
+    ),
 }
 for _name, (_text, _needle) in SCENES.items():
 

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from lostmetric.errors import InputError, is_real
+from lostmetric.errors import InputError, is_finite_real
 
 PIONEER_AREA_M2 = 0.0418
 """Footprint of the paper's Pioneer robot, 418 cm², in square metres: one robot-area unit."""
@@ -61,7 +61,7 @@ class LostCriteria:
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
-            if not is_real(value) or not math.isfinite(value):
+            if not is_finite_real(value):
                 raise InputError(f"criterion {field.name} must be a finite number, got {value!r}")
             if not isinstance(value, int | float):
                 object.__setattr__(self, field.name, float(value))

@@ -69,5 +69,15 @@ def is_real(value: object) -> TypeGuard[float]:
     return isinstance(value, Real) and not isinstance(value, bool)
 
 
+def is_finite_real(value: object) -> TypeGuard[float]:
+    """Whether ``value`` is a finite `is_real` number; an integer beyond the float range is not."""
+    if not is_real(value):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 class InputWarning(UserWarning):
     """Input that is accepted but probably not what was meant; the CLI prints it on one line."""

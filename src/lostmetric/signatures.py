@@ -35,7 +35,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from lostmetric.errors import InputError, is_integer, is_real
+from lostmetric.errors import InputError, is_finite_real, is_integer
 
 PAPER_SIGNATURE_TYPES = ("red", "green", "blue", "hue", "saturation", "intensity")
 """The paper's six camera signature types (Table 2 columns)."""
@@ -93,7 +93,7 @@ class SignatureConfig:
 
     def __post_init__(self) -> None:
         def number(value, name, integer=False):
-            ok = is_real(value) and math.isfinite(value)
+            ok = is_finite_real(value)
             if not ok or (integer and int(value) != value):
                 what = "an integer" if integer else "a finite number"
                 raise InputError(f"{name} must be {what}, got {value!r}")

@@ -18,7 +18,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from lostmetric.criteria import PIONEER_AREA_M2
-from lostmetric.errors import InputError, is_real
+from lostmetric.errors import InputError, is_finite_real, is_real
 from lostmetric.inference_map.area_graph import AreaGraph, encode_classes
 from lostmetric.inference_map.exact import _regions_exact
 from lostmetric.inference_map.grid import _regions_grid
@@ -212,7 +212,7 @@ def path_geometry(
 ) -> PathGeometry:
     """The regions of a path's locations, before classes are known (see ``build_inference_map``)."""
     pts = _validate_path(xy, None)
-    if not (is_real(robot_area) and math.isfinite(robot_area) and robot_area > 0):
+    if not (is_finite_real(robot_area) and robot_area > 0):
         raise InputError(f"robot area must be a positive number of square metres, got {robot_area}")
     robot_area = float(robot_area)
     for name, value in (("growth radius", growth_radius), ("cell size", cell_size)):

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 from matplotlib.path import Path as MplPath
 
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, is_finite_real, is_integer
 from lostmetric.jsonfile import parse_json, read_json
 
 PALETTE: dict[str, tuple[float, float, float]] = {
@@ -154,12 +154,29 @@ class Scene:
 # ----------------------------------------------------------------------------- loading
 
 
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 def _number(value: Any, what: str, src: str, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise InputError(f"{what} must be a finite number, got {value!r}", source=src)
+    """A finite number; ``positive`` ones are lengths in metres, at most `MAX_SCENE_EXTENT_M`."""
+    if not is_finite_real(value):
+        raise InputError(f"{what} must be a finite number, got {_shown(value)}", source=src)
     if positive and value <= 0:
-        raise InputError(f"{what} must be positive, got {value!r}", source=src)
+        raise InputError(f"{what} must be positive, got {_shown(value)}", source=src)
+    if positive and value > MAX_SCENE_EXTENT_M:
+        raise InputError(
+            f"{what} must be at most {MAX_SCENE_EXTENT_M:g} m, got {_shown(value)}", src
+        )
     return float(value)
+
+
+def _fraction(value: Any, what: str, src: str) -> float:
+    out = _number(value, what, src)
+    if not 0.0 <= out <= 1.0:
+        raise InputError(f"{what} must lie in 0..1, got {_shown(value)}", source=src)
+    return out
 
 
 MAX_SCENE_EXTENT_M = 1000.0
@@ -178,10 +195,10 @@ def _list(data: dict, key: str, src: str, default: Any = ()) -> list:
 
 def _vec(value: Any, n: int, what: str, src: str) -> tuple[float, ...]:
     if not isinstance(value, list | tuple) or len(value) != n:
-        raise InputError(f"{what} must be a list of {n} numbers, got {value!r}", source=src)
+        raise InputError(f"{what} must be a list of {n} numbers, got {_shown(value)}", source=src)
     out = tuple(_number(v, what, src) for v in value)
     if any(abs(v) > MAX_SCENE_EXTENT_M for v in out):
-        raise InputError(f"{what} lies beyond ±{MAX_SCENE_EXTENT_M:g} m, got {value!r}", src)
+        raise InputError(f"{what} lies beyond ±{MAX_SCENE_EXTENT_M:g} m, got {_shown(value)}", src)
     return out
 
 
@@ -195,7 +212,7 @@ def _colour(value: Any, what: str, src: str) -> tuple[float, float, float]:
         return PALETTE[value]
     rgb = _vec(value, 3, what, src)
     if not all(0.0 <= c <= 1.0 for c in rgb):
-        raise InputError(f"{what} components must lie in 0..1, got {value!r}", source=src)
+        raise InputError(f"{what} components must lie in 0..1, got {_shown(value)}", source=src)
     return rgb  # type: ignore[return-value]
 
 
@@ -308,14 +325,21 @@ def scene_from_dict(data: dict[str, Any], source: str = "scene") -> Scene:
     light = data.get("light", {})
     if not isinstance(light, dict):
         raise InputError("light must be an object", source=src)
+    grid = light.get("grid", [2, 2])
+    if not (
+        isinstance(grid, list)
+        and len(grid) == 2
+        and all(is_integer(g) and 1 <= g <= MAX_LIGHT_GRID for g in grid)
+    ):
+        raise InputError(
+            f"light.grid must be two integers in 1..{MAX_LIGHT_GRID}, got {_shown(grid)}", src
+        )
     light_out: dict[str, Any] = {
-        "diffuse": _number(light.get("diffuse", 0.6), "light.diffuse", src),
-        "ambient": _number(light.get("ambient", 0.35), "light.ambient", src),
+        "diffuse": _fraction(light.get("diffuse", 0.6), "light.diffuse", src),
+        "ambient": _fraction(light.get("ambient", 0.35), "light.ambient", src),
         "height": _number(light.get("height", 2.5), "light.height", src, positive=True),
-        "grid": [int(v) for v in _vec(light.get("grid", [2, 2]), 2, "light.grid", src)],
+        "grid": [int(g) for g in grid],
     }
-    if not all(1 <= g <= MAX_LIGHT_GRID for g in light_out["grid"]):
-        raise InputError(f"light.grid must be two integers in 1..{MAX_LIGHT_GRID}", source=src)
     scene = Scene(
         name=str(data["name"]),
         bounds=(x0, y0, x1, y1),

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, is_finite_real
 from lostmetric.progress import progress_bar
 from lostmetric.signatures import STORED_CAMERA_TYPES, SignatureConfig, camera_signatures
 from lostmetric.sources.run import Dataset, Run
@@ -580,7 +580,7 @@ def make_dataset(
     if test_runs < 0 or int(test_runs) != test_runs:
         raise InputError(f"test runs must be a whole number >= 0, got {test_runs}")
     for what, value in (("training", train_minutes), ("test", test_minutes)):
-        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        if not (is_finite_real(value) and value > 0):
             raise InputError(f"{what} minutes must be a positive number, got {value}")
     cfg = config or SimConfig()
     sc = load_scene(scene)
