@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -261,3 +262,31 @@ def test_is_finite_real_on_the_edges():
     assert is_finite_real(np.float32(1.5)) and is_finite_real(2**1000)
     assert not is_finite_real(HUGE) and not is_finite_real(math.inf)
     assert not is_finite_real(True) and not is_finite_real("1") and not is_finite_real(1j)
+
+
+@pytest.mark.parametrize(
+    "module", ["Leader", "KMeansModule", "FuzzyCMeans", "GrowingCellStructures"]
+)
+def test_signatures_whose_squared_distances_overflow_are_refused(module):
+    from lostmetric import perception
+
+    x = np.random.default_rng(0).random((30, 8)).astype(np.float32)
+    estimator = getattr(perception, module)(n_classes=3, random_state=0)
+    with pytest.raises(InputError, match="squared distances of float32 overflow"):
+        estimator.fit(x * np.float32(1e19))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", perception.CentreCollapseWarning)  # uniform data
+        estimator.fit(x * np.float32(1e17))  # below the limit sqrt(3.4e38 / 8) / 2 = 3.3e18
+    with pytest.raises(InputError, match=r"signature values reach 9\.\d+e\+18"):
+        estimator.predict(x * np.float32(1e19))
+
+
+def test_fcm_refuses_signatures_closer_than_its_distance_floor():
+    from lostmetric.perception import FuzzyCMeans
+
+    rng = np.random.default_rng(0)
+    x = np.r_[rng.normal(0, 0.1, (20, 8)), rng.normal(1, 0.1, (20, 8)), rng.normal(2, 0.1, (20, 8))]
+    fcm = FuzzyCMeans(n_classes=3, random_state=0)
+    assert np.bincount(fcm.fit(x * 1e-12).predict(x * 1e-12)).tolist() == [20, 20, 20]
+    with pytest.raises(InputError, match="below 1e-12"):
+        fcm.fit(x * 1e-16)  # it found 2 of the 3 clusters there before it was refused

@@ -7,7 +7,7 @@ from sklearn.base import BaseEstimator
 from sklearn.metrics import pairwise_distances_argmin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from lostmetric.errors import InputError, is_integer, is_real
+from lostmetric.errors import InputError, is_finite_real, is_integer
 
 
 def check_signatures(
@@ -43,7 +43,20 @@ def check_signatures(
         raise InputError(
             f"{name}: n_samples={X.shape[0]} is too few: at least {min_samples} are needed"
         )
+    if X.size:
+        largest, limit = float(np.abs(X).max()), distance_limit(X.dtype, X.shape[1])
+        if largest > limit:
+            raise InputError(
+                f"{name}: signature values reach {largest:.3g}, beyond {limit:.3g}, where squared "
+                f"distances of {X.dtype} overflow; rescale the signatures"
+            )
     return X
+
+
+def distance_limit(dtype: np.dtype, n_features: int) -> float:
+    """The largest signature magnitude whose squared distances cannot overflow ``dtype``:
+    a difference is at most twice it in each of ``n_features`` features."""
+    return float(np.sqrt(np.finfo(dtype).max / max(n_features, 1)) / 2)
 
 
 def check_int(value, what: str, name: str, minimum: int = 1) -> int:
@@ -70,9 +83,7 @@ def check_positive(
     value, what: str, name: str, *, allow_zero: bool = False, upper: float | None = None
 ) -> float:
     """Return ``value`` as a float, or raise InputError if it is out of range."""
-    if not is_real(value):
-        raise InputError(f"{name}: {what} must be a finite number, got {value!r}")
-    if not np.isfinite(value):  # a Real (int, float, numpy scalar), compared as it is
+    if not is_finite_real(value):  # a Real (int, float, numpy scalar), compared as it is
         raise InputError(f"{name}: {what} must be a finite number, got {value!r}")
     if value < 0 or (value == 0 and not allow_zero) or (upper is not None and value > upper):
         bound = ">= 0" if allow_zero else "> 0"

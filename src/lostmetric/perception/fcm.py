@@ -28,6 +28,13 @@ if TYPE_CHECKING:
 
 _EPS2 = float(np.finfo(np.float64).eps) ** 2
 
+MIN_SPREAD = 1e-12
+"""Smallest RMS distance of the signatures to their mean that FCM fits (signature units).
+
+Squared distances are clamped at ``_EPS2`` (distances at 2.2e-16, as scikit-fuzzy does), so
+data about that small all look equally far from every centre: at 1e-16 it found 2 of 3 clear
+clusters, at 1e-17 none. 1e-12 keeps a margin of four orders of magnitude."""
+
 
 def _power_cutoff(m: float, dtype) -> float:
     """Smallest ratio ``r`` whose ``r ** (1 / (m - 1))`` is a normal number of ``dtype``.
@@ -601,6 +608,13 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         if isinstance(self.m, str):
             m = fuzzifier(X.shape[0], X.shape[1])
         check_enough_samples(X, n_classes, name)
+        spread = self._spread(X)
+        if 0.0 < spread < MIN_SPREAD:
+            raise InputError(
+                f"{name}: the signatures lie within {spread:.3g} of their mean (RMS), below "
+                f"{MIN_SPREAD:g}, where distances reach the floor of 2.2e-16 that memberships "
+                "are clamped at; rescale the signatures"
+            )
         rng = check_random_state(self.random_state)
         x_sq = np.einsum("ij,ij->i", X, X)
         u = self._initial_memberships(X, x_sq, n_classes, m, rng)
@@ -628,9 +642,14 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         return self
 
     @staticmethod
-    def _count_collapsed(X, centres, collapse_tol) -> int:
+    def _spread(X) -> float:
+        """RMS distance of the samples to their mean."""
+        return float(np.sqrt(((X - X.mean(axis=0)) ** 2).sum(axis=1).mean()))
+
+    @classmethod
+    def _count_collapsed(cls, X, centres, collapse_tol) -> int:
         mean = X.mean(axis=0)
-        spread = np.sqrt(((X - mean) ** 2).sum(axis=1).mean())
+        spread = cls._spread(X)
         if spread == 0.0:
             return 0
         return int((np.linalg.norm(centres - mean, axis=1) < collapse_tol * spread).sum())
