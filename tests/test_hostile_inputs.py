@@ -1075,7 +1075,7 @@ SCENES = {
     "nan": ('{"name": "x", "bounds": [0, 0, NaN, 5], "walls": []}', "NaN"),
     "int-400-digits": (
         '{"name": "x", "bounds": [0, 0, ' + "9" * 400 + ', 5], "walls": []}',
-        "integer of 400 digits",
+        "bounds must be a finite number",
     ),
     "wall-height-huge": (
         '{"name": "x", "bounds": [0, 0, 5, 5], "walls": [], "wall_height": 1e300}',

@@ -197,7 +197,7 @@ CAMERA_PARAMS = SignatureConfig().to_dict()
         (True, laser_params(30, 128, None) | {"sectors": True}, "sectors must be"),
         (True, laser_params(30, 128, None) | {"no_return": "none"}, "no_return must be"),
         (True, laser_params(30, 128, None) | {"max_range": 10**400}, "max_range must be"),
-        (False, CAMERA_PARAMS | {"radii": [0, 10**400]}, "too large"),
+        (False, CAMERA_PARAMS | {"radii": [0, 10**400]}, "radii must be a finite number"),
         (True, CAMERA_PARAMS, "must hold max_range"),
         (False, laser_params(30, 128, None), "must hold centre"),
         (False, CAMERA_PARAMS | {"radii": [130, 90]}, "r0 < r1"),

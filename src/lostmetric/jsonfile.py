@@ -11,7 +11,6 @@ import json
 import math
 import os
 import stat
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -29,16 +28,6 @@ def _finite(text: str) -> float:
     if not math.isfinite(value):
         raise ValueError(f"number {text[:20]!r} is out of the double range")
     return value
-
-
-def _in_range(text: str) -> int:
-    value = int(text)
-    if abs(value) > _LARGEST_FLOAT:
-        raise ValueError(f"integer of {len(text.lstrip('-'))} digits is out of the double range")
-    return value
-
-
-_LARGEST_FLOAT = int(sys.float_info.max)
 
 
 def _no_constant(name: str) -> Any:
@@ -61,8 +50,6 @@ def _depth(doc: Any) -> int:
 def parse_json(text: str, source: str | os.PathLike | None = None) -> Any:
     """Parse JSON text: finite numbers only, nesting at most `MAX_JSON_DEPTH` deep.
 
-    Integers beyond the largest float are refused too: no format of ours holds one.
-
     Raises
     ------
     InputError
@@ -71,9 +58,7 @@ def parse_json(text: str, source: str | os.PathLike | None = None) -> Any:
     if text.startswith("\ufeff"):
         text = text[1:]
     try:
-        doc = json.loads(
-            text, parse_float=_finite, parse_int=_in_range, parse_constant=_no_constant
-        )
+        doc = json.loads(text, parse_float=_finite, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
         raise InputError(
             f"not valid JSON ({exc.msg})", source, f"line {exc.lineno} column {exc.colno}"
