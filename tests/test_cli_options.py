@@ -22,6 +22,7 @@ from lostmetric.report.paths import path_record, result_record
 from lostmetric.signatures import (
     STORED_CAMERA_TYPES,
     SignatureConfig,
+    align_signatures,
     run_signatures,
     sign_dataset,
     sign_run,
@@ -234,6 +235,13 @@ def test_run_signatures_and_sign_dataset(camera_run):
     with pytest.raises(InputError) as err:
         sign_dataset(bad, cfg)
     assert err.value.where.startswith("run b")
+    aligned = sign_dataset(Dataset("d", ds.train, ds.test, {"aligned": True}), cfg)
+    assert aligned.meta["aligned"] is True
+    ref = full.signatures["hue"][0]  # the first training signature
+    np.testing.assert_array_equal(
+        aligned.test[0].signatures["hue"], align_signatures(full.signatures["hue"], ref)[0]
+    )
+    assert not np.array_equal(aligned.test[0].signatures["hue"], full.signatures["hue"])
 
 
 def test_inspect_figure_keeps_the_backend(camera_run, tmp_path):

@@ -50,8 +50,11 @@ def loop_recording(n: int = 240, seed: int = 0, size: int = 40):
     return t, np.c_[x, y, yaw], frames
 
 
-def write_folder(path: Path, seed: int) -> Path:
+def write_folder(path: Path, seed: int, turned: bool = False) -> Path:
+    """`loop_recording` as a frame folder; ``turned``: frames 150-199 are 0-49 turned 90 deg."""
     t, poses, frames = loop_recording(seed=seed)
+    if turned:
+        frames[150:200] = np.rot90(frames[0:50], k=1, axes=(1, 2))
     write_frames(path, frames)
     rows = "\n".join(
         f"{a:.3f},{p[0]:.6f},{p[1]:.6f},{p[2]:.6f}" for a, p in zip(t, poses, strict=True)
@@ -102,6 +105,10 @@ def test_tutorial_on_frame_folders(workdir, capsys):
     run_doc("folder", capsys)
     two = (workdir / "my-run-bench" / "table2.csv").read_text()
     assert two == (workdir / "my-run-direct" / "table2.csv").read_text()
+    settings = __import__("json").loads((workdir / "my-run-bench" / "settings.json").read_text())
+    assert settings["signatures aligned"] is True
+    assert settings["signature params"]["sectors"] == 32
+    assert settings["signature params"]["radii"] == [8.0, 18.0]
     assert main(["inspect", "two-runs-ds", "--json"]) == 0
     info = __import__("json").loads(capsys.readouterr().out)
     assert [(r["name"], r["part"], r["frames"]) for r in info["runs"]] == [
@@ -134,3 +141,25 @@ def test_a_test_recording_equal_to_a_training_one_is_warned_about(workdir, capsy
     assert main([*argv, "apart"]) == 0
     apart = __import__("json").loads(capsys.readouterr().out)["warnings"]
     assert not any("same data" in w for w in apart), apart
+
+
+def test_camera_recordings_are_cyclically_aligned_as_paper_section_5_says(workdir, capsys):
+    """A training view seen again turned by 90 degrees gets the same aligned signature."""
+    from lostmetric.signatures import align_signatures
+    from lostmetric.sources.run import Dataset
+
+    write_folder(workdir / "turned", 0, turned=True)
+    common = ["--radii", "8,18", "--sectors", "32", "--split", "index", "--test-runs", "1"]
+    assert main(["dataset", "turned", "--out", "on", *common]) == 0
+    assert main(["dataset", "turned", "--out", "off", "--no-align", *common]) == 0
+    capsys.readouterr()
+    on, off = Dataset.load(workdir / "on"), Dataset.load(workdir / "off")
+    assert on.meta["aligned"] is True and off.meta["aligned"] is False
+    for kind in ("red", "green", "blue", "intensity"):
+        raw = [r.signatures[kind] for r in (off.train[0], off.test[0])]
+        got = [r.signatures[kind] for r in (on.train[0], on.test[0])]
+        for a, b in zip(raw, got, strict=True):  # each row shifted to the first training one
+            np.testing.assert_array_equal(b, align_signatures(a, raw[0][0])[0])
+        seen, again = got[0][:50], got[1][150 - 96 : 200 - 96]
+        np.testing.assert_allclose(again, seen, atol=0.5)  # the turn undone
+        assert np.abs(raw[1][150 - 96 : 200 - 96] - raw[0][:50]).max() > 20  # and it mattered

@@ -96,7 +96,7 @@ class SignatureConfig:
             ok = is_finite_real(value)
             if not ok or (integer and int(value) != value):
                 what = "an integer" if integer else "a finite number"
-                raise InputError(f"{name} must be {what}, got {value!r}")
+                raise InputError(f"{name} must be {what}, got {value!r:.40}")
             return int(value) if integer else float(value)
 
         def pair(value, name, integer=False):
@@ -761,7 +761,8 @@ def sign_dataset(
     Returns
     -------
     lostmetric.sources.run.Dataset
-        The same name, runs and metadata, with the new signatures.
+        The same name, runs and metadata, with the new signatures; cyclically aligned again
+        (`Dataset.align`) when the dataset's ``meta["aligned"]`` says it was.
     """
 
     def sign(run: Any) -> Any:
@@ -772,6 +773,7 @@ def sign_dataset(
             raise InputError(exc.what, where=where) from None
         return out if frames else dataclasses.replace(out, frames=None)
 
-    return dataclasses.replace(
+    out = dataclasses.replace(
         dataset, train=[sign(r) for r in dataset.train], test=[sign(r) for r in dataset.test]
     )
+    return out.align() if dataset.meta.get("aligned") else out

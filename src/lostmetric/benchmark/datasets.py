@@ -35,10 +35,11 @@ SIM_CACHE_VERSION = 2
 """Part of a cached simulated dataset's folder name; bumped when the simulated data change
 (2: ``hue`` is the arithmetic mean and ``hue-circular`` is stored beside it)."""
 
-RECORDING_CACHE_VERSION = 2
+RECORDING_CACHE_VERSION = 3
 """Part of the hash that names a cached recording dataset (``carmen:NAME`` included); bumped
 when the datasets made from recordings change (2: ``run.json``'s ``signature_params`` is the
-flat parameters of how the signatures were made, no longer one object per signature type)."""
+flat parameters of how the signatures were made, no longer one object per signature type;
+3: camera recordings are cyclically aligned, as the simulated datasets always were)."""
 
 CARMEN_TRAIN_FRACTION = 0.4
 """A single recording is split: its first 40% (by path length) trains the modules..."""
@@ -230,6 +231,10 @@ class SplitOptions:
         Camera sampling (and sectors of laser signatures).
     max_range : float, optional
         Laser maximum range in metres.
+    align : bool
+        Cyclically shift camera signatures to the first training signature of each type (the
+        paper's section 5, and what the simulated datasets do); ``False`` keeps them as
+        computed. Laser signatures are never shifted.
     """
 
     train_fraction: float = CARMEN_TRAIN_FRACTION
@@ -238,6 +243,7 @@ class SplitOptions:
     read_options: dict | None = None
     config: SignatureConfig | None = None
     max_range: float | None = None
+    align: bool = True
 
     def __post_init__(self) -> None:
         if not 0 < self.train_fraction < 1:
@@ -246,6 +252,8 @@ class SplitOptions:
             raise InputError(f"--test-runs must be a positive integer, got {self.test_runs}")
         if self.split not in SPLITS:
             raise InputError(f"--split must be one of {', '.join(SPLITS)}, got {self.split!r}")
+        if not isinstance(self.align, bool):
+            raise InputError(f"align must be True or False, got {self.align!r}")
 
     def to_dict(self) -> dict:
         """The split, as stored in ``dataset.json``."""
@@ -260,7 +268,8 @@ class SplitOptions:
         opts = {k: str(v) for k, v in sorted((self.read_options or {}).items()) if v is not None}
         opts.pop("progress", None)
         cfg = None if self.config is None else self.config.to_dict()
-        return {**self.to_dict(), "read": opts, "config": cfg, "max_range": self.max_range}
+        out = {**self.to_dict(), "read": opts, "config": cfg, "max_range": self.max_range}
+        return out if self.align else {**out, "align": False}
 
 
 def split_run(
@@ -380,7 +389,13 @@ def build_dataset(
     else:
         raise InputError("several recordings need --train A ... --test B ...")
     name = name or _stem(runs[0].meta.get("source", {}).get("path") or _source_name(train[0]))
-    Dataset(name, train_runs, test_runs, meta).save(out)
+    camera = kinds == {"camera"}
+    if camera:
+        meta["aligned"] = False  # `Dataset.align` sets it
+    dataset = Dataset(name, train_runs, test_runs, meta)
+    if camera and split.align:
+        dataset = dataset.align()
+    dataset.save(out)
     return Path(out)
 
 

@@ -131,6 +131,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("splitting a single recording (carmen:NAME, a log, a bag, ...)")
     options.add_split_options(g)
     options.add_annulus_options(p)
+    options.add_align_option(p)
     options.add_source_options(p, pose=False)
 
 
@@ -158,6 +159,7 @@ def split_options(args: argparse.Namespace) -> SplitOptions:
         read_options=read_options(args),
         config=signature_config(args),
         max_range=args.max_range,
+        align=args.align,
     )
 
 

@@ -77,5 +77,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     g = p.add_argument_group("splitting a single recording")
     options.add_split_options(g)
     options.add_annulus_options(p)
+    options.add_align_option(p)
     options.add_source_options(p)
     p.set_defaults(func=cmd_dataset)

@@ -542,6 +542,17 @@ def add_hue_mean(p: Any) -> None:
     )
 
 
+def add_align_option(g: Any) -> None:
+    """``--no-align``: keep a camera recording's signatures as computed."""
+    g.add_argument(
+        "--no-align",
+        dest="align",
+        action="store_false",
+        help="camera recordings: keep the signatures as computed, not cyclically shifted to the "
+        "first training signature of each type (paper section 5, the default)",
+    )
+
+
 def add_split_options(g: Any) -> None:
     """How one recording is split into a training run and test runs."""
     g.add_argument("--split", choices=["length", "time", "index"], default="length")
