@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import signal
 import subprocess
@@ -68,6 +69,11 @@ def test_bench_writes_outputs_and_rerun_skips(data, tmp_path, capsys):
     assert settings["version numpy"] == numpy.__version__
     assert settings["version scikit-learn"] == sklearn.__version__
     assert settings["results version"] >= 1
+    # the readings the defaults make are written out, not only the parameters given
+    full = settings["module parameters in full"]
+    assert full["leader"] == {"threshold": None} and full["kmeans"]["n_init"] >= 1
+    assert settings["signature params"] == {} and settings["signatures aligned"] is None  # none
+    assert settings["growth radius used (m)"] == pytest.approx((0.0418 / math.pi) ** 0.5)
     table = (out / "table2.csv").read_text()
     assert main(argv) == 0
     assert "0 configurations computed, 6 taken from the store" in capsys.readouterr().out

@@ -25,6 +25,8 @@ from lostmetric.atomic import write_text
 from lostmetric.benchmark.config import RESULTS_VERSION
 from lostmetric.benchmark.evaluate import load_dataset, map_pose
 from lostmetric.criteria import LostCriteria
+from lostmetric.inference_map import robot_radius
+from lostmetric.perception.plugins import CLASS_COUNT_PARAMS, make_module
 from lostmetric.report.figures import new_figure, plot_criteria, plot_inference_map, save_figure
 
 if TYPE_CHECKING:
@@ -259,6 +261,16 @@ def run_settings(run: BenchmarkRun) -> dict:
         **{f"setting {k}": v for k, v in run.settings.to_dict().items()},
         "methods": [m.label for m in run.methods],
         "module params": {m.label: m.params_dict for m in run.methods if m.params},
+        "module parameters in full": {
+            module + (f" {json.dumps(dict(params))}" if params else ""): module_parameters(
+                module, params
+            )
+            for module, params in sorted({(m.module, m.params) for m in run.methods})
+        },
+        **dataset_readings(run),
+        "growth radius used (m)": run.settings.growth_radius
+        if run.settings.growth_radius is not None
+        else robot_radius(run.settings.robot_area),
         "maps built from": map_pose_sentence(run),
         "N grid": run.n_grid,
         "refinement": "golden-section to single-class resolution, range extended at the ends"
@@ -278,6 +290,32 @@ def run_settings(run: BenchmarkRun) -> dict:
         "python": platform.python_version(),
         **{f"version {k}": v for k, v in _library_versions().items()},
         "machine": platform.platform(),
+    }
+
+
+def module_parameters(module: str, params: tuple = ()) -> dict:
+    """Every constructor parameter of a module as the benchmark builds it, defaults included
+    (N and the seed, which each configuration sets, left out); values JSON cannot hold as text."""
+    estimator = make_module(module, 2, **dict(params))
+    out = {}
+    for name, value in sorted(estimator.get_params(deep=False).items()):
+        if name in CLASS_COUNT_PARAMS or name == "random_state":
+            continue
+        try:
+            json.dumps(value, allow_nan=False)
+        except (TypeError, ValueError):
+            value = repr(value)
+        out[name] = value
+    return out
+
+
+def dataset_readings(run: BenchmarkRun) -> dict:
+    """How the dataset's signatures were made: the first training run's signature parameters
+    and whether the camera signatures are cyclically aligned (``None``: not recorded)."""
+    ds = load_dataset(run.dataset.path, run.dataset.fingerprint)
+    return {
+        "signature params": ds.train[0].meta.get("signature_params", {}),
+        "signatures aligned": ds.meta.get("aligned"),
     }
 
 
