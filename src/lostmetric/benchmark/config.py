@@ -135,7 +135,9 @@ class Settings:
     min_starts : int
         Fewest path starts over all test maps (every location when they hold fewer), shared
         out in proportion to the maps' sizes; more than ``start_fraction`` gives only on small
-        datasets.
+        datasets. A reading of ours, so that small datasets are not scored on a handful of
+        paths; the default dataset's 10% gives 1,505 paths (the paper used 1,500), where 300
+        changes nothing.
     map_scale : {"robot", "spacing"}
         Which reading set ``growth_radius`` and ``robot_area`` (see `scaled_map`).
     pose : {"truth", "odometry"}
