@@ -121,6 +121,15 @@ def test_results_exports(data, tmp_path, capsys):
     assert "wrote 1 results" in capsys.readouterr().out
     assert main(["results", "--store", str(store), "--module", "fcm", "--format", "csv"]) == 0
     assert len(capsys.readouterr().out.splitlines()) == 1  # header only
+    # a second reading of the same method: its rows say which settings made them
+    again = ["--n-grid", "4", "--no-refine", "--methods", "hue/kmeans", "--seeds", "1"]
+    argv = ["bench", str(data), *again, "--store", str(store), "--jobs", "1"]
+    assert main([*argv, "--pose", "odometry"]) == 0
+    capsys.readouterr()
+    assert main(["results", "--store", str(store), "--format", "csv"]) == 0
+    rows = list(csv.DictReader(capsys.readouterr().out.splitlines()))
+    assert sorted(json.loads(r["settings"])["pose"] for r in rows) == ["odometry", "truth"]
+    assert rows[0]["fingerprint"] == rows[1]["fingerprint"] and len(rows[0]["fingerprint"]) == 16
 
 
 def test_clear_one_line_errors(data, tmp_path, capsys):

@@ -533,6 +533,67 @@ SIMPLE = {
         ["simulate", "--out", "{d}/o", "--train-minutes", "1e9"],
         "--train-minutes",
     ),
+    # options that would have no effect on the input given
+    "bench-folder-sectors": (
+        ["bench", "{base}/ds", "--sectors", "8"],
+        "ds is a dataset folder, used as it is",
+    ),
+    "bench-folder-dataset-seed": (["bench", "{base}/ds", "--dataset-seed", "3"], "--dataset-seed"),
+    "bench-sim-train-fraction": (
+        ["bench", "essex-lab", "--train-fraction", "0.5", "--split", "time"],
+        "--split, --train-fraction have no effect here: the simulated essex-lab",
+    ),
+    "bench-sim-hue-mean": (["bench", "--hue-mean", "circular"], "hue-circular"),
+    "bench-laser-radii": (
+        ["bench", "{base}/carmen.log", "--radii", "8,18"],
+        "carmen.log is a laser recording",
+    ),
+    "bench-laser-no-align": (["bench", "{base}/carmen.log", "--no-align"], "--no-align"),
+    "bench-recording-dataset-seed": (
+        ["bench", "{base}/carmen.log", "--dataset-seed", "2"],
+        "is a recording, not a simulation",
+    ),
+    "bench-folder-image-topic": (
+        ["bench", "{base}/folder", "--image-topic", "/cam"],
+        "folder is not read by a reader that takes them",
+    ),
+    "bench-camera-max-range": (["bench", "{base}/folder", "--max-range", "20"], "camera"),
+    "search-folder-radii": (
+        ["search", "{base}/ds", "--method", "hue/kmeans", "--radii", "8,18"],
+        "--radii has no effect here",
+    ),
+    "dataset-laser-hue-mean": (
+        ["dataset", "{base}/carmen.log", "-o", "{d}/o", "--hue-mean", "circular"],
+        "laser recording",
+    ),
+    "dataset-train-test-split": (
+        [
+            "dataset",
+            "--train",
+            "{base}/folder",
+            "--test",
+            "{base}/folder",
+            "-o",
+            "{d}/o",
+            "--test-runs",
+            "2",
+        ],
+        "--test-runs has no effect here: --train and --test recordings are used as they are",
+    ),
+    "dataset-of-a-dataset": (
+        ["dataset", "{base}/ds", "-o", "{d}/o"],
+        "ds: is a dataset already, not a recording",
+    ),
+    "signatures-dataset-poses": (
+        ["signatures", "{base}/ds", "-o", "{d}/o", "--poses", "p.csv"],
+        "--poses has no effect here",
+    ),
+    "signatures-carmen-tolerance": (
+        ["signatures", "{base}/carmen.log", "-o", "{d}/o", "--tolerance", "0.1"],
+        "--tolerance has no effect here",
+    ),
+    "inspect-filters": (["inspect", "{base}/folder", "--median", "5"], "--median has no effect"),
+    "inspect-radii-without-figure": (["inspect", "{base}/folder", "--radii", "5,9"], "no -o"),
     # no command, unknown command
     "no-command": ([], "COMMAND"),
     "unknown-command": (["frobnicate"], "frobnicate"),

@@ -163,3 +163,21 @@ def test_camera_recordings_are_cyclically_aligned_as_paper_section_5_says(workdi
         seen, again = got[0][:50], got[1][150 - 96 : 200 - 96]
         np.testing.assert_allclose(again, seen, atol=0.5)  # the turn undone
         assert np.abs(raw[1][150 - 96 : 200 - 96] - raw[0][:50]).max() > 20  # and it mattered
+
+
+def test_a_run_directory_of_signatures_is_used_as_it_is(workdir, capsys):
+    """`lostmetric signatures` writes no frames by default; `dataset` then keeps its signatures
+    (before, it tried to compute them again and failed for want of frames)."""
+    from lostmetric.sources.run import Dataset, Run
+
+    write_folder(workdir / "my-run", 0)
+    assert (
+        main(["signatures", "my-run", "-o", "sig-run", "--radii", "8,18", "--sectors", "32"]) == 0
+    )
+    argv = ["dataset", "sig-run", "--out", "ds", "--split", "index", "--no-align"]
+    assert main(argv) == 0
+    run, ds = Run.load(workdir / "sig-run"), Dataset.load(workdir / "ds")
+    joined = np.concatenate([r.signatures["blue"] for r in ds.runs])
+    np.testing.assert_array_equal(joined, run.signatures["blue"])
+    assert main(["dataset", "sig-run", "--out", "ds2", "--sectors", "64"]) == 2
+    assert "--sectors has no effect here: sig-run holds signatures" in capsys.readouterr().err

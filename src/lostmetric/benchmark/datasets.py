@@ -26,7 +26,13 @@ from lostmetric.benchmark import warmup
 from lostmetric.errors import InputError
 from lostmetric.signatures import SignatureConfig, sign_run
 from lostmetric.sources import registry, sim
-from lostmetric.sources.detect import open_run, source_kind, source_path
+from lostmetric.sources.detect import (
+    holds_only_signatures,
+    open_run,
+    source_kind,
+    source_path,
+    source_sensor,
+)
 from lostmetric.sources.run import Dataset
 
 DEFAULT_DATASET = "essex-lab"
@@ -202,6 +208,23 @@ def resolve_dataset(
     return describe(recording_dataset(path, split), spec)
 
 
+def spec_kind(spec: str | None) -> str:
+    """What `resolve_dataset` makes of ``spec``: ``sim``, ``dataset`` (a dataset folder), or the
+    `lostmetric.sources.detect.source_kind` of one recording (``carmen`` for ``carmen:NAME``)."""
+    spec = spec or DEFAULT_DATASET
+    if spec.startswith("carmen:"):
+        return "carmen"
+    if spec.startswith("sim:") or spec in SIM_SCENES:
+        return "sim"
+    path = Path(spec).expanduser()
+    if (path / "dataset.json").is_file() or not path.exists():
+        return "dataset"  # a missing one: resolve_dataset says what is wrong
+    try:
+        return source_kind(path)
+    except InputError:
+        return "dataset"
+
+
 def sim_dataset(scene: str = DEFAULT_DATASET, seed: int = 0, **options) -> Path:
     """The cached simulated dataset for ``scene`` and ``seed``, made on first use."""
     suffix = "".join(f"-{k}{v}" for k, v in sorted(options.items()))
@@ -326,9 +349,20 @@ def _take(run, idx: np.ndarray, name: str):
 
 
 def signed_recording(source, read_options: dict | None = None, config=None, max_range=None):
-    """Read any source (see `lostmetric.sources.detect.open_run`) and compute its signatures."""
+    """Read any source (see `lostmetric.sources.detect.open_run`) and compute its signatures.
+
+    A run directory that holds signatures but no frames or scans (what ``lostmetric
+    signatures`` writes by default) keeps its signatures as they are."""
     run = open_run(source, **(read_options or {}))
-    return sign_run(run, config, max_range)
+    if recorded_sensor(source) is None:
+        return run
+    return sign_run(run, config, max_range, source=str(source))
+
+
+def recorded_sensor(source) -> str | None:
+    """``camera`` or ``laser``: what a source's signatures are computed from; ``None`` for a run
+    directory that holds signatures but neither frames nor scans (they are used as they are)."""
+    return None if holds_only_signatures(source) else source_sensor(source)
 
 
 def build_dataset(

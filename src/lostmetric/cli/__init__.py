@@ -102,6 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else EXIT_INPUT
     prog = f"lostmetric {args.command}"
+    args.given, args.flags = _given(argv, args.command)
     if extra:
         shown = " ".join(extra)[:200]
         print(
@@ -131,6 +132,27 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _given(argv: list[str] | None, command: str) -> tuple[frozenset[str], dict[str, str]]:
+    """The options (destinations) given on the command line, and each destination's flag.
+
+    Parses ``argv`` again with every default suppressed, so that a command can tell an option
+    given with its default value from one not given (`lostmetric.cli.options.refuse_unused`).
+    """
+    parser = build_parser()
+    flags: dict[str, str] = {}
+    subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, sub in subparsers.choices.items():
+        for action in sub._actions:
+            action.default = argparse.SUPPRESS
+            if action.option_strings and name == command:
+                flags[action.dest] = max(action.option_strings, key=len)
+    try:
+        found, _ = parser.parse_known_args(argv)
+    except SystemExit:  # parsed once already, so not expected
+        return frozenset(), flags
+    return frozenset(vars(found)) - {"command", "func"}, flags
 
 
 def _worker_exit(exc: BaseException) -> str:

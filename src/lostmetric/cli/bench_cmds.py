@@ -22,7 +22,13 @@ from lostmetric.benchmark.classspace import (
 )
 from lostmetric.benchmark.compare import compare_runs, parse_aliases
 from lostmetric.benchmark.config import MAX_N, Settings, parse_n_grid, scaled_map
-from lostmetric.benchmark.datasets import SplitOptions, home, resolve_dataset
+from lostmetric.benchmark.datasets import (
+    SplitOptions,
+    home,
+    recorded_sensor,
+    resolve_dataset,
+    spec_kind,
+)
 from lostmetric.benchmark.execution import client_security, connect
 from lostmetric.benchmark.search import check_storage, run_search
 from lostmetric.benchmark.store import ResultStore, check_store
@@ -183,7 +189,44 @@ def _settings(args: argparse.Namespace, dataset: Any) -> Settings:
     )
 
 
+RECORDING_OPTIONS = (
+    *options.READER_OPTIONS,
+    *options.CAMERA_SAMPLING,
+    *options.LASER_SAMPLING,
+    "sectors",
+    *options.SPLIT_OPTIONS,
+)
+"""The options of `bench` and `search` that make a dataset from one recording."""
+
+
+def _refuse_unused_dataset_options(args: argparse.Namespace) -> None:
+    """Refuse the dataset-making options that the dataset asked for would not use."""
+    spec = args.dataset or "essex-lab"
+    kind = spec_kind(spec)
+    building = [d for d in RECORDING_OPTIONS if d != "pose"]  # --pose: the maps' pose here
+    if kind == "dataset":
+        options.refuse_unused(
+            args,
+            [*building, "dataset_seed"],
+            f"{spec} is a dataset folder, used as it is (lostmetric signatures DATASET -o DIR "
+            "makes its signatures anew, from frames it keeps)",
+        )
+        return
+    if kind == "sim":
+        options.refuse_unused(
+            args,
+            building,
+            f"the simulated {spec} has the paper's sampling and splits, and always holds both hue "
+            "means (--signatures hue-circular for the circular one); lostmetric simulate makes "
+            "others",
+        )
+        return
+    options.refuse_unused(args, ["dataset_seed"], f"{spec} is a recording, not a simulation")
+    options.refuse_unused_source_options(args, kind, recorded_sensor(spec), spec, reader_pose=False)
+
+
 def _dataset(args: argparse.Namespace) -> Any:
+    _refuse_unused_dataset_options(args)
     dataset = resolve_dataset(args.dataset, seed=args.dataset_seed, split=split_options(args))
     for w in dataset.warnings:
         print(f"lostmetric {args.command}: warning: {w}", file=sys.stderr)

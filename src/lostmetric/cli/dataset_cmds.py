@@ -6,12 +6,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from lostmetric.benchmark.datasets import build_dataset, describe
+from lostmetric.benchmark.datasets import build_dataset, describe, recorded_sensor
 from lostmetric.cli import options
 from lostmetric.cli.bench_cmds import split_options
 from lostmetric.cli.output import print_json
 from lostmetric.cli.source_cmds import SOURCE_HELP
 from lostmetric.errors import InputError
+from lostmetric.sources.detect import source_kind
 
 
 def cmd_dataset(args: argparse.Namespace) -> int:
@@ -24,6 +25,15 @@ def cmd_dataset(args: argparse.Namespace) -> int:
         train, test = args.train, args.test
     else:
         raise InputError("give one RECORDING to split, or both --train and --test")
+    if test:
+        options.refuse_unused(
+            args, options.SPLIT_OPTIONS, "--train and --test recordings are used as they are"
+        )
+    for source in [*train, *test]:
+        kind = source_kind(source)
+        if kind == "dataset":
+            raise InputError("is a dataset already, not a recording", source)
+        options.refuse_unused_source_options(args, kind, recorded_sensor(source), str(source))
     out = build_dataset(
         train,
         test,

@@ -563,3 +563,68 @@ def add_split_options(g: Any) -> None:
         default=3,
         help="test runs the rest is cut into (3)",
     )
+
+
+# ------------------------------------------------------------ options that would do nothing
+READER_OPTIONS = {
+    "image_topic": ("bag",),
+    "odom_topic": ("bag",),
+    "poses": ("folder",),
+    "tolerance": ("bag", "folder"),
+    "strict_time": ("carmen",),
+    "pose": ("carmen",),
+}
+"""The reader options, each with the source kinds (`lostmetric.sources.detect.source_kind`)
+whose reader takes it. ``pose`` here is the Carmen reader's ``--pose corrected|odometry``."""
+
+CAMERA_SAMPLING = ("centre", "radii", "panorama", "gaussian", "median", "hue_mean", "align")
+"""The options that make camera signatures from frames (``--no-align`` is ``align``)."""
+
+LASER_SAMPLING = ("max_range",)
+"""The options that make laser signatures from scans."""
+
+SPLIT_OPTIONS = ("split", "train_fraction", "test_runs")
+"""The options that split one recording into a training run and test runs."""
+
+
+def refuse_unused(args: argparse.Namespace, dests: Any, why: str) -> None:
+    """Refuse the options among ``dests`` that were given on the command line: they would have
+    no effect, ``why`` says why. Options left at their defaults are not given."""
+    given: frozenset[str] = getattr(args, "given", frozenset())
+    flags = getattr(args, "flags", {})
+    hit = [flags.get(d, "--" + d.replace("_", "-")) for d in dests if d in given]
+    if hit:
+        verb = "has" if len(hit) == 1 else "have"
+        raise InputError(f"{', '.join(hit)} {verb} no effect here: {why}")
+
+
+def refuse_unused_readers(
+    args: argparse.Namespace, kind: str, name: str, reader_pose: bool = True
+) -> None:
+    """Refuse the `READER_OPTIONS` that the reader of a source of ``kind`` does not take."""
+    readers = [
+        d
+        for d, kinds in READER_OPTIONS.items()
+        if kind not in kinds and (reader_pose or d != "pose")
+    ]
+    refuse_unused(args, readers, f"{name} is not read by a reader that takes them")
+
+
+def refuse_unused_source_options(
+    args: argparse.Namespace, kind: str, sensor: str | None, name: str, reader_pose: bool = True
+) -> None:
+    """Refuse the reading and sampling options that a source of ``kind`` (``run``,
+    ``folder``, ``bag``, ``carmen``) and ``sensor`` (``camera``, ``laser``, or ``None`` when
+    its signatures are used as they are) would not use; ``name`` names the source."""
+    refuse_unused_readers(args, kind, name, reader_pose)
+    if sensor is None:
+        refuse_unused(
+            args,
+            (*(d for d in CAMERA_SAMPLING if d != "align"), *LASER_SAMPLING, "sectors"),
+            f"{name} holds signatures and no frames or scans, so its signatures are used as "
+            "they are",
+        )
+    elif sensor == "laser":
+        refuse_unused(args, CAMERA_SAMPLING, f"{name} is a laser recording")
+    else:
+        refuse_unused(args, LASER_SAMPLING, f"{name} is a camera recording")

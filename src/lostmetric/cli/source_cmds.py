@@ -13,7 +13,7 @@ from lostmetric.cli.output import wrote
 from lostmetric.errors import InputError
 from lostmetric.report.inspect_plot import save_inspect_figure
 from lostmetric.signatures import SignatureConfig, sign_dataset, sign_run
-from lostmetric.sources.detect import open_run, source_kind, source_path
+from lostmetric.sources.detect import open_run, source_kind, source_path, source_sensor
 from lostmetric.sources.run import Dataset, Run
 from lostmetric.sources.summary import run_warnings, summarise_source
 
@@ -89,7 +89,11 @@ def cmd_signatures(args: argparse.Namespace) -> int:
     path = source_path(args.run)
     if Path(args.out).resolve() == Path(path).resolve():
         raise InputError("-o names the source itself; write the run to another folder", path)
-    if source_kind(path) == "dataset":
+    kind = source_kind(path)
+    if kind == "dataset":
+        options.refuse_unused(
+            args, options.READER_OPTIONS, f"{path} is a dataset, whose runs are read as they are"
+        )
         ds = Dataset.load(path, frames=True)
         try:
             signed = sign_dataset(ds, cfg, args.max_range, frames=args.frames)
@@ -98,6 +102,7 @@ def cmd_signatures(args: argparse.Namespace) -> int:
         signed.save(args.out)
         wrote(args, args.out, text=f": dataset of {len(ds.runs)} runs", runs=len(ds.runs))
         return 0
+    options.refuse_unused_source_options(args, kind, source_sensor(path), str(path))
     with _progress(not args.no_progress) as bar:
         reading = bar.add_task("reading", total=None)
         opts = read_options(args)
@@ -131,6 +136,13 @@ def _warn(run: Run) -> None:
 def cmd_inspect(args: argparse.Namespace) -> int:
     """Print what a source holds."""
     path = args.run
+    kind = source_kind(path)
+    if kind != "dataset":
+        options.refuse_unused_readers(args, kind, str(path))
+    drawn = "the figure draws the annulus and its sectors; the filters and hue are not drawn"
+    options.refuse_unused(args, ("gaussian", "median", "hue_mean"), drawn)
+    if args.out is None:
+        options.refuse_unused(args, ("centre", "radii", "panorama", "sectors"), "no -o figure")
     info, run = summarise_source(path, **read_options(args))
     if args.out is not None:
         if run is None:

@@ -30,9 +30,13 @@ EXPORT_COLUMNS = (
     "error",
     "warnings",
     "fitted",
+    "fingerprint",
+    "settings",
     "key",
 )
-"""Columns of ``lostmetric results`` exports, in order."""
+"""Columns of ``lostmetric results`` exports, in order. ``fingerprint`` names the dataset's
+contents (its first 16 hex digits) and ``settings`` is every setting as JSON, so that rows of
+two readings of one method (``--pose odometry``, say) can be told apart."""
 
 
 def export_row(result: ConfigResult) -> dict[str, Any]:
@@ -41,6 +45,8 @@ def export_row(result: ConfigResult) -> dict[str, Any]:
     out["params"] = json.dumps(result.params, sort_keys=True)
     out["warnings"] = "; ".join(result.warnings)
     out["fitted"] = json.dumps(result.fitted, sort_keys=True)
+    out["fingerprint"] = result.fingerprint[:16]
+    out["settings"] = json.dumps(result.settings, sort_keys=True)
     return out
 
 

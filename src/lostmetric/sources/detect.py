@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from lostmetric.errors import InputError
+from lostmetric.jsonfile import read_json
 from lostmetric.sources.bag import is_bag, read_bag
 from lostmetric.sources.carmen import read_carmen
 from lostmetric.sources.folder import read_folder
@@ -52,6 +53,26 @@ def source_kind(path: str | os.PathLike) -> str:
         "ROS 2 bag folder or Carmen .log/.log.gz",
         path,
     )
+
+
+def source_sensor(path: str | os.PathLike) -> str:
+    """``camera`` or ``laser``: the sensor of a recording (``run.json``'s kind for a run)."""
+    kind = source_kind(path)
+    if kind == "carmen":
+        return "laser"
+    if kind == "run":
+        head = read_json(source_path(path) / "run.json")
+        return "laser" if isinstance(head, dict) and head.get("kind") == "laser" else "camera"
+    return "camera"
+
+
+def holds_only_signatures(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a run directory with signatures but neither frames nor scans."""
+    if source_kind(path) != "run":
+        return False
+    run = source_path(path)
+    data = (run / "frames").is_dir() or (run / "scans.npz").is_file()
+    return not data and (run / "signatures.npz").is_file()
 
 
 def open_run(path: str | os.PathLike, **options: Any) -> Run:
