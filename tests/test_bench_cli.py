@@ -274,3 +274,19 @@ def test_killed_bench_process_resumes_with_same_table(data, tmp_path):
     )
     assert (out / "table2.csv").read_text() == (clean / "table2.csv").read_text()
     assert (out / "curves.csv").read_text() == (clean / "curves.csv").read_text()
+
+
+def test_a_closed_stdout_costs_no_output_file(data, tmp_path):
+    """``lostmetric bench ... | head`` closes stdout early: the files are written first, and the
+    exit status is that of SIGPIPE (128 + 13), not 0 as if all were well."""
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "lostmetric", "bench", str(data), "--n-grid", "3", "--no-refine"]
+    cmd += ["--methods", "hue/leader", "--store", str(tmp_path / "s.db"), "--out", str(out)]
+    proc = subprocess.Popen(
+        [*cmd, "--jobs", "1", "--no-report"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    proc.stdout.close()  # long before the command prints: it imports for a second or more
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=300) == 141, err
+    assert (out / "table2.csv").is_file() and (out / "settings.json").is_file()
+    assert "Traceback" not in err and "Exception ignored" not in err

@@ -28,6 +28,7 @@ from lostmetric.errors import InputError
 EXIT_INPUT = 2
 EXIT_INTERRUPT = 130
 EXIT_TERMINATED = 128 + signal.SIGTERM
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
 BUG_REPORT = "this is a bug in lostmetric; please report it with the command line and the traceback"
 OUT_OF_MEMORY = (
     "out of memory; fewer parallel jobs (--jobs of bench and search) need less, and so does a "
@@ -155,6 +156,18 @@ def _given(argv: list[str] | None, command: str) -> tuple[frozenset[str], dict[s
     return frozenset(vars(found)) - {"command", "func"}, flags
 
 
+def _quiet_stdout() -> None:
+    """Point stdout at the null device, so that Python's final flush of a closed pipe is
+    silent (the standard library's advice for SIGPIPE)."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout replaced (pytest) or gone
+        pass
+
+
 def _worker_exit(exc: BaseException) -> str:
     """What a dead-worker error says of the worker: loky's exit codes, else its type."""
     try:
@@ -204,9 +217,9 @@ def _failed(prog: str, exc: Exception) -> int:
     if isinstance(exc, InputError):
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_INPUT
-    if isinstance(exc, BrokenPipeError):
-        sys.stderr.close()
-        return 0
+    if isinstance(exc, BrokenPipeError):  # stdout closed early (| head): as if by SIGPIPE
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
     if isinstance(exc, OSError):
         print(f"{prog}: error: {' '.join(os_error_text(exc).split())}", file=sys.stderr)
         return EXIT_INPUT

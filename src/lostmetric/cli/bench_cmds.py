@@ -300,9 +300,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
         paths = write_outputs(run, args.out, report=not args.no_report) if args.out else {}
         print_json(finite(_bench_record(run, [str(p) for p in paths.values()])))
         return 0
-    _print_bench(run)
     if not run.ranked:
+        _print_bench(run)
         _no_success(run)
+    # the files first: a reader that closes stdout early (| head) must not cost them
+    paths = write_outputs(run, args.out, report=not args.no_report) if args.out else {}
+    _print_bench(run)
     c = run.comparison
     if c is not None and run.best is not None and run.runner_up is not None:
         verdict = "beats" if c.significant else "is not shown to beat"
@@ -310,8 +313,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             f"best {run.best.label} {verdict} runner-up {run.runner_up.label}: "
             f"difference {c.difference:.4f} [{c.ci_low:.4f}, {c.ci_high:.4f}], p={c.p_value:.3g}"
         )
-    if args.out:
-        paths = write_outputs(run, args.out, report=not args.no_report)
+    if paths:
         print(f"wrote {', '.join(str(p) for p in paths.values())}")
     return 0
 
@@ -465,24 +467,25 @@ def cmd_compare(args: argparse.Namespace) -> int:
         for p in pairs
     ]
     columns = ("a", "b", "methods", "tau", "p_value", "best_a", "best_b", "moved_most")
-    if args.json:
-        print(json.dumps(pairs, indent=2))
-    else:
-        sys.stdout.write(format_table(rows, columns, "markdown"))
-    if args.out:
+    if args.out:  # the files first: a reader that closes stdout early must not cost them
         from lostmetric.report.compare import plot_rankings
         from lostmetric.report.html import save_png_svg
 
         out = Path(args.out)
-        for name in ("compare.csv", "compare.json", "compare.png", "compare.svg"):
+        names = ("compare.csv", "compare.json", "compare.png", "compare.svg")
+        for name in names:
             if (out / name).is_dir():
                 raise InputError("is a folder; will not replace it with a file", out / name)
         figure = plot_rankings(rankings)
         write_text(out / "compare.csv", format_table(rows, columns, "csv"))
         write_text(out / "compare.json", json.dumps(pairs, indent=2) + "\n")
         save_png_svg(figure, out, "compare")
-        if not args.json:
-            print(f"wrote {out / 'compare.csv'}, {out / 'compare.json'}, {out / 'compare.png'}")
+    if args.json:
+        print(json.dumps(pairs, indent=2))
+    else:
+        sys.stdout.write(format_table(rows, columns, "markdown"))
+        if args.out:
+            print(f"wrote {', '.join(str(out / n) for n in names)}")
     return 0
 
 
