@@ -290,3 +290,13 @@ def test_fcm_refuses_signatures_closer_than_its_distance_floor():
     assert np.bincount(fcm.fit(x * 1e-12).predict(x * 1e-12)).tolist() == [20, 20, 20]
     with pytest.raises(InputError, match="below 1e-12"):
         fcm.fit(x * 1e-16)  # it found 2 of the 3 clusters there before it was refused
+
+
+def test_counted_words_agree_with_their_number():
+    from lostmetric.errors import counted
+
+    assert counted(1, "configuration") == "1 configuration"
+    assert counted(0, "configuration") == "0 configurations"
+    assert counted(1062, "configuration") == "1,062 configurations"
+    assert counted(2, "process", "processes") == "2 processes"
+    assert counted(1, "process", "processes") == "1 process"

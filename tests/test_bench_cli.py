@@ -17,6 +17,7 @@ import pytest
 from bench_helpers import make_dataset
 from lostmetric.benchmark.store import ResultStore
 from lostmetric.cli import main
+from lostmetric.errors import counted
 
 TESTS = str(Path(__file__).resolve().parent)
 
@@ -118,7 +119,7 @@ def test_results_exports(data, tmp_path, capsys):
     tex = tmp_path / "t.tex"
     assert main(["results", "--store", str(store), "--format", "latex", "-o", str(tex)]) == 0
     assert r"\begin{tabular}" in tex.read_text()
-    assert "wrote 1 results" in capsys.readouterr().out
+    assert "wrote 1 result to" in capsys.readouterr().out
     assert main(["results", "--store", str(store), "--module", "fcm", "--format", "csv"]) == 0
     assert len(capsys.readouterr().out.splitlines()) == 1  # header only
     # a second reading of the same method: its rows say which settings made them
@@ -264,7 +265,7 @@ def test_killed_bench_process_resumes_with_same_table(data, tmp_path):
         text=True,
         check=True,
     )
-    assert f"{8 - partial} configurations computed, {partial} taken" in rerun.stdout
+    assert f"{counted(8 - partial, 'configuration')} computed, {partial} taken" in rerun.stdout
     clean = tmp_path / "o2"
     subprocess.run(
         [*cmd, "--store", str(tmp_path / "clean.sqlite"), "--out", str(clean), "--no-report"],

@@ -266,8 +266,11 @@ def test_bench_search_and_results_json(tmp_path, capsys):
     assert {r["method"] for r in doc["table"]} == {"hue/kmeans", "hue/leader"}
     assert doc["best"] == doc["table"][0]["method"] and doc["comparison"] is not None
     assert str(tmp_path / "out" / "table2.csv") in doc["wrote"]
+    assert doc["from_store"] == 0 and "skipped" not in doc  # skipped: impossible, per row
     assert main(argv) == 0
     assert "0 configurations computed, 4 taken from the store" in capsys.readouterr().out
+    assert main([*argv, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["from_store"] == 4
     assert main(["results", "--store", str(store), "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert len(rows) == 4 and {r["module"] for r in rows} == {"kmeans", "leader"}

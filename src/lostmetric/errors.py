@@ -79,5 +79,10 @@ def is_finite_real(value: object) -> TypeGuard[float]:
         return False
 
 
+def counted(n: int, noun: str, plural: str | None = None) -> str:
+    """``n`` and ``noun`` for a message: ``1 configuration``, ``1,062 configurations``."""
+    return f"{n:,} {noun if n == 1 else plural or noun + 's'}"
+
+
 class InputWarning(UserWarning):
     """Input that is accepted but probably not what was meant; the CLI prints it on one line."""

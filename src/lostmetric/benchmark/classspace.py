@@ -33,7 +33,7 @@ from lostmetric.benchmark.evaluate import Task, run_task
 from lostmetric.benchmark.execution import run_tasks
 from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_comparison
 from lostmetric.benchmark.store import ConfigResult, ResultStore
-from lostmetric.errors import InputError, is_integer
+from lostmetric.errors import InputError, counted, is_integer
 from lostmetric.perception.plugins import (
     MODULES,
     is_deterministic,
@@ -192,10 +192,9 @@ class BenchmarkRun:
         e = self.exhausted
         budget = f"the search budget ({self.settings.max_states:,} states a start)"
         if e["paths"]:
-            paths = "path" if e["paths"] == 1 else "paths"
-            configs = "configuration" if e["configurations"] == 1 else "configurations"
+            paths = counted(e["paths"], "localisation path")
             text = (
-                f"{e['paths']:,} localisation {paths} in {e['configurations']:,} {configs} "
+                f"{paths} in {counted(e['configurations'], 'configuration')} "
                 f"exhausted {budget} and count as lost; a larger --max-states can lower "
                 "their RMSE, never raise it"
             )

@@ -35,7 +35,7 @@ from lostmetric.benchmark.store import ResultStore, check_store
 from lostmetric.cli import options
 from lostmetric.cli.output import finite, print_json
 from lostmetric.cli.source_cmds import read_options, signature_config
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, counted
 from lostmetric.report.outputs import OUTPUT_MARKERS, write_outputs
 from lostmetric.report.tables import export_row, export_rows, format_table
 
@@ -292,7 +292,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
             progress=options.show_progress(args),
             refine=not args.no_refine,
         )
-    run.options["scheduler"] = args.scheduler or f"local ({args.jobs or 'all'} processes)"
+    workers = counted(args.jobs, "process", "processes") if args.jobs else "all processes"
+    run.options["scheduler"] = args.scheduler or f"local ({workers})"
     run.options["store"] = str(args.store or _store_default())
     if args.json:
         if not run.ranked:
@@ -325,20 +326,24 @@ def _no_success(run: BenchmarkRun) -> None:
 
 def _print_bench(run: BenchmarkRun) -> None:
     print(
-        f"{run.computed} configurations computed, {run.skipped} taken from the store "
+        f"{counted(run.computed, 'configuration')} computed, {run.skipped} taken from the store "
         f"({run.seconds:.1f} s); {run.failed} failed"
     )
     if run.impossible:
         ns = sorted({c.n for c in run.impossible})
         print(
-            f"{len(run.impossible)} configurations skipped: {run.impossible_reason} "
+            f"{counted(len(run.impossible), 'configuration')} skipped: {run.impossible_reason} "
             f"(N = {', '.join(map(str, ns))})"
         )
     print(run.exhausted_sentence())
     for i, m in enumerate(run.table):
         fails = f" failed={m.failed} ({m.first_failure})" if m.failed else ""
         if not m.ok:
-            print(f"  -. {m.label:28s} FAILED: all {m.failed} configurations ({m.first_failure})")
+            every = "the" if m.failed == 1 else "all"
+            print(
+                f"  -. {m.label:28s} FAILED: {every} {counted(m.failed, 'configuration')} "
+                f"({m.first_failure})"
+            )
             continue
         print(
             f"{i + 1:3d}. {m.label:28s} N={m.best_n:<4d} used={m.n_used:<5g} RMSE={m.rmse:.3f} "
@@ -352,7 +357,7 @@ def _bench_record(run: BenchmarkRun, wrote: list[str]) -> dict[str, Any]:
     c = run.comparison
     return {
         "computed": run.computed,
-        "skipped": run.skipped,
+        "from_store": run.skipped,
         "failed": run.failed,
         "seconds": run.seconds,
         "impossible": len(run.impossible),
@@ -440,7 +445,7 @@ def cmd_results(args: argparse.Namespace) -> int:
         if args.json:
             print_json({"wrote": [str(args.out)], "results": len(rows)})
         else:
-            print(f"wrote {len(rows)} results to {args.out}")
+            print(f"wrote {counted(len(rows), 'result')} to {args.out}")
     else:
         sys.stdout.write(text)
     return 0

@@ -12,7 +12,7 @@ from lostmetric.cli import options
 from lostmetric.cli.output import print_json, wrote
 from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
 from lostmetric.demo import demo_path, evaluate_demo
-from lostmetric.errors import InputError, InputWarning
+from lostmetric.errors import InputError, InputWarning, counted
 from lostmetric.formats import read_area_graph, read_path_csv, starmaze_graph, write_path_csv
 from lostmetric.inference_map import build_inference_map
 from lostmetric.localisation import MAX_BUDGET, MODES, QUESTIONS
@@ -190,7 +190,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.json:
         print_json(result_record(result, list(args.paths), True))
     else:
-        print_summary(result, f"Lost Metric of {len(maps)} map(s)")
+        print_summary(result, f"Lost Metric of {counted(len(maps), 'map')}")
     return 0
 
 

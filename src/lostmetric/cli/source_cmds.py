@@ -10,7 +10,7 @@ from typing import Any
 
 from lostmetric.cli import options
 from lostmetric.cli.output import wrote
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, counted
 from lostmetric.report.inspect_plot import save_inspect_figure
 from lostmetric.signatures import SignatureConfig, sign_dataset, sign_run
 from lostmetric.sources.detect import open_run, source_kind, source_path, source_sensor
@@ -100,7 +100,8 @@ def cmd_signatures(args: argparse.Namespace) -> int:
         except InputError as exc:
             raise InputError(exc.what, path, exc.where) from None
         signed.save(args.out)
-        wrote(args, args.out, text=f": dataset of {len(ds.runs)} runs", runs=len(ds.runs))
+        text = f": dataset of {counted(len(ds.runs), 'run')}"
+        wrote(args, args.out, text=text, runs=len(ds.runs))
         return 0
     options.refuse_unused_source_options(args, kind, source_sensor(path), str(path))
     with _progress(not args.no_progress) as bar:
@@ -188,7 +189,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     if info["topics"]:
         print("  topics:", file=out)
         for t in info["topics"]:
-            print(f"    {t['topic']}  {t['type']}  ({t['count']} messages)", file=out)
+            print(f"    {t['topic']}  {t['type']}  ({counted(t['count'], 'message')})", file=out)
         if run is None:
             print("  name --image-topic and --odom-topic to read a run", file=out)
     if args.out is not None:

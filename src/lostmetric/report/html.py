@@ -25,6 +25,7 @@ from lostmetric.atomic import write_text
 from lostmetric.benchmark.config import RESULTS_VERSION
 from lostmetric.benchmark.evaluate import load_dataset, map_pose
 from lostmetric.criteria import LostCriteria
+from lostmetric.errors import counted
 from lostmetric.inference_map import robot_radius
 from lostmetric.perception.plugins import CLASS_COUNT_PARAMS, make_module
 from lostmetric.report.figures import new_figure, plot_criteria, plot_inference_map, save_figure
@@ -155,7 +156,7 @@ def plot_histograms(result: ConfigResult):
         a.hist(steps, bins=np.arange(0.5, steps.max() + 1.5), color="#4477aa")
     a.set_xlabel("localisation steps (perception areas)")
     a.set_ylabel("paths")
-    a.set_title(f"steps ({lost} paths not localised)")
+    a.set_title(f"steps ({counted(lost, 'path')} not localised)")
     if areas.size:
         b.hist(areas, bins=30, color="#cc6677")
     b.set_xlabel("localisation area (robot areas)")
@@ -220,7 +221,7 @@ def _skipped_html(run: BenchmarkRun) -> str:
         return ""
     ns = ", ".join(str(n) for n in sorted({c.n for c in run.impossible}))
     return (
-        f'<p id="skipped">{len(run.impossible)} configurations skipped: '
+        f'<p id="skipped">{counted(len(run.impossible), "configuration")} skipped: '
         f"{_esc(run.impossible_reason)} (N = {ns}); counted per method in the "
         "<code>skipped</code> column of <code>table2.csv</code>.</p>"
     )
@@ -411,7 +412,7 @@ def write_report(
 {_comparison_html(run)}
 {_table2_html(run)}
 <p>Intervals: 95% bootstrap over localisation paths. Classes used: distinct classes the fitted
-module assigned on the test runs (N is the most it may make). {run.failed} configurations
+module assigned on the test runs (N is the most it may make). {counted(run.failed, "configuration")}
 failed. Files: <code>table2.csv</code>, <code>curves.csv</code>.</p>
 {_skipped_html(run)}
 <h2>Figures</h2>
