@@ -120,6 +120,11 @@ def test_results_exports(data, tmp_path, capsys):
     assert main(["results", "--store", str(store), "--format", "latex", "-o", str(tex)]) == 0
     assert r"\begin{tabular}" in tex.read_text()
     assert "wrote 1 result to" in capsys.readouterr().out
+    for name, first in (("r.csv", "dataset,signature"), ("r.json", "["), ("r.md", "| dataset")):
+        assert main(["results", "--store", str(store), "-o", str(tmp_path / name)]) == 0
+        assert (tmp_path / name).read_text().startswith(first), name  # format from the suffix
+    assert json.loads((tmp_path / "r.json").read_text())[0]["module"] == "kmeans"
+    capsys.readouterr()
     assert main(["results", "--store", str(store), "--module", "fcm", "--format", "csv"]) == 0
     assert len(capsys.readouterr().out.splitlines()) == 1  # header only
     # a second reading of the same method: its rows say which settings made them

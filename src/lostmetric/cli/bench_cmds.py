@@ -429,6 +429,10 @@ def cmd_search(args: argparse.Namespace) -> int:
     return 0
 
 
+RESULT_SUFFIXES = {".csv": "csv", ".md": "markdown", ".tex": "latex", ".json": "json"}
+"""The format of ``results -o FILE`` by FILE's suffix, when --format is not given."""
+
+
 def cmd_results(args: argparse.Namespace) -> int:
     """List stored results, or export them as CSV, Markdown or LaTeX."""
     path = args.store or _store_default()
@@ -439,7 +443,11 @@ def cmd_results(args: argparse.Namespace) -> int:
     if args.json and not args.out:
         print_json(finite([export_row(r) for r in rows]))
         return 0
-    text = export_rows(rows, args.format)
+    fmt = args.format or (RESULT_SUFFIXES.get(Path(args.out).suffix.lower()) if args.out else None)
+    if fmt == "json":
+        text = json.dumps(finite([export_row(r) for r in rows]), indent=2) + "\n"
+    else:
+        text = export_rows(rows, fmt or "markdown")
     if args.out:
         write_text(args.out, text)
         if args.json:
@@ -592,7 +600,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="FILE",
         help="results database (default: $LOSTMETRIC_HOME/results.sqlite)",
     )
-    r.add_argument("--format", choices=["markdown", "csv", "latex"], default="markdown")
+    r.add_argument(
+        "--format",
+        choices=["markdown", "csv", "latex", "json"],
+        help="export format (default: from the -o file's suffix .csv .md .tex .json, else "
+        "markdown)",
+    )
     options.add_out(r, options.output_file, "write to a file", "FILE", ("--output",))
     options.add_json(r, "print the results as a JSON list of rows")
     r.add_argument("--dataset", help="only this dataset name")
