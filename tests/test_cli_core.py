@@ -317,3 +317,23 @@ def test_path_csv_labels_are_integers_only_when_each_is_written_one_way(tmp_path
     got = read_path_csv(tmp_path / "p.csv").labels
     assert list(got) == expected
     assert len(set(got)) == len(set(labels))
+
+
+def test_an_area_graph_without_edges_draws_a_warning(tmp_path, capsys):
+    doc = {"areas": [{"id": "a", "class": 1, "size": 1}, {"id": "b", "class": 1, "size": 1}]}
+    (tmp_path / "g.json").write_text(json.dumps(doc))
+    assert main(["evaluate-map", str(tmp_path / "g.json"), "--json"]) == 0
+    err = capsys.readouterr().err
+    assert "warning:" in err and "no 'edges', so no area neighbours another" in err
+    (tmp_path / "g.json").write_text(json.dumps({**doc, "edges": []}))
+    assert main(["evaluate-map", str(tmp_path / "g.json"), "--json"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_demo_takes_its_robot_area(capsys):
+    """``demo --robot-area`` was accepted and ignored; it now scales the map as in evaluate."""
+    scores = []
+    for extra in ([], ["--robot-area", "0.5"]):
+        assert main(["demo", "--json", *extra]) == 0
+        scores.append(json.loads(capsys.readouterr().out)["rmse"])
+    assert scores[0] != pytest.approx(scores[1], abs=0.05)

@@ -594,6 +594,20 @@ SIMPLE = {
     ),
     "inspect-filters": (["inspect", "{base}/folder", "--median", "5"], "--median has no effect"),
     "inspect-radii-without-figure": (["inspect", "{base}/folder", "--radii", "5,9"], "no -o"),
+    "starmaze-question": (["starmaze", "--question", "where-am-i"], "scores both questions"),
+    "starmaze-robot-area": (["starmaze", "--robot-area", "5"], "robot-area units"),
+    "evaluate-map-robot-area-of-robot-areas": (
+        ["evaluate-map", "{base}/graph.json", "--robot-area", "0.5"],
+        "--robot-area has no effect here",
+    ),
+    "evaluate-cell-size-without-grid": (
+        ["evaluate", CSV, "--cell-size", "0.01"],
+        "--cell-size has no effect here: the grid's cell is used by --method grid only",
+    ),
+    "plot-map-cell-size-without-grid": (
+        ["plot-map", CSV, "-o", "{d}/m.png", "--cell-size", "0.01"],
+        "--method grid only",
+    ),
     # no command, unknown command
     "no-command": ([], "COMMAND"),
     "unknown-command": (["frobnicate"], "frobnicate"),
@@ -657,6 +671,15 @@ def _(d):
 
 # --------------------------------------------------------------------------- area-graph JSON
 GRAPH = {
+    "misspelt-edges": (
+        '{"areas": [{"id": "a", "class": 1, "size": 1}, {"id": "b", "class": 2, "size": 1}], '
+        '"edgse": [["a", "b"]]}',
+        "unknown key 'edgse': an area graph has unit, areas and edges",
+    ),
+    "area-unknown-key": (
+        '{"areas": [{"id": "a", "class": 1, "size": 1, "szie": 2}], "edges": []}',
+        "areas[0]: unknown key 'szie'",
+    ),
     "size-401-digits": (
         '{"areas": [{"id": "a", "class": 1, "size": 1' + "0" * 400 + "}]}",
         "areas[0]: size must be a finite number, got a number of 401 digits",

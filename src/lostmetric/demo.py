@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lostmetric.criteria import LostCriteria
+from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
 from lostmetric.inference_map import build_inference_map
 from lostmetric.metric import MAX_STATES, LostMetricResult, evaluate_maps
 
@@ -85,6 +85,7 @@ def evaluate_demo(
     max_steps: int | None = None,
     threads: int | None = None,
     max_states: int = MAX_STATES,
+    robot_area: float = PIONEER_AREA_M2,
 ) -> LostMetricResult:
     """The Lost Metric of a demo wander, as ``lostmetric demo`` reports it.
 
@@ -106,13 +107,16 @@ def evaluate_demo(
         Threads of the explore search (default: the CPUs this process may use).
     max_states : int
         Search budget per start (see `lostmetric.metric.evaluate_maps`).
+    robot_area : float
+        Robot footprint in square metres: the area unit and, through its radius, the growth
+        radius (default the Pioneer's).
 
     Returns
     -------
     LostMetricResult
-        The pooled result of the one map (Pioneer footprint, exact geometry).
+        The pooled result of the one map (exact geometry).
     """
-    imap = build_inference_map(xy, labels)
+    imap = build_inference_map(xy, labels, robot_area=robot_area)
     return evaluate_maps(
         [imap],
         LostCriteria() if criteria is None else criteria,

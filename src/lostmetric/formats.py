@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,7 +28,7 @@ import numpy as np
 
 from lostmetric.atomic import atomic_path
 from lostmetric.criteria import PIONEER_AREA_M2
-from lostmetric.errors import InputError, parse_float
+from lostmetric.errors import InputError, InputWarning, parse_float
 from lostmetric.inference_map import MAX_COORDINATE_M, AreaGraph
 from lostmetric.jsonfile import read_json, require_regular_file
 
@@ -166,6 +167,14 @@ def write_path_csv(path: str | os.PathLike, t: Any, xy: Any, theta: Any, labels:
             w.writerow([f"{ti:.6f}", f"{xi:.6f}", f"{yi:.6f}", f"{hi:.6f}", c])
 
 
+GRAPH_KEYS = frozenset({"unit", "areas", "edges"})
+"""The keys of an area-graph JSON document; any other is refused (a misspelt ``edges`` would
+otherwise give a map without neighbours)."""
+
+AREA_KEYS = frozenset({"id", "class", "size"})
+"""The keys of one area of an area-graph document."""
+
+
 def read_area_graph(path: str | os.PathLike, robot_area: float = PIONEER_AREA_M2) -> AreaGraph:
     """Read an explicit area graph (JSON); sizes in ``m2`` are converted to robot-area units."""
     source = os.fspath(path)
@@ -178,6 +187,12 @@ def area_graph_from_json(
     """Validate and convert a parsed area-graph document."""
     if not isinstance(doc, dict):
         raise InputError("the top level must be an object with unit, areas and edges", source)
+    unknown = sorted(set(doc) - GRAPH_KEYS, key=str)
+    if unknown:
+        raise InputError(
+            f"unknown key {str(unknown[0])[:40]!r}: an area graph has unit, areas and edges",
+            source,
+        )
     unit = doc.get("unit", "robot-area")
     if unit not in ("robot-area", "m2"):
         raise InputError(f"unit must be 'robot-area' or 'm2', got {unit!r}", source, "unit")
@@ -195,6 +210,11 @@ def area_graph_from_json(
         for key in ("id", "class", "size"):
             if key not in area:
                 raise InputError(f"missing {key!r}", source, where)
+        extra = sorted(set(area) - AREA_KEYS, key=str)
+        if extra:
+            raise InputError(
+                f"unknown key {str(extra[0])[:40]!r}: an area has id, class and size", source, where
+            )
         aid = area["id"]
         if not isinstance(aid, str | int) or isinstance(aid, bool):
             raise InputError(f"id must be a string or an integer, got {aid!r}", source, where)
@@ -226,6 +246,12 @@ def area_graph_from_json(
         ids.append(aid)
         classes.append(cls)
         sizes.append(value)
+    if "edges" not in doc and len(areas) > 1:
+        warnings.warn(
+            f"{source}: no 'edges', so no area neighbours another (give \"edges\": [] to say so)",
+            InputWarning,
+            stacklevel=3,
+        )
     edges = doc.get("edges", [])
     if not isinstance(edges, list):
         raise InputError("'edges' must be a list of [id, id] pairs", source, "edges")

@@ -13,8 +13,14 @@ from lostmetric.cli.output import print_json, wrote
 from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
 from lostmetric.demo import demo_path, evaluate_demo
 from lostmetric.errors import InputError, InputWarning, counted
-from lostmetric.formats import read_area_graph, read_path_csv, starmaze_graph, write_path_csv
+from lostmetric.formats import (
+    area_graph_from_json,
+    read_path_csv,
+    starmaze_graph,
+    write_path_csv,
+)
 from lostmetric.inference_map import build_inference_map
+from lostmetric.jsonfile import read_json
 from lostmetric.localisation import MAX_BUDGET, MODES, QUESTIONS
 from lostmetric.metric import LostMetricResult, evaluate_graphs, evaluate_maps, start_count
 from lostmetric.progress import progress_bar
@@ -147,14 +153,19 @@ def print_summary(
     console = Console()
     console.print(table)
     if result.exhausted:
-        paths = "path" if result.exhausted == 1 else "paths"
         console.print(
-            f"{result.exhausted:,} localisation {paths} exhausted the search budget and count as "
-            "lost; a larger --max-states can lower the RMSE, never raise it"
+            f"{counted(result.exhausted, 'localisation path')} exhausted the search budget and "
+            "count as lost; a larger --max-states can lower the RMSE, never raise it"
         )
 
 
+def _refuse_cell_size(args: argparse.Namespace) -> None:
+    if args.method != "grid":
+        options.refuse_unused(args, ["cell_size"], "the grid's cell is used by --method grid only")
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    _refuse_cell_size(args)
     criteria = _criteria(args)
     maps = []
     for name in args.paths:
@@ -195,7 +206,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate_map(args: argparse.Namespace) -> int:
-    graph = read_area_graph(args.map, args.robot_area)
+    doc = read_json(args.map)
+    if not isinstance(doc, dict) or doc.get("unit", "robot-area") == "robot-area":
+        why = f"{args.map}'s sizes are in robot-area units (unit m2 would convert them)"
+        options.refuse_unused(args, ["robot_area"], why)
+    graph = area_graph_from_json(doc, str(args.map), args.robot_area)
     with progress_bar(
         "localising", graph.n_areas, options.show_progress(args), "starts"
     ) as advance:
@@ -217,6 +232,8 @@ def cmd_evaluate_map(args: argparse.Namespace) -> int:
 
 
 def cmd_starmaze(args: argparse.Namespace) -> int:
+    options.refuse_unused(args, ["question"], "the Starmaze table scores both questions")
+    options.refuse_unused(args, ["robot_area"], "the Starmaze's sizes are in robot-area units")
     graph = starmaze_graph(args.arms)
     criteria = _criteria(args)
     results = {
@@ -272,6 +289,7 @@ def cmd_plot_criteria(args: argparse.Namespace) -> int:
 def cmd_plot_map(args: argparse.Namespace) -> int:
     from lostmetric.report.figures import plot_inference_map, save_figure
 
+    _refuse_cell_size(args)
     path = read_path_csv(args.path)
     try:
         imap = build_inference_map(
@@ -300,6 +318,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         args.max_steps,
         args.threads,
         args.max_states,
+        args.robot_area,
     )
     if args.out:
         write_path_csv(args.out, t, xy, theta, labels)
