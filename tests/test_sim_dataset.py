@@ -277,3 +277,34 @@ def test_same_bytes_for_any_number_of_render_threads(tmp_path):
     assert len(files) == 1 + 3 * 3
     for rel in files:
         assert (outs[0] / rel).read_bytes() == (outs[1] / rel).read_bytes(), rel
+
+
+def test_the_progress_drain_ends_quietly_when_its_manager_dies():
+    """SIGTERM to the process group kills the multiprocessing manager behind the progress queue
+    first; its queue then raises EOFError, which printed a 20-line thread traceback."""
+    import queue
+    import threading
+
+    from lostmetric.sources.sim.simulate import drain
+
+    class DeadManagerQueue:
+        def __init__(self) -> None:
+            self.items = [3, 4]
+
+        def get(self, timeout: float) -> int:
+            if self.items:
+                return self.items.pop(0)
+            raise EOFError
+
+        def empty(self) -> bool:
+            return False
+
+    seen: list[int] = []
+    drain(DeadManagerQueue(), threading.Event(), seen.append)  # returns, does not raise
+    assert seen == [3, 4]
+    live, stop = queue.Queue(), threading.Event()
+    for k in (1, 2):
+        live.put(k)
+    stop.set()
+    drain(live, stop, seen.append)  # a stopped drain still empties its queue
+    assert seen == [3, 4, 1, 2]

@@ -483,10 +483,25 @@ def _simulate_spec(scene, spec, cfg, save_frames, queue):
     return simulate_run(scene, *spec, cfg, save_frames, None if queue is None else queue.put)
 
 
+def drain(q: Any, stop: Any, advance: Callable[[int], Any]) -> None:
+    """Pass the frame counts the worker processes put on ``q`` to ``advance`` until ``stop`` is
+    set and ``q`` is empty. A queue whose manager died (SIGTERM to the process group) ends it
+    quietly: the main thread reports the signal, and the progress bar just stops."""
+    import queue as queues
+
+    try:
+        while not (stop.is_set() and q.empty()):
+            try:
+                advance(q.get(timeout=0.1))
+            except queues.Empty:
+                pass
+    except (EOFError, OSError):
+        return
+
+
 def _simulate_parallel(scene, specs, cfg, save_frames, jobs, advance, progress):
     """Simulate the runs of ``specs`` on ``jobs`` loky processes, in order (longest first)."""
     import multiprocessing
-    import queue as queues
     import threading
 
     from joblib import Parallel, delayed
@@ -495,14 +510,9 @@ def _simulate_parallel(scene, specs, cfg, save_frames, jobs, advance, progress):
     q = None if manager is None else manager.Queue()
     stop = threading.Event()
 
-    def drain() -> None:
-        while not (stop.is_set() and q.empty()):
-            try:
-                advance(q.get(timeout=0.1))
-            except queues.Empty:
-                pass
-
-    thread = None if q is None else threading.Thread(target=drain, daemon=True)
+    thread = (
+        None if q is None else threading.Thread(target=drain, args=(q, stop, advance), daemon=True)
+    )
     try:
         if thread is not None:
             thread.start()
