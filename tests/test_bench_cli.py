@@ -296,3 +296,32 @@ def test_a_closed_stdout_costs_no_output_file(data, tmp_path):
     assert proc.wait(timeout=300) == 141, err
     assert (out / "table2.csv").is_file() and (out / "settings.json").is_file()
     assert "Traceback" not in err and "Exception ignored" not in err
+
+
+def test_pose_odometry_says_when_the_odometry_is_the_true_pose(tmp_path, capsys):
+    """The shared Carmen logs' odometry is their corrected pose: --pose odometry changes
+    nothing there, and settings.json must not claim a drifting odometry."""
+    from dataclasses import replace
+
+    from bench_helpers import make_run
+    from lostmetric.sources.run import Dataset
+
+    runs = [make_run("train-0", 0, 480), *(make_run(f"test-{i}", i + 1) for i in range(2))]
+    runs = [replace(r, truth=r.odom.copy()) for r in runs]
+    Dataset("same-pose", runs[:1], runs[1:], {}).save(tmp_path / "ds")
+    sentences = []
+    for pose in ("truth", "odometry"):
+        out = tmp_path / pose
+        argv = ["bench", str(tmp_path / "ds"), "--n-grid", "3", "--no-refine", "--jobs", "1"]
+        argv += ["--methods", "hue/leader", "--store", str(tmp_path / "s.db"), "--out", str(out)]
+        assert main([*argv, "--pose", pose, "--no-report"]) == 0
+        sentences.append(json.loads((out / "settings.json").read_text())["maps built from"])
+    capsys.readouterr()
+    assert "drift-free" in sentences[0]
+    assert (
+        sentences[1].startswith("--pose odometry asked for")
+        and "those of --pose truth" in (sentences[1])
+    )
+    assert (tmp_path / "truth" / "table2.csv").read_text() == (
+        tmp_path / "odometry" / "table2.csv"
+    ).read_text()

@@ -247,6 +247,11 @@ def map_pose_sentence(run: BenchmarkRun) -> str:
             "drifting wheel odometry."
         )
     if run.settings.pose == "odometry":
+        if all(r.truth is not None and np.array_equal(r.odom, r.truth) for r in ds.test):
+            return (
+                "--pose odometry asked for each test run's odometry, but it equals the run's "
+                "drift-free (corrected) pose here, so the maps are those of --pose truth."
+            )
         return "The maps are built from each test run's wheel odometry, drift included."
     return "The maps are built from the only pose the test runs have, their odometry."
 
