@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -15,7 +16,7 @@ import pytest
 
 from lostmetric.cli import build_parser, main
 from lostmetric.demo import demo_path, evaluate_demo
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, InputWarning
 from lostmetric.metric import LostCriteria
 from lostmetric.report.inspect_plot import inspect_figure, save_inspect_figure
 from lostmetric.report.paths import path_record, result_record
@@ -246,9 +247,12 @@ def test_run_signatures_and_sign_dataset(camera_run):
 
 def test_inspect_figure_keeps_the_backend(camera_run, tmp_path):
     backend = matplotlib.get_backend()
-    fig = inspect_figure(camera_run, SignatureConfig(radii=(5, 15), sectors=8))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an annulus that fits draws no warning
+        fig = inspect_figure(camera_run, SignatureConfig(radii=(5, 15), sectors=8))
     assert len(fig.axes) == 2 and fig.axes[0].get_title().endswith(": path")
-    save_inspect_figure(camera_run, tmp_path / "i.png")
+    with pytest.warns(InputWarning, match="annulus outside the frame.*would refuse it"):
+        save_inspect_figure(camera_run, tmp_path / "i.png")  # the default 90-130 px annulus
     assert (tmp_path / "i.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert matplotlib.get_backend() == backend
 

@@ -618,6 +618,10 @@ for _name, (_argv, _needle) in SIMPLE.items():
 
 # ------------------------------------------------------------------------------ path CSV files
 PATH_CSV = {
+    "row-longer-than-header": (
+        "t,x,y,theta,class\n0,0,0,0,1\n0.1,0.1,0,0,1,7\n",
+        "line 3: 6 fields",
+    ),
     "empty": ("", "empty"),
     "header-only": ("t,x,y,theta,class\n", "empty"),
     "missing-column": ("t,x,y,class\n0,0,0,1\n", "theta"),

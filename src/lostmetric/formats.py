@@ -125,7 +125,7 @@ def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
                     )
                 if not row or all(not v.strip() for v in row):
                     continue
-                if len(row) < len(names):
+                if len(row) < len(names) or any(v.strip() for v in row[len(names) :]):
                     raise InputError(
                         f"{len(row)} fields, expected {len(names)}", source, f"line {line}"
                     )

@@ -175,6 +175,12 @@ def _centre(cfg: SignatureConfig, height: int, width: int) -> tuple[float, float
     return float(cfg.centre[0]), float(cfg.centre[1])
 
 
+def check_sampling(cfg: SignatureConfig, height: int, width: int) -> None:
+    """Raise the `InputError` that `camera_signatures` would for frames of ``height`` x
+    ``width`` pixels: an annulus, or panorama rows, that do not fit the frame."""
+    _lookup(cfg, int(height), int(width))
+
+
 @functools.lru_cache(maxsize=32)
 def _lookup(cfg: SignatureConfig, height: int, width: int) -> _Lookup:
     n = cfg.sectors

@@ -542,7 +542,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="MODULE=JSON",
         help="fixed parameters of a module, e.g. gcs='{\"lam\": 100}'",
     )
-    p.add_argument("--no-report", action="store_true", help="CSV files only")
+    p.add_argument(
+        "--no-report",
+        action="store_true",
+        help="no report.html and figures: table2.csv, curves.csv, comparison.json and "
+        "settings.json only",
+    )
     p.set_defaults(func=cmd_bench)
 
     s = subparsers.add_parser(

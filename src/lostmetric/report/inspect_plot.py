@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import os
+import warnings
 from typing import Any
 
 import cv2
 import numpy as np
 
+from lostmetric.errors import InputError, InputWarning
 from lostmetric.report.figures import new_figure, save_figure
-from lostmetric.signatures import SignatureConfig
+from lostmetric.signatures import SignatureConfig, check_sampling
 from lostmetric.sources.run import Run
 
 INSPECT_DPI = 100
@@ -90,6 +92,12 @@ def inspect_figure(run: Run, cfg: SignatureConfig | None = None) -> Any:
     mid = len(run) // 2
     if run.frames is not None and len(run.frames):
         img = run.frames[mid].copy()
+        try:
+            check_sampling(cfg, *img.shape[:2])
+        except InputError as exc:
+            warnings.warn(
+                f"{exc.what}: signatures, dataset and bench would refuse it", InputWarning, 2
+            )
         _draw_region(img, cfg)
         ax_img.imshow(img)
         ax_img.set(title=f"frame {mid} with the sampled region", xticks=[], yticks=[])
