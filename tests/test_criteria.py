@@ -8,6 +8,7 @@ import pytest
 from lostmetric import _explore_kernel as kernel
 from lostmetric.benchmark.config import PAPER_CRITERIA, Settings
 from lostmetric.criteria import PIONEER_AREA_M2, AreaBand, LostCriteria, area_score, f_area
+from lostmetric.errors import InputError
 from lostmetric.formats import starmaze_graph
 from lostmetric.inference_map import AreaGraph, build_inference_map
 from lostmetric.localisation import _band_score, area_band
@@ -69,3 +70,34 @@ def test_paths_of_a_second_map_say_map_1():
     index = [p.map for p in result.paths]
     assert index == sorted(index) and set(index) == {0, 1}
     assert result.map_index.tolist() == index
+
+
+# Boundary cases a mutation audit (session 20) found untested: each test fails for a mutant
+# that the suite let pass before.
+def test_step_limit_keeps_a_step_whose_f_steps_equals_the_floor():
+    """theta^2 = 0.0081 is the floor: 12 steps (t_theta + 2) still qualify, though
+    log(0.0081) / log(0.09) is 1.9999999999999996 in floating point."""
+    from lostmetric.criteria import f_steps
+
+    c = LostCriteria(theta=0.09, t_theta=10)
+    assert c.max_steps(floor=0.09**2) == 12
+    assert f_steps(12, c) >= 0.09**2 > f_steps(13, c)
+
+
+def test_step_limit_edges_of_theta_and_t_theta():
+    assert LostCriteria(theta=1.0).max_steps() == 1000  # f_steps never falls: the cap
+    assert LostCriteria(theta=1.0).max_steps(cap=40) == 40
+    assert LostCriteria(theta=0.0, t_theta=10.5).max_steps() == 10  # f_steps(11) = 0
+    assert LostCriteria(theta=0.5, t_theta=10.5).max_steps() == 10 + 9  # 0.5^9 >= 1e-3
+
+
+@pytest.mark.parametrize("field", ["lam", "omega", "t_w"])
+def test_negative_rates_and_band_edges_are_refused(field):
+    with pytest.raises(InputError, match="must be >= 0"):
+        LostCriteria(**{field: -0.5})
+
+
+def test_as_dict_names_lambda_as_the_paper_does():
+    d = LostCriteria(lam=0.7).as_dict()
+    assert d["lambda"] == 0.7 and "lam" not in d
+    assert set(d) == {"omega", "lambda", "t_w", "t_lambda", "theta", "t_theta"}

@@ -109,3 +109,50 @@ def test_step_limit_takes_integers_up_to_the_budget_cap():
     assert step_limit(LostCriteria(), np.int64(12)) == 12
     assert step_limit(LostCriteria(), MAX_BUDGET) == MAX_BUDGET
     assert step_limit(LostCriteria(), None) == LostCriteria().max_steps()
+
+
+# Boundary cases a mutation audit (session 20) found untested.
+def test_start_count_rounds_the_fraction_and_honours_at_least():
+    from lostmetric.metric import start_count
+
+    assert start_count(19, 0.1) == 2  # round(1.9), not int(1.9)
+    assert start_count(100, 0.1, at_least=30) == 30
+    assert start_count(20, 0.1, at_least=30) == 20  # never more than the locations
+    assert start_count(3, 0.01) == 1
+
+
+def test_starts_are_sorted_distinct_locations():
+    from lostmetric.metric import choose_starts
+
+    starts = choose_starts(1000, 0.1, np.random.default_rng(5))
+    assert len(starts) == 100 and len(set(starts.tolist())) == 100
+    assert np.all(np.diff(starts) > 0)
+
+
+def _line_map(n: int, offset: float):
+    from lostmetric.inference_map import build_inference_map
+
+    xy = np.column_stack([offset + np.arange(n) * 0.05, np.zeros(n)])
+    return build_inference_map(xy, (np.arange(n) // 5) % 3)
+
+
+def test_min_starts_are_shared_out_rounding_up_and_n_areas_add_up():
+    """Maps of 10 and 20 locations, at least 10 starts: ceil(10 * 10 / 30) = 4 and
+    ceil(10 * 20 / 30) = 7 starts (a floor would give 3 and 6)."""
+    from lostmetric.metric import evaluate_maps
+
+    maps = [_line_map(10, 0.0), _line_map(20, 5.0)]
+    result = evaluate_maps(maps, LostCriteria(), start_fraction=0.01, min_starts=10, threads=1)
+    assert [sum(p.map == m for p in result.paths) for m in (0, 1)] == [4, 7]
+    assert result.n_areas == maps[0].n_areas + maps[1].n_areas
+
+
+def test_mean_area_and_mean_steps_are_of_the_localised_paths():
+    from lostmetric.inference_map import AreaGraph
+    from lostmetric.metric import evaluate_graphs
+
+    # a unique centre (1 step, area 2.5) and two twins that never localise
+    g = AreaGraph(["c", "a", "a"], [2.5, 0.5, 0.5], [[0, 1], [0, 2]])
+    r = evaluate_graphs([g], LostCriteria(), "where-was-i")
+    assert r.localised_fraction == pytest.approx(1 / 3)
+    assert r.mean_steps == 1.0 and r.mean_area == 2.5
