@@ -733,3 +733,48 @@ def test_refinement_joins_the_deepest_followers_a_few_at_a_time(monkeypatch, joi
                 }
                 assert min(depth[p] for p in joined) >= max(depth[p] for p in candidates - joined)
     assert (capped > 0) == (join > 0)
+
+
+# Boundary cases a mutation audit (session 20) found untested.
+@pytest.mark.parametrize("flip", [False, True])
+def test_equally_scored_walks_report_the_smaller_area(flip):
+    """Start 0 (class a) has a twin 3 whose only neighbour has class d, so stepping to b or to
+    c localises it in 2 steps. Both areas, 0.7 and 1.0, lie in [t_w, t_lambda] = [0.5, 1.5]
+    (f_area = 1), so f_lost ties and the smaller area decides, in either neighbour order."""
+    edges = [[0, 2], [0, 1], [3, 4]] if flip else [[0, 1], [0, 2], [3, 4]]
+    g = AreaGraph(["a", "b", "c", "a", "d"], [0.2, 0.5, 0.8, 0.2, 1.0], edges)
+    band = area_band(C)
+    for p in (explore_path(g, 0, band=band), explore_path_reference(g, 0, band=band)):
+        assert p.walk == (0, 1) and p.steps == 2 and p.area == pytest.approx(0.7)
+
+
+def test_a_step_limit_below_one_step_localises_nothing():
+    g = AreaGraph(["u", "a", "a"], [1.0, 1.0, 1.0], [[0, 1]])  # area 0 is unique at once
+    assert explore_path_reference(g, 0, max_steps=1).walk == (0,)
+    assert explore_path_reference(g, 0, max_steps=0).walk is None
+
+
+def test_recorded_paths_stop_at_the_step_limit():
+    imap = corridor_map(["A", "B", "A", "C"])
+    assert localisation_paths(imap, [20], "where-was-i", "recorded")[0].walk == (2, 3)
+    assert localisation_paths(imap, [20], "where-was-i", "recorded", 2)[0].walk == (2, 3)
+    assert localisation_paths(imap, [20], "where-was-i", "recorded", 1)[0].walk is None
+
+
+def test_a_recorded_walk_that_turns_back_counts_each_area_once():
+    """Two A-B pairs, one with a C beside its A: the recording A, B, back to A, then C tells
+    them apart in 4 steps, and its area counts A once (2 + 1 + 0.5, not 2 + 1 + 2 + 0.5)."""
+    from lostmetric.localisation import recorded_path
+
+    g = AreaGraph(["A", "B", "A", "B", "C"], [2.0, 1.0, 2.0, 1.0, 0.5], [[0, 1], [2, 3], [0, 4]])
+    p = recorded_path(g, [0, 1, 1, 0, 4], "where-am-i")
+    assert p.walk == (0, 1, 0, 4) and p.steps == 4 and p.area == pytest.approx(3.5)
+
+
+def test_starts_one_past_the_end_are_refused():
+    g = chain()
+    with pytest.raises(InputError, match="start area 4 is not in the map"):
+        explore_paths(g, [4])
+    imap = corridor_map(["A", "B"])
+    with pytest.raises(InputError, match="outside the path"):
+        localisation_paths(imap, [imap.n_locations])
