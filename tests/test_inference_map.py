@@ -207,3 +207,26 @@ def test_precomputed_geometry_gives_the_same_map():
         np.testing.assert_allclose(a.graph.sizes, b.graph.sizes)
     with pytest.raises(InputError, match="other locations"):
         build_inference_map(xy[:-1], labels[:-1], geometry=geometry)
+
+
+# Boundary cases a mutation audit (session 20) found untested.
+def test_class_codes_follow_first_appearance_for_integer_and_text_labels():
+    from lostmetric.inference_map.area_graph import encode_classes
+
+    codes, values = encode_classes(np.array([5, 3, 5, 1]))
+    assert codes.tolist() == [0, 1, 0, 2] and values == [5, 3, 1]
+    text_codes, text_values = encode_classes(["5", "3", "5", "1"])
+    assert text_codes.tolist() == codes.tolist() and text_values == ["5", "3", "1"]
+
+
+def test_area_graph_drops_self_loops_and_refuses_nan_sizes():
+    g = AreaGraph(["a", "b"], [1.0, 1.0], [[0, 0], [0, 1], [1, 1]])
+    assert g.edges.tolist() == [[0, 1]] and list(g.adjacency[0]) == [1]
+    with pytest.raises(InputError, match="finite and >= 0"):
+        AreaGraph(["a", "b"], [1.0, float("nan")], [[0, 1]])
+
+
+def test_a_robot_area_of_zero_is_refused():
+    xy = np.column_stack([np.arange(5) * 0.05, np.zeros(5)])
+    with pytest.raises(InputError, match="robot area must be a positive number"):
+        build_inference_map(xy, [0, 0, 1, 1, 2], robot_area=0.0)
