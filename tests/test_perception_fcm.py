@@ -204,3 +204,21 @@ def test_subnormal_memberships_set_to_zero_change_no_number():
     np.testing.assert_array_equal(est.cluster_centers_, centres)
     np.testing.assert_array_equal(est.labels_, u.argmax(axis=1))
     np.testing.assert_array_equal(est.predict(X), u.argmax(axis=1))
+
+
+# Boundary cases a mutation audit (session 20) found untested.
+def test_a_negative_collapse_tolerance_is_refused():
+    x = np.random.default_rng(0).random((30, 4))
+    with pytest.raises(InputError, match="collapse_tol must be >= 0"):
+        FuzzyCMeans(n_classes=3, collapse_tol=-1.0, random_state=0).fit(x)
+
+
+@pytest.mark.parametrize(("collapsed", "warns"), [(1, False), (2, True)])
+def test_two_collapsed_centres_are_enough_to_warn(monkeypatch, collapsed, warns):
+    monkeypatch.setattr(FuzzyCMeans, "_count_collapsed", classmethod(lambda *a: collapsed))
+    x = np.random.default_rng(0).random((30, 4))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fcm = FuzzyCMeans(n_classes=3, random_state=0).fit(x)
+    assert fcm.n_collapsed_ == collapsed
+    assert any(issubclass(w.category, CentreCollapseWarning) for w in caught) is warns

@@ -166,3 +166,20 @@ def test_predict_errors():
     est = GrowingCellStructures(n_classes=3).fit(np.random.default_rng(0).normal(size=(9, 2)))
     with pytest.raises(InputError, match="2 features"):
         est.predict(np.zeros((1, 3)))
+
+
+# Boundary cases a mutation audit (session 20) found untested.
+@pytest.mark.parametrize("param", ["eps_b", "eps_n", "alpha", "beta"])
+def test_rates_above_one_are_refused(param):
+    x = np.random.default_rng(0).random((20, 3))
+    with pytest.raises(InputError, match=f"{param} must be"):
+        GrowingCellStructures(n_classes=4, random_state=0, **{param: 1.5}).fit(x)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_first_simplex_sits_on_distinct_samples(seed):
+    """k + 1 = 3 samples and N = 3: the start cells are the three samples, one each, so each
+    sample is its own class (a draw with replacement would put two cells on one sample)."""
+    x = np.array([[0.0, 0.0], [10.0, 0.0], [0.0, 10.0]])
+    gcs = GrowingCellStructures(n_classes=3, random_state=seed).fit(x)
+    assert sorted(gcs.predict(x).tolist()) == [0, 1, 2]
