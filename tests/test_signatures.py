@@ -441,3 +441,40 @@ def test_sorted_range_signature_ignores_heading(scan, sectors, rnd):
     np.testing.assert_array_equal(a, sorted_range_signatures(scan[perm], 30.0, sectors, 80.0))
     np.testing.assert_array_equal(a, sorted_range_signatures(scan[::-1], 30.0, sectors, 80.0))
     assert (np.diff(a, axis=1) >= 0).all() and a.min() > 0 and a.max() <= 30.0
+
+
+# Boundary cases a mutation audit (session 20) found untested.
+def test_alignment_ties_go_to_the_smallest_shift():
+    """A signature of period 32 over 128 sectors matches its reference at four shifts (7, 39,
+    71, 103); the docstring's smallest one must win, whatever the FFT's rounding noise."""
+    base = np.random.default_rng(4).random(32)
+    sig = np.tile(base, 4)
+    ref = np.roll(sig, 7)
+    aligned, shifts = align_signatures(sig, ref)
+    assert shifts.tolist() == [7]
+    np.testing.assert_allclose(aligned[0], ref, atol=1e-6)
+    assert align_signatures(np.ones(16), np.ones(16))[1].tolist() == [0]  # all shifts tie
+    # period 3 over 126 sectors against a random reference: the FFT's noise alone picks one
+    # period past the smallest shift for these seeds (3, 5 and 4)
+    for seed, smallest in ((5, 0), (23, 2), (35, 1)):
+        rng = np.random.default_rng(seed)
+        sig, ref = np.tile(rng.random(3), 42), rng.random(126)
+        assert align_signatures(sig, ref)[1].tolist() == [smallest]
+
+
+def test_the_inner_radius_is_inside_the_annulus():
+    """r0 <= r < r1 (docs/signatures.md): a pixel exactly r0 from the centre is sampled, one
+    exactly r1 away is not."""
+    cfg = SignatureConfig(radii=(3.0, 4.0), sectors=4, gaussian_ksize=0, median_ksize=0)
+    frame = np.zeros((1, 21, 21, 3), np.uint8)
+    frame[0, 10, 13] = 255  # 3 px right of the centre (10, 10): sector 0
+    assert camera_signatures(frame, cfg)["red"][0, 0] > 0
+    frame[0, 10, 13] = 0
+    frame[0, 10, 14] = 255  # 4 px: outside
+    assert camera_signatures(frame, cfg)["red"][0].max() == 0
+
+
+@pytest.mark.parametrize("field", ["radii", "panorama_rows"])
+def test_an_empty_annulus_or_band_is_refused(field):
+    with pytest.raises(InputError, match="must satisfy 0 <= "):
+        SignatureConfig(**{field: (5, 5)})
