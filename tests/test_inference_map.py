@@ -230,3 +230,13 @@ def test_a_robot_area_of_zero_is_refused():
     xy = np.column_stack([np.arange(5) * 0.05, np.zeros(5)])
     with pytest.raises(InputError, match="robot area must be a positive number"):
         build_inference_map(xy, [0, 0, 1, 1, 2], robot_area=0.0)
+
+
+def test_each_perception_area_lists_exactly_its_locations():
+    rng = np.random.default_rng(3)
+    xy = np.cumsum(rng.normal(0, 0.04, (200, 2)), axis=0)
+    imap = build_inference_map(xy, (np.arange(200) // 7) % 4)
+    seen = np.concatenate([a.locations for a in imap.areas])
+    assert sorted(seen.tolist()) == list(range(200))
+    for a in imap.areas:
+        assert len(a.locations) and np.all(imap.location_area[a.locations] == a.index)

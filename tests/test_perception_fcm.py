@@ -222,3 +222,14 @@ def test_two_collapsed_centres_are_enough_to_warn(monkeypatch, collapsed, warns)
         fcm = FuzzyCMeans(n_classes=3, random_state=0).fit(x)
     assert fcm.n_collapsed_ == collapsed
     assert any(issubclass(w.category, CentreCollapseWarning) for w in caught) is warns
+
+
+def test_random_initial_memberships_sum_to_one_and_bad_init_centres_are_refused():
+    x = np.random.default_rng(0).random((30, 4))
+    fcm = FuzzyCMeans(n_classes=3, init="random")
+    u = fcm._initial_memberships(x, (x * x).sum(1), 3, 2.0, np.random.RandomState(0))
+    np.testing.assert_allclose(u.sum(axis=1), 1.0, rtol=1e-12)
+    bad = np.full((3, 4), 0.5)
+    bad[1, 2] = np.nan
+    with pytest.raises(InputError, match="init centres must be finite"):
+        FuzzyCMeans(n_classes=3, init=bad).fit(x)

@@ -167,3 +167,12 @@ def test_n_only_caps_the_leaders_of_the_fixed_threshold():
     assert capped.n_leaders_ == k // 2
     assert capped.leader_indices_.tolist() == free.leader_indices_[: k // 2].tolist()
     assert Leader(n_classes=k + 50).fit(X).leader_indices_.tolist() == free.leader_indices_.tolist()
+
+
+def test_the_row_after_the_last_leader_is_assigned_to_its_nearest_leader():
+    """Cap N = 2 reached at row 1 of 3: row 2 (at 9) joins the nearer leader (at 10), also
+    when it is the only row left after the pass stops."""
+    x = np.array([[0.0], [10.0], [9.0]])
+    leader = Leader(n_classes=2, threshold=1.0).fit(x)
+    assert leader.n_leaders_ == 2 and leader.labels_.tolist() == [0, 1, 1]
+    assert leader.predict(x).tolist() == [0, 1, 1]
