@@ -778,3 +778,14 @@ def test_starts_one_past_the_end_are_refused():
     imap = corridor_map(["A", "B"])
     with pytest.raises(InputError, match="outside the path"):
         localisation_paths(imap, [imap.n_locations])
+
+
+def test_a_budget_of_exactly_the_states_expanded_is_enough():
+    """X(a) - Y(b) - Z(c) with a twin W(a) - V(b): the search expands X's state, then Y's, and
+    sees Z tell them apart. Two states are 'no more than' a budget of 2: it localises; a budget
+    of 1 runs out (the budget counts states expanded, docs/core.md)."""
+    g = AreaGraph(["a", "b", "c", "a", "b"], [1, 1, 1, 1, 1], [[0, 1], [1, 2], [3, 4]])
+    for search in (explore_path_reference, lambda *a, **k: explore_path(*a, bound=False, **k)):
+        assert search(g, 0, max_states=2).walk == (0, 1, 2)
+        out = search(g, 0, max_states=1)
+        assert out.walk is None and out.exhausted
