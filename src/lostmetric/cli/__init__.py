@@ -151,8 +151,8 @@ def _given(argv: list[str] | None, command: str) -> tuple[frozenset[str], dict[s
                 flags[action.dest] = max(action.option_strings, key=len)
     try:
         found, _ = parser.parse_known_args(argv)
-    except SystemExit:  # parsed once already, so not expected
-        return frozenset(), flags
+    except (SystemExit, Exception):  # parsed once already; a custom action that needs its
+        return frozenset(), flags  # default would fail here: then no option counts as given
     return frozenset(vars(found)) - {"command", "func"}, flags
 
 
