@@ -176,3 +176,13 @@ def test_the_row_after_the_last_leader_is_assigned_to_its_nearest_leader():
     leader = Leader(n_classes=2, threshold=1.0).fit(x)
     assert leader.n_leaders_ == 2 and leader.labels_.tolist() == [0, 1, 1]
     assert leader.predict(x).tolist() == [0, 1, 1]
+
+
+def test_a_sample_exactly_at_the_threshold_joins_and_one_beyond_does_not():
+    """Within distance T joins (docs/perception.md). The distance is summed 16 features at a
+    time with an early exit; a sample whose first 16 features alone reach T but whose 17th adds
+    more is beyond T and must lead (an early exit at >= T would let it join)."""
+    at = np.array([[0.0] * 17, [1.0] + [0.0] * 16])
+    assert Leader(n_classes=5, threshold=1.0).fit(at).n_leaders_ == 1
+    beyond = np.array([[0.0] * 17, [1.0] + [0.0] * 15 + [1.0]])
+    assert Leader(n_classes=5, threshold=1.0).fit(beyond).n_leaders_ == 2
