@@ -233,3 +233,12 @@ def test_random_initial_memberships_sum_to_one_and_bad_init_centres_are_refused(
     bad[1, 2] = np.nan
     with pytest.raises(InputError, match="init centres must be finite"):
         FuzzyCMeans(n_classes=3, init=bad).fit(x)
+
+
+def test_a_tolerance_of_zero_stops_once_nothing_changes():
+    """tol is the largest membership change that counts as converged, inclusive: two pairs of
+    points reach a fixed point in floating point after 7 iterations, and tol = 0 stops there
+    instead of running all of max_iter."""
+    x = np.array([[0.0, 1.0], [0.2, 1.0], [10.0, 3.0], [10.5, 3.0]])
+    fcm = FuzzyCMeans(n_classes=2, tol=0.0, max_iter=100, random_state=0).fit(x)
+    assert fcm.n_iter_ < 100
