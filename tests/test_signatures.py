@@ -478,3 +478,12 @@ def test_the_inner_radius_is_inside_the_annulus():
 def test_an_empty_annulus_or_band_is_refused(field):
     with pytest.raises(InputError, match="must satisfy 0 <= "):
         SignatureConfig(**{field: (5, 5)})
+
+
+def test_panorama_bands_hold_the_columns_whose_left_edge_falls_in_them():
+    """Six columns in four bands: column c is in band floor(4 c / 6), so the bands hold columns
+    {0, 1}, {2}, {3, 4}, {5} and their means are 5, 20, 35, 50."""
+    cfg = SignatureConfig(panorama_rows=(0, 2), sectors=4, gaussian_ksize=0, median_ksize=0)
+    frame = np.zeros((1, 4, 6, 3), np.uint8)
+    frame[0, :, :, 0] = np.arange(6) * 10
+    np.testing.assert_array_equal(camera_signatures(frame, cfg)["red"], [[5, 20, 35, 50]])
