@@ -215,7 +215,7 @@ def test_a_negative_collapse_tolerance_is_refused():
 
 @pytest.mark.parametrize(("collapsed", "warns"), [(1, False), (2, True)])
 def test_two_collapsed_centres_are_enough_to_warn(monkeypatch, collapsed, warns):
-    monkeypatch.setattr(FuzzyCMeans, "_count_collapsed", classmethod(lambda *a: collapsed))
+    monkeypatch.setattr(FuzzyCMeans, "_count_collapsed", staticmethod(lambda *a: collapsed))
     x = np.random.default_rng(0).random((30, 4))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -630,7 +630,7 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         self.labels_ = u.argmax(axis=1).astype(np.intp)
         self.n_iter_ = n_iter
         self.objective_ = objective
-        self.n_collapsed_ = self._count_collapsed(X, centres, collapse_tol)
+        self.n_collapsed_ = self._count_collapsed(X, centres, collapse_tol, spread)
         if self.n_collapsed_ >= 2:
             warnings.warn(
                 f"{name}: {self.n_collapsed_} of {n_classes} centres collapsed onto the data "
@@ -646,12 +646,12 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         """RMS distance of the samples to their mean."""
         return float(np.sqrt(((X - X.mean(axis=0)) ** 2).sum(axis=1).mean()))
 
-    @classmethod
-    def _count_collapsed(cls, X, centres, collapse_tol) -> int:
-        mean = X.mean(axis=0)
-        spread = cls._spread(X)
+    @staticmethod
+    def _count_collapsed(X, centres, collapse_tol, spread) -> int:
+        """Centres nearer the data mean than ``collapse_tol`` times the ``spread`` (`_spread`)."""
         if spread == 0.0:
             return 0
+        mean = X.mean(axis=0)
         return int((np.linalg.norm(centres - mean, axis=1) < collapse_tol * spread).sum())
 
     def predict_proba(self, X) -> np.ndarray:
