@@ -14,7 +14,8 @@ from lostmetric.perception.plugins import NearestCentroidPredictor
 # check_clustering fits 3 blobs and sets only a parameter called n_clusters, so the modules
 # are checked with n_classes=3 (the default of 8 would split the blobs).
 ESTIMATORS = [cls(n_classes=3, random_state=0) for cls in MODULES.values()] + [
-    NearestCentroidPredictor(AgglomerativeClustering(n_clusters=3))
+    NearestCentroidPredictor(AgglomerativeClustering(n_clusters=3)),
+    MODULES["kmeans"](n_classes=3, random_state=0, algorithm="macqueen"),
 ]
 
 # No check is expected to fail: every module passes all of them, so none is declared.

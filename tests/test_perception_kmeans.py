@@ -52,3 +52,35 @@ def test_predict_errors():
     )
     with pytest.raises(InputError, match="2 features"):
         est.predict(np.zeros((1, 3)))
+
+
+def test_macqueen_moves_each_centre_to_the_running_mean_of_its_samples():
+    """Two 1-D clusters {0, 1, 2} and {10, 11, 12}, interleaved: whichever sample of each
+    cluster k-means++ seeds with, the sequential pass leaves each centre at its cluster's mean."""
+    x = np.array([[0.0], [10.0], [1.0], [11.0], [2.0], [12.0]])
+    for seed in range(5):
+        km = KMeansModule(n_classes=2, algorithm="macqueen", random_state=seed).fit(x)
+        assert sorted(km.cluster_centers_.ravel().tolist()) == [1.0, 11.0]
+        assert km.n_iter_ == 1 and km.kmeans_ is None
+        low = int(np.argmin(km.cluster_centers_.ravel()))
+        assert km.labels_.tolist() == [low, 1 - low] * 3 == km.predict(x).tolist()
+        assert km.inertia_ == pytest.approx(4.0)  # 1 + 0 + 1 in each cluster
+
+
+def test_macqueen_depends_on_the_order_of_the_samples():
+    """Seeds 0 and 10, then 5.9 and 4.1. In that order 5.9 joins 10 (centre 7.95), and 4.1,
+    now nearer 7.95 than 0, follows (centres 0 and 20/3). In the order 4.1, 5.9, 4.1 joins 0
+    (centre 2.05), and 5.9, nearer 2.05 than 10, follows (centres 10/3 and 10). Lloyd's
+    iterations would give one answer for both."""
+    from lostmetric.perception.kmeans import macqueen_pass
+
+    seeds = np.array([0, 1])
+    first = macqueen_pass(np.array([[0.0], [10.0], [5.9], [4.1]]), seeds).ravel()
+    np.testing.assert_allclose(first, [0.0, 20 / 3])
+    second = macqueen_pass(np.array([[0.0], [10.0], [4.1], [5.9]]), seeds).ravel()
+    np.testing.assert_allclose(second, [10 / 3, 10.0])
+
+
+def test_an_unknown_algorithm_is_refused():
+    with pytest.raises(InputError, match="algorithm must be one of"):
+        KMeansModule(n_classes=2, algorithm="elkan").fit(np.random.default_rng(0).random((9, 2)))
