@@ -88,7 +88,14 @@ def test_step_limit_edges_of_theta_and_t_theta():
     assert LostCriteria(theta=1.0).max_steps() == 1000  # f_steps never falls: the cap
     assert LostCriteria(theta=1.0).max_steps(cap=40) == 40
     assert LostCriteria(theta=0.0, t_theta=10.5).max_steps() == 10  # f_steps(11) = 0
-    assert LostCriteria(theta=0.5, t_theta=10.5).max_steps() == 10 + 9  # 0.5^9 >= 1e-3
+    # a fractional t_theta: floor(t_theta + log(1e-3) / log(theta)), not floor(t_theta) + ...
+    from lostmetric.criteria import f_steps
+
+    for t_theta, expected in ((10.5, 76), (10.2, 75), (10.0, 75)):
+        c = LostCriteria(theta=0.9, t_theta=t_theta)
+        assert c.max_steps() == expected
+        assert f_steps(expected, c) >= 1e-3 > f_steps(expected + 1, c)
+    assert LostCriteria(theta=0.5, t_theta=10.5).max_steps() == 20  # 0.5^9.5 >= 1e-3
 
 
 @pytest.mark.parametrize("field", ["lam", "omega", "t_w"])

@@ -127,14 +127,17 @@ class LostCriteria:
         return d
 
     def max_steps(self, floor: float = 1e-3, cap: int = 1000) -> int:
-        """The largest step count with ``f_steps >= floor`` (``cap`` if it never falls)."""
-        t = math.floor(self.t_theta)
+        """The largest step count with ``f_steps >= floor`` (``cap`` if it never falls).
+
+        ``f_steps(x) = theta ** (x - t_theta)`` above ``t_theta``, so the limit is
+        ``floor(t_theta + log(floor) / log(theta))``; 1e-9 of slack in that sum keeps a step
+        whose ``f_steps`` equals ``floor`` but for the last bit of rounding."""
         if self.theta == 0:
-            return t
+            return math.floor(self.t_theta)
         if self.theta >= 1:
             return cap
-        extra = math.floor(math.log(floor) / math.log(self.theta) + 1e-9)
-        return int(min(cap, t + extra))
+        reach = self.t_theta + math.log(floor) / math.log(self.theta)
+        return int(min(cap, math.floor(reach + 1e-9)))
 
 
 def _array(x: ArrayLike) -> np.ndarray:
