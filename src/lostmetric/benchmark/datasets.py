@@ -187,25 +187,22 @@ def resolve_dataset(
         Passed to ``lostmetric.sources.sim.make_dataset`` (they also name the cache entry).
     """
     spec = spec or DEFAULT_DATASET
-    if spec.startswith("carmen:"):
+    kind = spec_kind(spec)
+    if spec.startswith("carmen:"):  # spec_kind says carmen for a Carmen log file too
         return describe(carmen_dataset(spec.split(":", 1)[1], split), spec)
-    scene = spec[4:] if spec.startswith("sim:") else spec
-    if scene in SIM_SCENES or spec.startswith("sim:"):
+    if kind == "sim":
+        scene = spec[4:] if spec.startswith("sim:") else spec
         return describe(sim_dataset(scene, seed, **sim_options), spec)
     path = Path(spec).expanduser()
+    if kind != "dataset":
+        return describe(recording_dataset(path, split), spec)
     if not path.exists():
         raise InputError(
             f"unknown dataset {spec!r}: not a directory, nor essex-lab, sim:SCENE or carmen:NAME"
         )
-    if (path / "dataset.json").is_file():
-        return describe(path, spec)
-    try:
-        source_kind(path)
-    except InputError:
-        if path.is_file():
-            raise
-        return describe(path, spec)  # says: not a lostmetric dataset
-    return describe(recording_dataset(path, split), spec)
+    if path.is_file():
+        source_kind(path)  # raises what is wrong with it: a file is never a dataset folder
+    return describe(path, spec)  # a folder without dataset.json: says it is not a dataset
 
 
 def spec_kind(spec: str | None) -> str:
