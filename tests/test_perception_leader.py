@@ -16,6 +16,7 @@ from lostmetric.perception.leader import (
     THRESHOLD_SUBSAMPLE,
     default_threshold,
     fixed_threshold,
+    uncovered_allowed,
 )
 
 
@@ -98,13 +99,19 @@ def uncovered(X, threshold, n_max):
 def test_default_threshold_rule():
     X = np.random.default_rng(1).normal(size=(5000, 8))
     sub = X[:: 5000 // THRESHOLD_SUBSAMPLE][:THRESHOLD_SUBSAMPLE]
-    allowed = int((1 - THRESHOLD_COVERAGE) * len(sub))
+    allowed = uncovered_allowed(len(sub))
     t = default_threshold(X, 20)
     assert uncovered(sub, t, 20) <= allowed
     assert uncovered(sub, t * (1 - 1e-3), 20) > allowed
     assert Leader(n_classes=20, threshold="coverage").fit(X).threshold_ == t
     assert default_threshold(X[:5], 20) == 0.0
     assert default_threshold(np.ones((50, 3)), 2) == 0.0
+
+
+def test_uncovered_allowed_is_ten_percent_rounded_down():
+    assert THRESHOLD_COVERAGE == 0.9
+    assert (1 - THRESHOLD_COVERAGE) * 2000 < 200  # the float product falls short of 200
+    assert [uncovered_allowed(n) for n in (2000, 1999, 10, 19, 9, 0)] == [200, 199, 1, 1, 0, 0]
 
 
 def test_default_threshold_ignores_a_few_outliers():

@@ -80,6 +80,13 @@ def _subsample(X: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(X[::step][:THRESHOLD_SUBSAMPLE])
 
 
+def uncovered_allowed(n_samples: int) -> int:
+    """Most of ``n_samples`` that the ``"coverage"`` threshold may leave uncovered:
+    ``floor((1 - THRESHOLD_COVERAGE) * n_samples)``, with the float product's rounding
+    absorbed (``(1 - 0.9) * 2000`` is 199.99999999999997, and 200 are allowed)."""
+    return int(np.floor((1.0 - THRESHOLD_COVERAGE) * n_samples + 1e-9))
+
+
 def median_distance(X: np.ndarray) -> float:
     """Median Euclidean distance between pairs of ``THRESHOLD_SUBSAMPLE`` evenly spaced rows
     of ``X`` (signature units); 0 for fewer than two rows."""
@@ -124,7 +131,7 @@ def default_threshold(X: np.ndarray, n_classes: int) -> float:
     if n <= n_classes:
         return 0.0
     sub = _subsample(X)
-    allowed = int((1.0 - THRESHOLD_COVERAGE) * sub.shape[0])
+    allowed = uncovered_allowed(sub.shape[0])
     lo, hi = 0.0, 2.0 * float(np.sqrt(((sub - sub[0]) ** 2).sum(axis=1).max()))
     if hi == 0.0:
         return 0.0
