@@ -3,15 +3,30 @@
 With ``LOSTMETRIC_TEST_PROFILE=ci`` (what ``.ci/run`` sets) Hypothesis draws the same examples
 on every run, so that a landing is judged by the code, not by the draw; elsewhere it draws anew
 each run and keeps looking.
+
+Each test process, and every process it starts, may map at most ``LOSTMETRIC_TEST_MEMORY_GIB``
+GiB (default 12; 0 lifts the cap), so that a runaway search fails its test with a MemoryError
+instead of taking the machine's memory until the kernel kills the run.
 """
 
 import os
+import resource
 
 import pytest
 from hypothesis import settings
 
 settings.register_profile("ci", derandomize=True)
 settings.load_profile(os.environ.get("LOSTMETRIC_TEST_PROFILE", "default"))
+
+
+def pytest_configure(config):
+    gib = float(os.environ.get("LOSTMETRIC_TEST_MEMORY_GIB", "12"))
+    if gib <= 0:
+        return
+    cap = int(gib * 2**30)
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    if soft == resource.RLIM_INFINITY or soft > cap:
+        resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
 
 
 @pytest.fixture(autouse=True)

@@ -240,3 +240,15 @@ def test_each_perception_area_lists_exactly_its_locations():
     assert sorted(seen.tolist()) == list(range(200))
     for a in imap.areas:
         assert len(a.locations) and np.all(imap.location_area[a.locations] == a.index)
+
+
+def test_diagonal_corners_of_a_square_meet_at_a_point_and_do_not_touch():
+    """Four locations on a square of side R: the Delaunay diagonal's Voronoi ridge has no length
+    (both circumcentres are the square's centre), so the diagonal corners' regions share one
+    point, not a stretch of ridge. The two b corners stay apart and a never neighbours c."""
+    xy = np.array([[0.0, 0.0], [R, 0.0], [R, R], [0.0, R]]) + 5.0
+    imap = build_inference_map(xy, ["a", "b", "c", "b"])
+    assert imap.n_areas == 4
+    codes = imap.graph.codes
+    assert imap.graph.edges.tolist() == [[0, 1], [0, 3], [1, 2], [2, 3]]
+    assert {tuple(sorted(codes[e])) for e in imap.graph.edges} == {(0, 1), (1, 2)}

@@ -183,3 +183,35 @@ def test_the_first_simplex_sits_on_distinct_samples(seed):
     x = np.array([[0.0, 0.0], [10.0, 0.0], [0.0, 10.0]])
     gcs = GrowingCellStructures(n_classes=3, random_state=seed).fit(x)
     assert sorted(gcs.predict(x).tolist()) == [0, 1, 2]
+
+
+def _strip_of_three_triangles():
+    """Cells (0,0), (1,0), (0,1), (1,1), (2,1) in triangles (0,1,2), (1,2,3), (1,3,4)."""
+    W = np.array([[0.0, 0], [1, 0], [0, 1], [1, 1], [2, 1]])
+    adj = np.zeros((5, 5), bool)
+    for i, j in [(0, 1), (0, 2), (1, 2), (1, 3), (2, 3), (3, 4), (1, 4)]:
+        adj[i, j] = adj[j, i] = True
+    return W, adj
+
+
+@pytest.mark.parametrize(
+    ("tau4", "threshold", "kept"),
+    [
+        # densities tau / (mean edge length)^2: 10, 6.863, 7.720, 10 and tau4 / 1.457
+        (6.0, 0.5, 5),  # 4.118 >= 0.5 x mean 7.740 (with the longest edge it would be 3 < 3.3)
+        (5.5, 0.49, 5),  # 3.775 >= 0.49 x mean 7.672 = 3.759 (the median 7.720 gives 3.783)
+        (5.5, 0.495, 4),  # 3.775 < 0.495 x 7.672 = 3.798
+    ],
+)
+def test_low_density_removal_in_closed_form(tau4, threshold, kept):
+    W, adj = _strip_of_three_triangles()
+    tau = np.array([10.0, 10, 10, 10, tau4])
+    lengths = np.array([1, (2 + 2 * np.sqrt(2)) / 4, (2 + np.sqrt(2)) / 3, 1, (1 + np.sqrt(2)) / 2])
+    density = tau / lengths**2
+    assert (density[4] >= threshold * density.mean()) == (kept == 5)
+    m = GrowingCellStructures._remove_low_density(W, adj, tau, 5, 2, threshold)
+    assert m == kept
+    if kept == 4:  # cell 4 and its triangle's two other edges are gone, (1, 3) stays
+        np.testing.assert_array_equal(W[:4], [[0, 0], [1, 0], [0, 1], [1, 1]])
+        assert np.argwhere(np.triu(adj)).tolist() == [[0, 1], [0, 2], [1, 2], [1, 3], [2, 3]]
+        assert tau.tolist() == [10, 10, 10, 10, 0]

@@ -102,7 +102,7 @@ def test_default_threshold_rule():
     allowed = uncovered_allowed(len(sub))
     t = default_threshold(X, 20)
     assert uncovered(sub, t, 20) <= allowed
-    assert uncovered(sub, t * (1 - 1e-3), 20) > allowed
+    assert uncovered(sub, t * (1 - 1.0001e-4), 20) > allowed  # bisected to 1e-4 of T
     assert Leader(n_classes=20, threshold="coverage").fit(X).threshold_ == t
     assert default_threshold(X[:5], 20) == 0.0
     assert default_threshold(np.ones((50, 3)), 2) == 0.0

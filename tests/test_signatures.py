@@ -487,3 +487,26 @@ def test_panorama_bands_hold_the_columns_whose_left_edge_falls_in_them():
     frame = np.zeros((1, 4, 6, 3), np.uint8)
     frame[0, :, :, 0] = np.arange(6) * 10
     np.testing.assert_array_equal(camera_signatures(frame, cfg)["red"], [[5, 20, 35, 50]])
+
+
+def test_a_pixel_a_hair_above_the_centre_row_stays_in_the_last_sector():
+    """A pixel straight right of a centre a hair below its row lies at angle -4e-16 rad, which
+    the modulo takes to 2 pi exactly: it belongs to the last sector, not to a sector n."""
+    cy = np.nextafter(3.0, 4.0)
+    assert np.mod(np.arctan2(3.0 - cy, 2.0), 2 * np.pi) == 2 * np.pi
+    cfg = SignatureConfig(centre=(3.0, cy), radii=(0.0, 3.0), sectors=4, **NOFILTER)
+    mask = annulus_mask((7, 7), cfg)
+    assert mask[3, 4] == mask[3, 5] == 3
+    assert mask.max() == 3
+
+
+def test_circular_hue_a_hair_below_360_degrees_is_0():
+    """The circular mean of a red sector with one pixel a hair towards magenta is -1e-5 degrees:
+    modulo 360 in float32 that is 360.0, outside [0, 360); it is stored as 0."""
+    frame = np.zeros((1, 161, 161, 3), np.uint8)
+    frame[..., 0] = 255
+    frame[0, 80, 120] = (255, 0, 1)
+    cfg = SignatureConfig(centre=(80, 80), radii=(0, 80), sectors=1, **NOFILTER)
+    hue = camera_signatures(frame, cfg)["hue-circular"]
+    assert hue.dtype == np.float32
+    assert hue[0, 0] == 0.0
