@@ -4,9 +4,11 @@ With ``LOSTMETRIC_TEST_PROFILE=ci`` (what ``.ci/run`` sets) Hypothesis draws the
 on every run, so that a landing is judged by the code, not by the draw; elsewhere it draws anew
 each run and keeps looking.
 
-Each test process, and every process it starts, may map at most ``LOSTMETRIC_TEST_MEMORY_GIB``
-GiB (default 12; 0 lifts the cap), so that a runaway search fails its test with a MemoryError
-instead of taking the machine's memory until the kernel kills the run.
+Each test process, and every process it starts, may allocate at most
+``LOSTMETRIC_TEST_MEMORY_GIB`` GiB of data (default 12; 0 lifts the cap), so that a runaway
+search fails its test with a MemoryError instead of taking the machine's memory until the kernel
+kills the run. The cap is ``RLIMIT_DATA`` (writable private memory), not ``RLIMIT_AS``: address
+space that is only reserved, as Chromium reserves terabytes of it, does not count.
 """
 
 import os
@@ -24,9 +26,9 @@ def pytest_configure(config):
     if gib <= 0:
         return
     cap = int(gib * 2**30)
-    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    soft, hard = resource.getrlimit(resource.RLIMIT_DATA)
     if soft == resource.RLIM_INFINITY or soft > cap:
-        resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
+        resource.setrlimit(resource.RLIMIT_DATA, (cap, hard))
 
 
 @pytest.fixture(autouse=True)
