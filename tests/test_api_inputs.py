@@ -300,3 +300,62 @@ def test_counted_words_agree_with_their_number():
     assert counted(1062, "configuration") == "1,062 configurations"
     assert counted(2, "process", "processes") == "2 processes"
     assert counted(1, "process", "processes") == "1 process"
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda m: evaluate_maps(m), r"maps must be a sequence of InferenceMap.*\(pass \[it\]\)"),
+        (lambda m: evaluate_maps([m.graph]), r"maps\[0\] is a AreaGraph.*evaluate_graphs"),
+        (lambda m: evaluate_maps([np.zeros(3)]), r"maps\[0\] is a ndarray, not an InferenceMap"),
+        (lambda m: evaluate_graphs([m]), r"graphs\[0\] is a InferenceMap.*evaluate_maps"),
+        (lambda m: evaluate_maps([m], progress=3), "progress must be a callable or None, got int"),
+        (lambda m: evaluate_graphs([m.graph], progress="x"), "progress must be a callable"),
+    ],
+)
+def test_evaluate_refuses_what_is_not_a_map_or_graph(small_map, call, match):
+    with pytest.raises(InputError, match=match):
+        call(small_map)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: lm.metric.rmse([2.0, 3.0]), r"in \[0, 1\] \(NaN for lost\), got 2 at path 0"),
+        (lambda: lm.metric.rmse([1.0, -5]), "got -5 at path 1"),
+        (lambda: lm.metric.rmse([np.inf]), "got inf at path 0"),
+        (lambda: lm.metric.rmse(["a"]), "scores must be numbers"),
+        (lambda: lm.criteria.f_steps([-3]), "localisation steps must be >= 0"),
+        (lambda: lm.criteria.f_area([-1.0]), "localisation areas must be >= 0"),
+        (lambda: lm.criteria.f_lost([1, 2, 3], [1.0, 2.0]), r"shape \(3,\) and areas of shape"),
+    ],
+)
+def test_scores_steps_and_areas_out_of_range_are_refused(call, match):
+    with pytest.raises(InputError, match=match):
+        call()
+
+
+def test_rmse_scores_a_nan_as_lost():
+    assert lm.metric.rmse([1.0, np.nan]) == pytest.approx(math.sqrt(0.5))
+    assert lm.criteria.f_lost([1, np.inf], [1.0, np.nan]).tolist() == [1.0, 0.0]
+
+
+def test_reprs_are_short_and_say_what_is_there(small_map):
+    result = evaluate_maps([small_map])
+    text = repr(result)
+    assert text.startswith(f"LostMetricResult(rmse={result.rmse:.4f}, n_paths={result.n_paths},")
+    assert len(text) < 200
+    run = Run(
+        name="r",
+        t=np.arange(6.0),
+        odom=np.zeros((6, 3)),
+        signatures={"red": np.zeros((6, 4), np.float32)},
+    )
+    assert repr(run) == "Run(name='r', kind='camera', 6 locations, signatures=['red'])"
+
+
+def test_the_stages_and_the_papers_names_are_reachable_from_the_package():
+    assert lm.inference_map.PerceptionArea is lm.PerceptionArea
+    assert lm.localisation.LocalisationPath is lm.LocalisationPath
+    for name in lm.__all__:
+        assert getattr(lm, name) is not None

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from sklearn.cluster import KMeans
 
 from bench_helpers import make_dataset
 from lostmetric.benchmark.classspace import (
+    MethodFailedWarning,
     plan,
     run_benchmark,
     select_methods,
@@ -22,6 +26,7 @@ from lostmetric.benchmark.config import (
 from lostmetric.benchmark.datasets import describe, split_run
 from lostmetric.benchmark.stats import bootstrap_rmse, paired_comparison
 from lostmetric.benchmark.store import ConfigResult, ResultStore
+from lostmetric.criteria import LostCriteria
 from lostmetric.errors import InputError
 
 
@@ -113,10 +118,11 @@ def test_configuration_equals_manual_pipeline(dataset):
     from lostmetric.sources.run import Dataset
 
     method = Method("intensity", "kmeans")
-    settings = Settings()
+    settings = Settings().resolve(dataset.kind, dataset.spacing)
     with ResultStore(":memory:") as store:
         run = run_benchmark(dataset, [method], store, n_grid=[6], seeds=1, n_jobs=1, refine=False)
     (res,) = run.results
+    assert run.settings == settings
     key = Configuration(method, 6, 0).key(dataset.fingerprint, settings)
     seed = Configuration(method, 6, 0).fit_seed(dataset.fingerprint, settings)
     assert res.key == key and res.random_state == seed
@@ -359,3 +365,123 @@ def test_n_below_a_modules_smallest_is_skipped_as_impossible_not_failed(dataset)
     assert min(r.n for r in run.results if r.module == "gcs") >= 3
     assert any(r.module == "kmeans" and r.n == 2 for r in run.results)
     assert run.impossible_reason == "N below the 3 classes gcs starts from"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"question": "where-was-I"}, "unknown question 'where-was-I'"),
+        ({"mode": "walk"}, "unknown mode 'walk'"),
+        ({"start_fraction": 5}, r"start_fraction must be in \(0, 1\], got 5"),
+        ({"robot_area": -1}, "robot_area must be a positive number"),
+        ({"growth_radius": 0}, "growth_radius must be a positive number"),
+        ({"criteria": {"omeg": 1}}, "omeg"),
+        ({"criteria": "paper"}, "criteria must be a dict"),
+        ({"train_stride": 0}, "train_stride must be an integer >= 1, got 0"),
+        ({"eval_seed": -1}, "eval_seed must be an integer >= 0"),
+        ({"min_starts": 2.5}, "min_starts must be an integer >= 0"),
+        ({"map_scale": "robots"}, "map_scale must be one of robot, spacing or None"),
+    ],
+)
+def test_settings_refuse_what_would_fail_later_or_change_a_number(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        Settings(**kwargs)
+
+
+def test_settings_criteria_are_stored_whole_under_the_field_names():
+    full = Settings(criteria=LostCriteria(lam=1.0).__dict__)
+    assert Settings(criteria={"lambda": 1.0}).criteria == full.criteria
+    assert Settings(criteria={"lam": 1.0}).to_dict() == full.to_dict()
+    assert LostCriteria.from_dict(LostCriteria(lam=2.0, t_w=0.1).as_dict()) == LostCriteria(
+        lam=2.0, t_w=0.1
+    )
+
+
+def test_settings_resolve_the_map_scale_by_the_datasets_kind():
+    camera = Settings().resolve("camera", 0.0374)
+    assert (camera.map_scale, camera.growth_radius, camera.robot_area) == ("robot", None, 0.0418)
+    laser = Settings().resolve("laser", 0.5)
+    assert (laser.map_scale, laser.growth_radius) == ("spacing", 1.5)
+    assert laser.robot_area == pytest.approx(math.pi * 1.5**2)
+    assert laser.resolve("laser", 0.9) == laser  # resolved values are kept
+    given = Settings(map_scale="robot", robot_area=0.05).resolve("laser", 0.5)
+    assert (given.map_scale, given.growth_radius, given.robot_area) == ("robot", None, 0.05)
+    assert Settings(growth_radius=0.2).resolve("laser", 0.5).growth_radius == 0.2
+
+
+def test_run_benchmark_resolves_the_settings_it_stores_and_keys(dataset):
+    with ResultStore(":memory:") as store:
+        run = run_benchmark(
+            dataset, ["intensity/kmeans"], store, n_grid=[4], seeds=1, n_jobs=1, refine=False
+        )
+        laser = Settings(map_scale="spacing")
+        spaced = run_benchmark(
+            dataset,
+            ["intensity/kmeans"],
+            store,
+            n_grid=[4],
+            seeds=1,
+            n_jobs=1,
+            refine=False,
+            settings=laser,
+        )
+    assert run.settings == Settings().resolve(dataset.kind, dataset.spacing)
+    assert spaced.settings.growth_radius == round(3 * dataset.spacing, 6)
+    (a,), (b,) = run.results, spaced.results
+    assert b.settings["growth_radius"] == spaced.settings.growth_radius
+    assert a.key != b.key and a.rmse != b.rmse  # the scale is applied, not only recorded
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (
+            {"settings": {"question": "where-am-i"}},
+            "settings must be a lostmetric Settings, got dict",
+        ),
+        ({"methods": []}, "no methods to benchmark"),
+        ({"methods": "intensity/kmeans"}, "methods must be a list of methods"),
+        ({"methods": [Method("intensity", "kmeans", (("bogus", 5),))]}, "no parameter"),
+        ({"methods": [Method("range", "kmeans")]}, "unknown signature type 'range'"),
+        ({"methods": [3]}, "a method must be a Method or a 'SIGNATURE/MODULE' name, got int"),
+    ],
+)
+def test_run_benchmark_refuses_bad_methods_and_settings_up_front(dataset, call, match):
+    kwargs = {"methods": ["intensity/kmeans"], "n_grid": [4], "seeds": 1, "n_jobs": 1, **call}
+    with pytest.raises(InputError, match=match):
+        run_benchmark(dataset, **kwargs)
+
+
+def test_run_benchmark_refuses_a_dataset_object_with_a_hint(dataset):
+    from lostmetric.sources.run import Dataset
+
+    with pytest.raises(InputError, match="save it with Dataset.save and give its folder"):
+        run_benchmark(Dataset.load(dataset.path), ["intensity/kmeans"], n_grid=[4], seeds=1)
+
+
+def test_method_params_may_be_a_dict():
+    with pytest.raises(InputError, match="give its import path, such as 'package.module:KMeans'"):
+        Method("intensity", KMeans)
+    assert Method("intensity", "kmeans", {"tol": 0.1, "max_iter": 5}) == Method(
+        "intensity", "kmeans", (("max_iter", 5), ("tol", 0.1))
+    )
+    with pytest.raises(InputError, match="params must be a dict of JSON values"):
+        Method("intensity", "kmeans", {"init": np.zeros((2, 2))})
+
+
+def test_a_method_that_only_fails_is_a_warning_naming_its_first_failure(dataset):
+    method = Method("intensity", "bench_helpers:FragileKMeans", (("max_ok", 1),))
+    with pytest.warns(
+        MethodFailedWarning,
+        match=r"every one of its 2 configurations failed.*"
+        "cannot make 4 classes",
+    ):
+        run = run_benchmark(dataset, [method], n_grid=[4, 6], seeds=1, n_jobs=1, refine=False)
+    assert run.best is None and run.failed == 2
+
+
+def test_a_notebook_plug_in_that_workers_cannot_import_says_so():
+    from lostmetric.perception.plugins import resolve_module
+
+    with pytest.raises(InputError, match="not there in worker processes.*n_jobs=1"):
+        resolve_module("__main__:NotebookModule")

@@ -51,7 +51,7 @@ def test_area_band_is_a_typed_view_of_the_criteria():
 def test_paper_values_are_defined_once():
     assert PAPER_CRITERIA == dataclasses.asdict(LostCriteria())
     assert Settings().criteria == PAPER_CRITERIA
-    assert Settings().robot_area == PIONEER_AREA_M2
+    assert Settings().resolve("camera", 0.04).robot_area == PIONEER_AREA_M2
 
 
 def test_paths_of_a_second_graph_say_map_1():

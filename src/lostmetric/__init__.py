@@ -10,9 +10,14 @@ The pipeline's main names are importable from here (loaded on first use, so that
 - `open_run`, `Dataset`: a robot run from any supported format, a train/test dataset;
 - `camera_signatures`: perception signatures of camera frames;
 - `make_module`: a perception module (classifier) by name, with N classes;
-- `build_inference_map`: a run's inference map from its classes and positions (metres);
-- `evaluate_maps`, `LostCriteria`: localisation paths on maps, scored by the Lost Metric;
-- `run_benchmark`: the class-space search over methods, summarised as Table 2.
+- `build_inference_map`: a run's `InferenceMap` (its `PerceptionArea` list and `AreaGraph`)
+  from its classes and positions (metres);
+- `evaluate_maps`, `evaluate_graphs`, `LostCriteria`: `LocalisationPath` walks on maps or on
+  area graphs of any model, scored by the Lost Metric (a `LostMetricResult`);
+- `run_benchmark`, `Settings`, `Method`, `ResultStore`: the class-space search over methods,
+  summarised as Table 2.
+
+The stages themselves (``lostmetric.inference_map`` and so on) load on first access too.
 """
 
 from __future__ import annotations
@@ -24,9 +29,17 @@ from lostmetric.errors import InputError
 
 if TYPE_CHECKING:
     from lostmetric.benchmark.classspace import run_benchmark
+    from lostmetric.benchmark.config import Method, Settings
+    from lostmetric.benchmark.store import ResultStore
     from lostmetric.criteria import LostCriteria
-    from lostmetric.inference_map import build_inference_map
-    from lostmetric.metric import evaluate_maps
+    from lostmetric.inference_map import (
+        AreaGraph,
+        InferenceMap,
+        PerceptionArea,
+        build_inference_map,
+    )
+    from lostmetric.localisation import LocalisationPath
+    from lostmetric.metric import LostMetricResult, evaluate_graphs, evaluate_maps
     from lostmetric.perception.plugins import make_module
     from lostmetric.signatures import camera_signatures
     from lostmetric.sources.detect import open_run
@@ -40,19 +53,50 @@ _LAZY = {
     "camera_signatures": "lostmetric.signatures",
     "make_module": "lostmetric.perception.plugins",
     "build_inference_map": "lostmetric.inference_map",
+    "InferenceMap": "lostmetric.inference_map",
+    "PerceptionArea": "lostmetric.inference_map",
+    "AreaGraph": "lostmetric.inference_map",
+    "LocalisationPath": "lostmetric.localisation",
     "evaluate_maps": "lostmetric.metric",
+    "evaluate_graphs": "lostmetric.metric",
+    "LostMetricResult": "lostmetric.metric",
     "LostCriteria": "lostmetric.criteria",
     "run_benchmark": "lostmetric.benchmark.classspace",
+    "Settings": "lostmetric.benchmark.config",
+    "Method": "lostmetric.benchmark.config",
+    "ResultStore": "lostmetric.benchmark.store",
 }
 """Where each public name is defined: imported on first access."""
 
+STAGES = (
+    "sources",
+    "signatures",
+    "perception",
+    "inference_map",
+    "localisation",
+    "metric",
+    "benchmark",
+    "report",
+    "criteria",
+)
+"""The pipeline's stage modules, in data-flow order (``criteria`` is the metric's equations)."""
+
 __all__ = [
+    "AreaGraph",
     "Dataset",
+    "InferenceMap",
     "InputError",
+    "LocalisationPath",
     "LostCriteria",
+    "LostMetricResult",
+    "Method",
+    "PerceptionArea",
+    "ResultStore",
+    "Settings",
     "__version__",
     "build_inference_map",
     "camera_signatures",
+    "evaluate_graphs",
     "evaluate_maps",
     "make_module",
     "open_run",
@@ -61,7 +105,9 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    """Import a public name of `_LAZY` from its module on first access (PEP 562)."""
+    """Import a public name of `_LAZY`, or a stage of `STAGES`, on first access (PEP 562)."""
+    if name in STAGES:
+        return importlib.import_module(f"lostmetric.{name}")
     if name not in _LAZY:
         raise AttributeError(f"module 'lostmetric' has no attribute {name!r}")
     value = getattr(importlib.import_module(_LAZY[name]), name)

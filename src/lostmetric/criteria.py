@@ -120,8 +120,15 @@ class LostCriteria:
         """The area band of these criteria (the localisation search's tie-break preference)."""
         return AreaBand(float(self.omega), float(self.t_w), float(self.lam), float(self.t_lambda))
 
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> LostCriteria:
+        """The criteria of ``values``, under the paper's names or the fields' (``lambda`` or
+        ``lam``); the paper's values for those not given. Reads `as_dict` back."""
+        return cls().with_overrides(values)
+
     def as_dict(self) -> dict[str, float]:
-        """The criteria under the paper's names (``lambda`` for ``lam``)."""
+        """The criteria under the paper's names (``lambda`` for ``lam``); `from_dict` reads
+        them back (``LostCriteria(**d)`` does not, as ``lambda`` is Python's keyword)."""
         d = dataclasses.asdict(self)
         d["lambda"] = d.pop("lam")
         return d
@@ -140,8 +147,15 @@ class LostCriteria:
         return int(min(cap, math.floor(reach + 1e-9)))
 
 
-def _array(x: ArrayLike) -> np.ndarray:
-    return np.asarray(x, dtype=float)
+def _array(x: ArrayLike, what: str) -> np.ndarray:
+    """``x`` as floats; `InputError` for a negative count of steps or area."""
+    try:
+        out = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be numbers, got {x!r:.60}") from None
+    if np.any(out < 0):
+        raise InputError(f"{what} must be >= 0 (NaN or inf for unlocalised), got {out.min():g}")
+    return out
 
 
 def f_steps(x: ArrayLike, criteria: LostCriteria = LostCriteria()) -> np.ndarray:
@@ -158,7 +172,7 @@ def f_steps(x: ArrayLike, criteria: LostCriteria = LostCriteria()) -> np.ndarray
     numpy.ndarray
         Values in [0, 1].
     """
-    x = _array(x)
+    x = _array(x, "localisation steps")
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         beyond = np.power(criteria.theta, np.maximum(x - criteria.t_theta, 0.0))
     out = np.where(x > criteria.t_theta, beyond, 1.0)
@@ -180,7 +194,7 @@ def f_area(y: ArrayLike, criteria: LostCriteria = LostCriteria()) -> np.ndarray:
         Values in [0, 1]: 1 inside ``[t_w, t_lambda]``, decaying with ``omega`` below and
         ``lambda`` above.
     """
-    y = _array(y)
+    y = _array(y, "localisation areas")
     with np.errstate(over="ignore", invalid="ignore"):
         below = np.exp(-criteria.omega * (criteria.t_w - y))
         above = np.exp(-criteria.lam * (y - criteria.t_lambda))
@@ -189,8 +203,15 @@ def f_area(y: ArrayLike, criteria: LostCriteria = LostCriteria()) -> np.ndarray:
 
 
 def f_lost(x: ArrayLike, y: ArrayLike, criteria: LostCriteria = LostCriteria()) -> np.ndarray:
-    """Equation (3): the Lost Metric of a localisation path, ``f_steps(x) * f_area(y)``."""
-    return f_steps(x, criteria) * f_area(y, criteria)
+    """Equation (3): the Lost Metric of a localisation path, ``f_steps(x) * f_area(y)``;
+    ``x`` and ``y`` broadcast against each other (one path each, or a grid)."""
+    steps, area = f_steps(x, criteria), f_area(y, criteria)
+    try:
+        return steps * area
+    except ValueError:
+        raise InputError(
+            f"steps of shape {steps.shape} and areas of shape {area.shape} do not pair up"
+        ) from None
 
 
 @dataclass(frozen=True)

@@ -118,7 +118,8 @@ class LocalisationPath:
         return self.walk is not None
 
 
-def _check(question: str, mode: str | None = None) -> None:
+def check_question(question: str, mode: str | None = None) -> None:
+    """`InputError` unless ``question`` (and ``mode``, if given) is one the search answers."""
     if question not in QUESTIONS:
         raise InputError(f"unknown question {question!r}; use one of {', '.join(QUESTIONS)}")
     if mode is not None and mode not in MODES:
@@ -340,7 +341,7 @@ def explore_paths(
     ``progress``, if given, is called with the number of ``starts`` (repeats counted) whose
     paths are done, each time a part of them is, from the searching thread.
     """
-    _check(question)
+    check_question(question)
     max_states = search_budget(max_states)
     if isinstance(refine_join, bool) or not isinstance(refine_join, int | np.integer):
         raise InputError(f"refine_join must be an integer, not {refine_join!r}")
@@ -443,7 +444,7 @@ def explore_path_reference(
     max_states: int = MAX_STATES,
 ) -> LocalisationPath:
     """Plain-Python twin of the compiled search, kept as its specification and test oracle."""
-    _check(question)
+    check_question(question)
     sizes = graph.sizes.tolist()
     codes = graph.codes.tolist()
     h0 = _initial(graph, start, question)
@@ -511,7 +512,7 @@ def recorded_path(
     Consecutive repeats of an area are one step. If the sequence ends first, or the robot's own
     walk merges with a hypothesis (``where-was-i``), or the step limit passes, it is lost.
     """
-    _check(question)
+    check_question(question)
     codes = graph.codes
     start = int(onward[begin])
     hyp = _initial(graph, start, question)
@@ -567,7 +568,7 @@ def localisation_paths(
         Called with the number of start locations whose paths are done, as parts of them are
         (``explore_paths``); recorded paths report all at once.
     """
-    _check(question, mode)
+    check_question(question, mode)
     starts = np.asarray(list(start_locations), dtype=np.int64)
     if starts.size and (starts.min() < 0 or starts.max() >= imap.n_locations):
         raise InputError("a start location index is outside the path")

@@ -47,12 +47,22 @@ __all__ = [
 def rmse(scores: ArrayLike) -> float:
     """Equation (4): the root mean square of ``1 - f_lost`` over all localisation paths.
 
-    0 is the best case and 1 the worst. An empty set of paths raises ``InputError``.
+    0 is the best case and 1 the worst. ``scores`` are ``f_lost`` values in [0, 1], NaN for a
+    lost path (scored 0); an empty set of paths or a score outside [0, 1] raises ``InputError``.
     """
-    s = np.asarray(scores, dtype=float).ravel()
+    try:
+        s = np.asarray(scores, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"scores must be numbers in [0, 1], got {scores!r:.60}") from None
     if s.size == 0:
         raise InputError("no localisation paths to score")
-    s = np.where(np.isfinite(s), s, 0.0)
+    bad = np.flatnonzero(~np.isnan(s) & ((s < 0) | (s > 1)))
+    if bad.size:
+        raise InputError(
+            f"scores must be f_lost values in [0, 1] (NaN for lost), got {s[bad[0]]:g} at "
+            f"path {bad[0]}"
+        )
+    s = np.where(np.isnan(s), 0.0, s)
     return float(np.sqrt(np.mean((1.0 - s) ** 2)))
 
 
@@ -101,6 +111,7 @@ class LostMetricResult:
 
     @property
     def n_paths(self) -> int:
+        """Localisation paths scored (start locations over all maps)."""
         return len(self.scores)
 
     @property
@@ -109,15 +120,25 @@ class LostMetricResult:
 
     @property
     def localised_fraction(self) -> float:
+        """Share of the paths that localised (0 when there are none)."""
         return float(np.mean(self.localised)) if self.n_paths else 0.0
 
     @property
     def mean_steps(self) -> float | None:
+        """Mean steps of the localised paths (``None`` when none localised)."""
         return float(np.mean(self.steps[self.localised])) if self.localised.any() else None
 
     @property
     def mean_area(self) -> float | None:
+        """Mean area of the localised paths, robot-area units (``None`` when none localised)."""
         return float(np.mean(self.area[self.localised])) if self.localised.any() else None
+
+    def __repr__(self) -> str:
+        return (
+            f"LostMetricResult(rmse={self.rmse:.4f}, n_paths={self.n_paths}, "
+            f"localised_fraction={self.localised_fraction:.3f}, n_areas={self.n_areas}, "
+            f"exhausted={self.exhausted}, question={self.question!r}, mode={self.mode!r})"
+        )
 
     def summary(self) -> dict[str, Any]:
         """The JSON summary (no per-path list)."""
@@ -229,9 +250,10 @@ def evaluate_graphs(
     if mode != "explore":
         raise InputError(f"mode {mode!r} needs a recorded path; area graphs support 'explore' only")
     _check_criteria(criteria)
+    _check_progress(progress)
     limit = step_limit(criteria, max_steps)
     budget = search_budget(max_states)
-    graphs = list(graphs)
+    graphs = _items(graphs, AreaGraph, "graphs", "evaluate_maps scores inference maps")
     if starts is not None:
         starts = list(starts)
         if len(starts) != len(graphs):
@@ -257,6 +279,27 @@ def evaluate_graphs(
         paths.extend(found)
     n_areas = sum(graph.n_areas for graph in graphs)
     return score_paths(paths, criteria, n_areas, question, mode, budget)
+
+
+def _items(items: Any, kind: type, what: str, other: str) -> list:
+    """``items`` as a list of ``kind``; `InputError` naming the first item that is not."""
+    if isinstance(items, kind) or not hasattr(items, "__iter__"):
+        raise InputError(
+            f"{what} must be a sequence of {kind.__name__}, got {type(items).__name__}"
+            + (" (pass [it])" if isinstance(items, kind) else "")
+        )
+    items = list(items)
+    for i, item in enumerate(items):
+        if not isinstance(item, kind):
+            raise InputError(
+                f"{what}[{i}] is a {type(item).__name__}, not an {kind.__name__} ({other})"
+            )
+    return items
+
+
+def _check_progress(progress: object) -> None:
+    if progress is not None and not callable(progress):
+        raise InputError(f"progress must be a callable or None, got {type(progress).__name__}")
 
 
 def choose_starts(
@@ -322,10 +365,11 @@ def evaluate_maps(
     -------
     LostMetricResult
     """
-    maps = list(maps)
+    maps = _items(maps, InferenceMap, "maps", "evaluate_graphs scores area graphs")
     if len(maps) == 0:
         raise InputError("no maps to evaluate")
     _check_criteria(criteria)
+    _check_progress(progress)
     if seed is not None and (not is_integer(seed) or seed < 0):
         raise InputError(f"seed must be a non-negative integer or None, got {seed!r}")
     if not is_real(start_fraction):

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import os
 import time
+import warnings
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -231,6 +232,18 @@ def split_list(text: str | None) -> list[str] | None:
     return [p.strip() for p in text.split(",") if p.strip()]
 
 
+def check_module(module: str, params: dict | None = None) -> None:
+    """`InputError` unless ``module`` resolves and takes ``params`` (checked once, not per fit)."""
+    try:
+        resolve_module(module)
+    except InputError:
+        raise
+    except Exception as exc:
+        raise InputError(f"unknown perception module {module!r} ({exc})") from None
+    if params:
+        make_module(module, 2, **params)
+
+
 def select_methods(
     available_signatures: Sequence[str],
     signatures: Sequence[str] | None = None,
@@ -275,14 +288,7 @@ def select_methods(
             )
     used = list(dict.fromkeys(m for _, m in pairs))
     for mod in used:
-        try:
-            resolve_module(mod)
-        except InputError:
-            raise
-        except Exception as exc:
-            raise InputError(f"unknown perception module {mod!r} ({exc})") from None
-        if params.get(mod):
-            make_module(mod, 2, **params[mod])  # unknown parameter names fail here, not per fit
+        check_module(mod, params.get(mod))
     unused = [m for m in params if m not in used]
     if unused:
         raise InputError(
@@ -375,6 +381,58 @@ def _check_run_arguments(n_grid, seeds, n_jobs, max_n, bootstrap_seed) -> None:
         raise InputError(f"bootstrap_seed must be an integer >= 0, got {bootstrap_seed!r}")
 
 
+class MethodFailedWarning(UserWarning):
+    """Every configuration of a method failed (`run_benchmark`); the CLI lists them itself."""
+
+
+def _check_methods(methods: object, signatures: Sequence[str]) -> list[Method]:
+    """``methods`` as `Method` objects, each checked as `select_methods` checks names."""
+    if isinstance(methods, str | Method) or not hasattr(methods, "__iter__"):
+        raise InputError(f"methods must be a list of methods, got {methods!r:.60}")
+    methods = list(methods)
+    if not methods:
+        raise InputError("no methods to benchmark")
+    for m in methods:
+        if not isinstance(m, Method | str):
+            raise InputError(
+                f"a method must be a Method or a 'SIGNATURE/MODULE' name, got {type(m).__name__}"
+            )
+    names = [m for m in methods if isinstance(m, str)]
+    picked = iter(select_methods(signatures, methods=names) if names else [])
+    chosen = [m if isinstance(m, Method) else next(picked) for m in methods]
+    for m in dict.fromkeys(chosen):
+        if m.signature not in signatures:
+            raise InputError(
+                f"unknown signature type {m.signature!r} for this dataset "
+                f"(it has: {', '.join(signatures)})"
+            )
+        check_module(m.module, m.params_dict)
+    return chosen
+
+
+def _check_settings(settings: object) -> Settings:
+    if settings is None:
+        return Settings()
+    if not isinstance(settings, Settings):
+        raise InputError(
+            f"settings must be a lostmetric Settings, got {type(settings).__name__} "
+            "(Settings(**values) makes one from a dict)"
+        )
+    return settings
+
+
+def _check_dataset(dataset: object) -> ResolvedDataset:
+    if isinstance(dataset, ResolvedDataset):
+        return dataset
+    if isinstance(dataset, str | os.PathLike):
+        return resolve_dataset(os.fspath(dataset))
+    hint = " (save it with Dataset.save and give its folder)" if hasattr(dataset, "save") else ""
+    raise InputError(
+        "dataset must be a dataset folder, a spec such as essex-lab or carmen:intel, or a "
+        f"ResolvedDataset, got {type(dataset).__name__}{hint}"
+    )
+
+
 def run_benchmark(
     dataset: ResolvedDataset | str | os.PathLike,
     methods: Sequence[Method | str],
@@ -422,13 +480,11 @@ def run_benchmark(
         modules are fitted on.
     """
     _check_run_arguments(n_grid, seeds, n_jobs, max_n, bootstrap_seed)
-    settings = settings or Settings()
+    settings = _check_settings(settings)
     start = time.perf_counter()
-    if not isinstance(dataset, ResolvedDataset):
-        dataset = resolve_dataset(os.fspath(dataset))
-    names = [m for m in methods if isinstance(m, str)]
-    picked = iter(select_methods(dataset.signatures, methods=names) if names else [])
-    chosen = [m if isinstance(m, Method) else next(picked) for m in methods]
+    dataset = _check_dataset(dataset)
+    settings = settings.resolve(dataset.kind, dataset.spacing)
+    chosen = _check_methods(methods, dataset.signatures)
     store = ResultStore(":memory:") if store is None else store
     size = dataset.train_size(settings.train_stride)
     impossible: list[Configuration] = []
@@ -486,6 +542,14 @@ def run_benchmark(
     for c in impossible:
         per_method[c.method.label] += 1
     table = [replace(m, skipped=per_method[m.label]) for m in table]
+    for m in table:
+        if m.failed and m.best_n is None:
+            warnings.warn(
+                f"{m.label}: every one of its {counted(m.failed, 'configuration')} failed; the "
+                f"first: {m.first_failure}",
+                MethodFailedWarning,
+                stacklevel=2,
+            )
     return BenchmarkRun(
         dataset=dataset,
         settings=settings,

@@ -10,14 +10,15 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass, field
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
-from lostmetric.errors import InputError
-from lostmetric.localisation import MAX_STATES, search_budget
+from lostmetric.errors import InputError, is_finite_real, is_integer
+from lostmetric.localisation import MAX_STATES, check_question, search_budget
 
 POSES = ("truth", "odometry")
 """Map pose sources (see :class:`Settings`)."""
@@ -124,10 +125,12 @@ class Settings:
         Fraction of map locations used as path starts (the paper uses 0.1).
     eval_seed : int
         Seed of the start locations; the same for every method, so per-path scores are paired.
-    robot_area : float
-        Robot footprint in square metres (the Pioneer's 0.0418 m^2).
+    robot_area : float or None
+        Robot footprint, the area unit, in square metres; ``None``: the map scale's (the
+        Pioneer's 0.0418 m^2 for ``robot``, pi R^2 for ``spacing``).
     growth_radius : float or None
-        Inference-map growth radius in metres; ``None`` lets the core choose.
+        Inference-map growth radius in metres; ``None``: the map scale's (the core's
+        sqrt(robot_area / pi) for ``robot``, `SPACING_RADII` location spacings for ``spacing``).
     train_stride : int
         Fit the modules on every ``train_stride``-th training signature (1: all of them).
         Consecutive frames at 5 Hz are nearly identical, so a stride trades little accuracy
@@ -138,8 +141,11 @@ class Settings:
         datasets. A reading of ours, so that small datasets are not scored on a handful of
         paths; the default dataset's 10% gives 1,505 paths (the paper used 1,500), where 300
         changes nothing.
-    map_scale : {"robot", "spacing"}
-        Which reading set ``growth_radius`` and ``robot_area`` (see `scaled_map`).
+    map_scale : {"robot", "spacing"} or None
+        Which reading sets ``growth_radius`` and ``robot_area`` when they are ``None`` (see
+        `scaled_map`); ``None``: ``spacing`` for laser datasets, ``robot`` for the others.
+        `resolve` fills all three in from the dataset; `run_benchmark` and `lostmetric bench`
+        store and key the resolved settings.
     pose : {"truth", "odometry"}
         Which pose of a test run places its classes on the inference map. ``truth`` (default)
         follows the paper's premise that the odometry "is used directly ... the data is
@@ -158,18 +164,53 @@ class Settings:
     mode: str = "explore"
     start_fraction: float = 0.1
     eval_seed: int = 0
-    robot_area: float = PIONEER_AREA_M2
+    robot_area: float | None = None
     growth_radius: float | None = None
     train_stride: int = 1
     min_starts: int = 300
-    map_scale: str = "robot"
+    map_scale: str | None = None
     pose: str = "truth"
     max_states: int = MAX_STATES
 
     def __post_init__(self) -> None:
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        if not isinstance(self.criteria, Mapping):
+            raise InputError(
+                f"criteria must be a dict of LostCriteria values, got {self.criteria!r}"
+            )
+        put("criteria", asdict(LostCriteria.from_dict(self.criteria)))
+        check_question(self.question, self.mode)
+        if not is_finite_real(self.start_fraction) or not 0 < self.start_fraction <= 1:
+            raise InputError(f"start_fraction must be in (0, 1], got {self.start_fraction!r}")
+        for name in ("eval_seed", "min_starts", "train_stride"):
+            value, low = getattr(self, name), 1 if name == "train_stride" else 0
+            if not is_integer(value) or value < low:
+                raise InputError(f"{name} must be an integer >= {low}, got {value!r}")
+            put(name, int(value))
+        for name in ("robot_area", "growth_radius"):
+            value = getattr(self, name)
+            if value is not None and not (is_finite_real(value) and value > 0):
+                raise InputError(
+                    f"{name} must be a positive number of metres or None, got {value!r}"
+                )
+        if self.map_scale is not None and self.map_scale not in MAP_SCALES:
+            raise InputError(
+                f"map_scale must be one of {', '.join(MAP_SCALES)} or None, got {self.map_scale!r}"
+            )
         if self.pose not in POSES:
             raise InputError(f"pose must be one of {', '.join(POSES)}, got {self.pose!r}")
-        object.__setattr__(self, "max_states", search_budget(self.max_states))  # a plain int
+        put("max_states", search_budget(self.max_states))  # a plain int
+
+    def resolve(self, kind: str, spacing: float) -> Settings:
+        """These settings with the map scale, growth radius and area unit of a dataset whose
+        signatures are of ``kind`` (``"laser"`` or ``"camera"``) and whose test locations are
+        ``spacing`` metres apart (median); values already set are kept, so resolving twice
+        changes nothing."""
+        scale = self.map_scale or ("spacing" if kind == "laser" else "robot")
+        radius, area = scaled_map(scale, spacing, self.growth_radius, self.robot_area)
+        return replace(self, map_scale=scale, growth_radius=radius, robot_area=area)
 
     def to_dict(self) -> dict:
         """Plain-JSON form, used in keys and stored with every result (NumPy scalars as plain
@@ -219,6 +260,27 @@ class Method:
     signature: str
     module: str
     params: tuple = ()
+
+    def __post_init__(self) -> None:
+        for name in ("signature", "module"):
+            value = getattr(self, name)
+            if not isinstance(value, str):
+                hint = (
+                    f": give its import path, such as 'package.module:{value.__name__}'"
+                    if isinstance(value, type)
+                    else ""
+                )
+                raise InputError(f"a method's {name} must be a name, got {value!r:.60}{hint}")
+        if isinstance(self.params, Mapping):
+            object.__setattr__(self, "params", make_params(dict(self.params)))
+        try:
+            canonical_json(dict(self.params))
+            hash(self.params)
+        except (TypeError, ValueError):
+            raise InputError(
+                "a method's params must be a dict of JSON values, tuples for sequences, got "
+                f"{self.params!r:.80}"
+            ) from None
 
     @property
     def params_dict(self) -> dict:

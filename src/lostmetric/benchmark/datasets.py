@@ -33,7 +33,7 @@ from lostmetric.sources.detect import (
     source_path,
     source_sensor,
 )
-from lostmetric.sources.run import Dataset
+from lostmetric.sources.run import Dataset, location_spacing
 
 DEFAULT_DATASET = "essex-lab"
 SIM_SCENES = ("essex-lab",)
@@ -159,14 +159,6 @@ def describe(path: str | os.PathLike, spec: str | None = None) -> ResolvedDatase
         spacing=location_spacing(ds.test),
         warnings=tuple(ds.meta.get("warnings", [])),
     )
-
-
-def location_spacing(runs) -> float:
-    """Median distance (metres) between consecutive locations of ``runs``, ignoring steps < 1 mm."""
-    per_run = [np.hypot(*np.diff(np.asarray(r.odom)[:, :2], axis=0).T) for r in runs if len(r) > 1]
-    steps = np.concatenate(per_run) if per_run else np.zeros(0)
-    steps = steps[steps >= 1e-3]
-    return float(np.median(steps)) if steps.size else float("nan")
 
 
 def resolve_dataset(

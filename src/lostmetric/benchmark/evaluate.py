@@ -21,7 +21,7 @@ from lostmetric.errors import InputError
 from lostmetric.inference_map import PathGeometry, build_inference_map, path_geometry
 from lostmetric.metric import evaluate_maps
 from lostmetric.perception.plugins import make_module
-from lostmetric.sources.run import Dataset
+from lostmetric.sources.run import Dataset, location_spacing
 
 _DATASETS: dict[tuple[str, str], object] = {}
 
@@ -106,7 +106,10 @@ def inference_maps(module, runs, signature: str, settings: Settings) -> tuple[li
 
 
 def build_maps(runs, labels: list[np.ndarray], settings: Settings) -> list:
-    """The inference map of each run from its classes and map pose x, y (metres)."""
+    """The inference map of each run from its classes and map pose x, y (metres); settings not
+    yet resolved (`Settings.resolve`) take the map scale of these runs."""
+    if runs and (settings.map_scale is None or settings.robot_area is None):
+        settings = settings.resolve(runs[0].kind, location_spacing(runs))
     maps = []
     for run, lab in zip(runs, labels, strict=True):
         xy, used = map_pose(run, settings.pose)
@@ -154,6 +157,12 @@ def run_task(task: Task) -> ConfigResult:
             module = fit_module(cfg.method, cfg.n, random_state, train)
             fit_seconds = time.perf_counter() - t0
             labels = [np.asarray(module.predict(x)) for x in test]
+            for run, x, lab in zip(dataset.test, test, labels, strict=True):
+                if lab.shape != (len(x),):
+                    raise InputError(
+                        f"{cfg.method.module}.predict gave labels of shape {lab.shape} for the "
+                        f"{len(x)} signatures of test run {run.name}"
+                    )
         except Exception as exc:  # a module's fit or predict: a failed configuration
             seconds = time.perf_counter() - start
             return _failed(task, random_state, failure_reason(exc), seconds, _messages(caught))

@@ -8,6 +8,7 @@ import dataclasses
 import json
 import os
 import sys
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -16,12 +17,13 @@ from lostmetric.atomic import check_dir_target, write_text
 from lostmetric.benchmark.classspace import (
     DEFAULT_SEEDS,
     BenchmarkRun,
+    MethodFailedWarning,
     run_benchmark,
     select_methods,
     split_list,
 )
 from lostmetric.benchmark.compare import compare_runs, parse_aliases
-from lostmetric.benchmark.config import MAX_N, Settings, parse_n_grid, scaled_map
+from lostmetric.benchmark.config import MAX_N, Settings, parse_n_grid
 from lostmetric.benchmark.datasets import (
     SplitOptions,
     home,
@@ -171,8 +173,6 @@ def split_options(args: argparse.Namespace) -> SplitOptions:
 
 def _settings(args: argparse.Namespace, dataset: Any) -> Settings:
     criteria = options.lost_criteria(args.criteria)
-    scale = args.map_scale or ("spacing" if dataset.kind == "laser" else "robot")
-    radius, area = scaled_map(scale, dataset.spacing, args.growth_radius, args.robot_area)
     return Settings(
         criteria=dataclasses.asdict(criteria),
         question=args.question,
@@ -180,13 +180,13 @@ def _settings(args: argparse.Namespace, dataset: Any) -> Settings:
         eval_seed=args.start_seed,
         train_stride=args.train_stride,
         start_fraction=args.start_fraction,
-        robot_area=area,
-        growth_radius=radius,
+        robot_area=args.robot_area,
+        growth_radius=args.growth_radius,
         min_starts=args.min_starts,
-        map_scale=scale,
+        map_scale=args.map_scale,
         pose=args.pose,
         max_states=args.max_states,
-    )
+    ).resolve(dataset.kind, dataset.spacing)
 
 
 RECORDING_OPTIONS = (
@@ -279,7 +279,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
         methods=split_list(args.methods),
         params=_params(args.params),
     )
-    with _cluster(args) as cluster, ResultStore(args.store or _store_default()) as store:
+    with (
+        _cluster(args) as cluster,
+        ResultStore(args.store or _store_default()) as store,
+        warnings.catch_warnings(),
+    ):
+        warnings.simplefilter("ignore", MethodFailedWarning)  # the table lists them
         run = run_benchmark(
             dataset,
             methods,

@@ -62,7 +62,15 @@ def _import_path(spec: str) -> object:
         try:
             obj = getattr(obj, part)
         except AttributeError:
-            raise InputError(f"{module_name!r} has no {qualname!r} (module {spec!r})") from None
+            hint = (
+                "; a class defined in a notebook or script is not there in worker processes: "
+                "put it in an importable module, or run with n_jobs=1"
+                if module_name == "__main__"
+                else ""
+            )
+            raise InputError(
+                f"{module_name!r} has no {qualname!r} (module {spec!r}){hint}"
+            ) from None
     return obj
 
 

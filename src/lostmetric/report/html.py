@@ -24,7 +24,7 @@ from lostmetric import __version__
 from lostmetric.atomic import write_text
 from lostmetric.benchmark.config import RESULTS_VERSION
 from lostmetric.benchmark.evaluate import load_dataset, map_pose
-from lostmetric.criteria import LostCriteria
+from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
 from lostmetric.errors import counted
 from lostmetric.inference_map import robot_radius
 from lostmetric.perception.plugins import CLASS_COUNT_PARAMS, make_module
@@ -276,7 +276,7 @@ def run_settings(run: BenchmarkRun) -> dict:
         **dataset_readings(run),
         "growth radius used (m)": run.settings.growth_radius
         if run.settings.growth_radius is not None
-        else robot_radius(run.settings.robot_area),
+        else robot_radius(run.settings.robot_area or PIONEER_AREA_M2),
         "maps built from": map_pose_sentence(run),
         "N grid": run.n_grid,
         "refinement": "golden-section to single-class resolution, range extended at the ends"

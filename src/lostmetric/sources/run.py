@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import os
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -111,6 +112,17 @@ class Run:
 
     def __post_init__(self) -> None:
         self.validate()
+
+    def __repr__(self) -> str:
+        extra = "".join(
+            f", {name}={getattr(self, name).shape}"
+            for name in ("frames", "scans")
+            if getattr(self, name) is not None
+        )
+        return (
+            f"Run(name={self.name!r}, kind={self.kind!r}, {len(self)} locations, "
+            f"signatures={sorted(self.signatures)}{extra})"
+        )
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -322,6 +334,9 @@ class Dataset:
     test: list[Run]
     meta: dict[str, Any] = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        return f"Dataset(name={self.name!r}, train={self.train!r}, test={self.test!r})"
+
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise InputError(f"a dataset name must be a string, got {self.name!r}")
@@ -412,6 +427,15 @@ class Dataset:
             return cls(head["name"], train, test, meta)
         except InputError as exc:
             raise InputError(exc.what, src, exc.where) from None
+
+
+def location_spacing(runs: Sequence[Run]) -> float:
+    """Median distance (metres) between consecutive locations of ``runs``, ignoring steps < 1 mm;
+    NaN when no run moves."""
+    per_run = [np.hypot(*np.diff(np.asarray(r.odom)[:, :2], axis=0).T) for r in runs if len(r) > 1]
+    steps = np.concatenate(per_run) if per_run else np.zeros(0)
+    steps = steps[steps >= 1e-3]
+    return float(np.median(steps)) if steps.size else float("nan")
 
 
 def run_names(head: dict[str, Any], source: str | os.PathLike) -> list[str]:
