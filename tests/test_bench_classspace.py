@@ -485,3 +485,12 @@ def test_a_notebook_plug_in_that_workers_cannot_import_says_so():
 
     with pytest.raises(InputError, match="not there in worker processes.*n_jobs=1"):
         resolve_module("__main__:NotebookModule")
+
+
+def test_a_method_with_no_possible_n_is_a_warning_not_a_silent_gap(dataset):
+    size = dataset.train_size(1)
+    with pytest.warns(MethodFailedWarning, match=r"intensity/kmeans: no N of the grid is possible"):
+        run = run_benchmark(
+            dataset, ["intensity/kmeans"], n_grid=[size, size + 5], seeds=1, n_jobs=1
+        )
+    assert run.table == [] and len(run.impossible) == 2

@@ -382,7 +382,8 @@ def _check_run_arguments(n_grid, seeds, n_jobs, max_n, bootstrap_seed) -> None:
 
 
 class MethodFailedWarning(UserWarning):
-    """Every configuration of a method failed (`run_benchmark`); the CLI lists them itself."""
+    """Every configuration of a method failed, or none was possible (`run_benchmark`); the CLI
+    lists them itself."""
 
 
 def _check_methods(methods: object, signatures: Sequence[str]) -> list[Method]:
@@ -547,6 +548,15 @@ def run_benchmark(
             warnings.warn(
                 f"{m.label}: every one of its {counted(m.failed, 'configuration')} failed; the "
                 f"first: {m.first_failure}",
+                MethodFailedWarning,
+                stacklevel=2,
+            )
+    scored = {m.label for m in table}
+    for method in chosen:
+        if method.label not in scored:
+            warnings.warn(
+                f"{method.label}: no N of the grid is possible ({'; '.join(sorted(reasons))}), "
+                "so it is not in the table",
                 MethodFailedWarning,
                 stacklevel=2,
             )
