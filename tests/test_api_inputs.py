@@ -359,3 +359,8 @@ def test_the_stages_and_the_papers_names_are_reachable_from_the_package():
     assert lm.localisation.LocalisationPath is lm.LocalisationPath
     for name in lm.__all__:
         assert getattr(lm, name) is not None
+
+
+def test_open_run_refuses_an_option_no_reader_takes(tmp_path):
+    with pytest.raises(InputError, match=r"open_run has no option 'bogus', 'tolerence'; it takes"):
+        lm.open_run(tmp_path, tolerence=0.1, bogus=1)

@@ -75,6 +75,22 @@ def holds_only_signatures(path: str | os.PathLike) -> bool:
     return not data and (run / "signatures.npz").is_file()
 
 
+OPEN_RUN_OPTIONS = (
+    "image_topic",
+    "odom_topic",
+    "tolerance",
+    "poses",
+    "pose",
+    "max_range",
+    "sectors",
+    "strict",
+    "frames",
+    "progress",
+    "name",
+)
+"""Every option of `open_run`'s readers."""
+
+
 def open_run(path: str | os.PathLike, **options: Any) -> Run:
     """Read a run with the reader its path needs (see `source_kind`).
 
@@ -86,8 +102,15 @@ def open_run(path: str | os.PathLike, **options: Any) -> Run:
         Passed to the reader; options that the reader does not take are ignored, so that a
         command line can offer all of them. Bag: ``image_topic``, ``odom_topic``,
         ``tolerance``. Folder: ``poses``, ``tolerance``. Carmen: ``pose``, ``max_range``,
-        ``sectors``, ``strict``. Run directory: ``frames``. All: ``progress``, ``name``.
+        ``sectors``, ``strict``. Run directory: ``frames``. All: ``progress``, ``name``. A name
+        that no reader takes (a typo) is an `InputError`.
     """
+    unknown = sorted(set(options) - set(OPEN_RUN_OPTIONS))
+    if unknown:
+        raise InputError(
+            f"open_run has no option {', '.join(map(repr, unknown))}; it takes "
+            f"{', '.join(OPEN_RUN_OPTIONS)}"
+        )
     path = source_path(path)
     kind = source_kind(path)
     if kind == "dataset":
