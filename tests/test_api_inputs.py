@@ -364,3 +364,10 @@ def test_the_stages_and_the_papers_names_are_reachable_from_the_package():
 def test_open_run_refuses_an_option_no_reader_takes(tmp_path):
     with pytest.raises(InputError, match=r"open_run has no option 'bogus', 'tolerence'; it takes"):
         lm.open_run(tmp_path, tolerence=0.1, bogus=1)
+
+
+def test_tuple_labels_are_classes_and_a_string_is_refused():
+    imap = lm.build_inference_map(XY, [(1, 2), (1, 2), (3, 4), (3, 4), (5, 6), (5, 6)])
+    assert imap.n_areas == 3 and imap.graph.class_values == [(1, 2), (3, 4), (5, 6)]
+    with pytest.raises(InputError, match="a string would be read character by character"):
+        lm.build_inference_map(XY, "abcabc")

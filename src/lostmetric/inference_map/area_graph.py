@@ -19,6 +19,11 @@ def encode_classes(labels: Sequence[Any] | np.ndarray) -> tuple[np.ndarray, list
     Labels are any hashable values, one per item; NaN is refused (no two NaNs are equal, so
     each would be a class of its own).
     """
+    if isinstance(labels, str | bytes):
+        raise InputError(
+            f"class labels must be a sequence, one per location, got a {type(labels).__name__} "
+            "(a string would be read character by character)"
+        )
     try:
         n = len(labels)
     except TypeError:
@@ -26,7 +31,9 @@ def encode_classes(labels: Sequence[Any] | np.ndarray) -> tuple[np.ndarray, list
             f"class labels must be a sequence, one per location, got {type(labels).__name__}"
         ) from None
     arr = np.asarray(labels) if n else np.zeros(0, dtype=np.int64)
-    if arr.dtype.kind in "iub" and arr.ndim != 1:
+    if arr.ndim != 1 and not isinstance(labels, np.ndarray):
+        arr = np.empty(0, dtype=object)  # a list of tuples: hashable labels, read one by one
+    elif arr.dtype.kind in "iub" and arr.ndim != 1:
         raise InputError(
             f"class labels must be one per location, got an array of shape {arr.shape}"
         )
