@@ -45,6 +45,9 @@ def area_raster(
     if shape[0] * shape[1] > max_cells:
         c = float(np.sqrt((hi - lo).prod() / max_cells)) * 1.001
         shape = np.maximum(np.ceil((hi - lo) / c).astype(int), 1)
+        while shape[0] * shape[1] > max_cells:  # each side's ceil can add a row or column
+            c *= 1.001
+            shape = np.maximum(np.ceil((hi - lo) / c).astype(int), 1)
     owner = _owners_on_grid(xy, growth_radius, lo, c, (0, shape[0]), (0, shape[1]))
     grid = np.where(owner >= 0, location_area[np.maximum(owner, 0)], -1)
     return grid, (lo[0], lo[0] + shape[0] * c, lo[1], lo[1] + shape[1] * c)
