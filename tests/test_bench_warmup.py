@@ -8,7 +8,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from lostmetric.benchmark import datasets, warmup
+from lostmetric.perception._seeding import blas_agrees
 
 TESTS = Path(__file__).parent
 
@@ -59,7 +62,10 @@ def test_warm_up_compiles_what_a_benchmark_run_calls():
     warm = _compiled(WARM)
     bench = _compiled(BENCH)
     assert "lostmetric._explore_kernel.explore_span" in bench
-    assert "lostmetric.perception._seeding.candidate_distances" in warm
+    # The pruned k-means++ runs only where this BLAS sums as scikit-learn's distances do (it
+    # does not with OpenBLAS's Haswell kernels on an AMD EPYC): warm-up's shape, 3,000 x 128.
+    if blas_agrees(3000, 128, 2 + int(np.log(5))):
+        assert "lostmetric.perception._seeding.candidate_distances" in warm
     for sparse_step in ("sparse_centres", "_sparse_normalise", "_rescatter"):
         assert f"lostmetric.perception.fcm.{sparse_step}" in warm  # the default dataset's path
     missing = {
