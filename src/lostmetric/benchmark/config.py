@@ -189,11 +189,11 @@ class Settings:
             if not is_integer(value) or value < low:
                 raise InputError(f"{name} must be an integer >= {low}, got {value!r}")
             put(name, int(value))
-        for name in ("robot_area", "growth_radius"):
+        for name, unit in (("robot_area", "m²"), ("growth_radius", "m")):
             value = getattr(self, name)
             if value is not None and not (is_finite_real(value) and value > 0):
                 raise InputError(
-                    f"{name} must be a positive number of metres or None, got {value!r}"
+                    f"{name} must be a positive number ({unit}) or None, got {value!r}"
                 )
         if self.map_scale is not None and self.map_scale not in MAP_SCALES:
             raise InputError(
