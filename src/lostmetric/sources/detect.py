@@ -75,19 +75,15 @@ def holds_only_signatures(path: str | os.PathLike) -> bool:
     return not data and (run / "signatures.npz").is_file()
 
 
-OPEN_RUN_OPTIONS = (
-    "image_topic",
-    "odom_topic",
-    "tolerance",
-    "poses",
-    "pose",
-    "max_range",
-    "sectors",
-    "strict",
-    "frames",
-    "progress",
-    "name",
-)
+READER_KEYWORDS = {
+    "bag": ("image_topic", "odom_topic", "tolerance", "name", "progress"),
+    "folder": ("poses", "tolerance", "name", "progress"),
+    "carmen": ("pose", "max_range", "sectors", "strict", "name"),
+    "run": ("frames",),
+}
+"""The keyword arguments that `open_run` passes to the reader of each source kind."""
+
+OPEN_RUN_OPTIONS = tuple(dict.fromkeys(k for keys in READER_KEYWORDS.values() for k in keys))
 """Every option of `open_run`'s readers."""
 
 
@@ -118,12 +114,10 @@ def open_run(path: str | os.PathLike, **options: Any) -> Run:
     if kind == "run":
         return Run.load(path, frames=options.get("frames", True))
     if kind == "bag":
-        keys: tuple[str, ...] = ("image_topic", "odom_topic", "tolerance", "name", "progress")
-        return read_bag(path, **_pick(options, keys))
+        return read_bag(path, **_pick(options, READER_KEYWORDS["bag"]))
     if kind == "folder":
-        keys = ("poses", "tolerance", "name", "progress")
-        return read_folder(path, **_pick(options, keys))
-    return read_carmen(path, **_pick(options, ("pose", "max_range", "sectors", "strict", "name")))
+        return read_folder(path, **_pick(options, READER_KEYWORDS["folder"]))
+    return read_carmen(path, **_pick(options, READER_KEYWORDS["carmen"]))
 
 
 def _pick(options: dict[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:
