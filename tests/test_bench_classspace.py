@@ -137,6 +137,25 @@ def test_configuration_equals_manual_pipeline(dataset):
     assert ref.scores.size == 300  # 3 x 240 locations: 10% would be 72 starts
     assert res.rmse == ref.rmse
     np.testing.assert_array_equal(res.scores, ref.scores)
+    assert res.n_areas == sum(m.graph.n_areas for m in maps) / len(maps)  # per map, mean
+    used = {c for r in ds.test for c in module.predict(r.signatures["intensity"]).tolist()}
+    assert res.n_classes == len(used)  # the classes the test runs really got, not N
+
+
+def test_the_training_stride_is_what_the_module_is_fitted_on(dataset):
+    """Leader draws no random numbers: its threshold shows which signatures it was fitted on."""
+    from lostmetric.perception import Leader
+    from lostmetric.sources.run import Dataset
+
+    ds = Dataset.load(dataset.path)
+    kw = {"n_grid": [4], "seeds": 1, "n_jobs": 1, "refine": False}
+    for stride in (1, 3):
+        run = run_benchmark(
+            dataset, ["intensity/leader"], settings=Settings(train_stride=stride), **kw
+        )
+        (res,) = run.results
+        X = np.concatenate([r.signatures["intensity"][::stride] for r in ds.train])
+        assert res.fitted["threshold"] == Leader(n_classes=4).fit(X).threshold_
 
 
 def test_the_search_budget_is_a_setting_and_its_exhausted_paths_are_counted(dataset):
@@ -494,3 +513,19 @@ def test_a_method_with_no_possible_n_is_a_warning_not_a_silent_gap(dataset):
             dataset, ["intensity/kmeans"], n_grid=[size, size + 5], seeds=1, n_jobs=1
         )
     assert run.table == [] and len(run.impossible) == 2
+
+
+def test_classes_used_are_the_test_runs_distinct_classes_not_n(dataset):
+    from lostmetric.perception import Leader
+    from lostmetric.sources.run import Dataset
+
+    ds = Dataset.load(dataset.path)
+    run = run_benchmark(
+        dataset, ["intensity/leader"], n_grid=[100], seeds=1, n_jobs=1, refine=False
+    )
+    (res,) = run.results
+    leader = Leader(n_classes=100).fit(
+        np.concatenate([r.signatures["intensity"] for r in ds.train])
+    )
+    used = {c for r in ds.test for c in leader.predict(r.signatures["intensity"]).tolist()}
+    assert res.n_classes == len(used) < 100
