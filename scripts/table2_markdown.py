@@ -4,11 +4,14 @@ Usage: python scripts/table2_markdown.py OUT_DIR
 
 Cells are ``N (classes used): RMSE``, the best in bold, ``[k failed]`` where configurations of
 the method failed; ``hue-circular`` fills the Hue column when a run has it instead of ``hue``.
+The last line gives the dataset's fingerprint (``settings.json``), which seeds every stochastic
+fit: tables of other fingerprints are not comparable cell for cell.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import sys
 from pathlib import Path
 
@@ -38,6 +41,11 @@ def main(folder: str) -> int:
         f"\nBest {best['signature']}/{best['module']} (N = {best['best_n']}, RMSE "
         f"{float(best['rmse']):.3f} [{float(best['ci_low']):.3f}, {float(best['ci_high']):.3f}])."
     )
+    settings = Path(folder) / "settings.json"
+    if settings.is_file():  # two tables of the same settings differ only if their data do
+        fingerprint = json.loads(settings.read_text(encoding="utf-8")).get("dataset fingerprint")
+        if fingerprint:
+            print(f"Dataset fingerprint {fingerprint[:16]}.")
     return 0
 
 
