@@ -13,7 +13,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lostmetric.benchmark.classspace import grid_ratio, next_probe, run_benchmark
+from lostmetric.benchmark.classspace import (
+    MethodFailedWarning,
+    grid_ratio,
+    next_probe,
+    run_benchmark,
+)
 from lostmetric.benchmark.compare import compare_pair, read_ranking
 from lostmetric.benchmark.config import Method, Settings, make_params
 from lostmetric.benchmark.datasets import describe
@@ -96,7 +101,10 @@ def test_refined_best_n_leaves_the_grid_and_is_stored(dataset, tmp_path):
 def test_failures_and_warnings_are_results(dataset, tmp_path, capsys):
     fragile = Method("hue", "bench_helpers:FragileKMeans", make_params({"max_ok": 5}))
     broken = Method("intensity", "bench_helpers:FragileKMeans", make_params({"max_ok": 1}))
-    with ResultStore(":memory:") as store:
+    with (
+        ResultStore(":memory:") as store,
+        pytest.warns(MethodFailedWarning, match="intensity/bench_helpers:FragileKMeans: every"),
+    ):
         run = run_benchmark(
             dataset, [fragile, broken], store, n_grid=[3, 8], seeds=1, n_jobs=1, refine=False
         )
