@@ -327,6 +327,7 @@ def test_evaluate_refuses_what_is_not_a_map_or_graph(small_map, call, match):
         (lambda: lm.metric.rmse(["a"]), "scores must be numbers"),
         (lambda: lm.criteria.f_steps([-3]), "localisation steps must be >= 0"),
         (lambda: lm.criteria.f_area([-1.0]), "localisation areas must be >= 0"),
+        (lambda: lm.criteria.f_area([np.nan, -2.0]), r"for unlocalised\), got -2$"),
         (lambda: lm.criteria.f_lost([1, 2, 3], [1.0, 2.0]), r"shape \(3,\) and areas of shape"),
     ],
 )

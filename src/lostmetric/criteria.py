@@ -154,7 +154,9 @@ def _array(x: ArrayLike, what: str) -> np.ndarray:
     except (TypeError, ValueError):
         raise InputError(f"{what} must be numbers, got {x!r:.60}") from None
     if np.any(out < 0):
-        raise InputError(f"{what} must be >= 0 (NaN or inf for unlocalised), got {out.min():g}")
+        raise InputError(
+            f"{what} must be >= 0 (NaN or inf for unlocalised), got {np.nanmin(out):g}"
+        )
     return out
 
 

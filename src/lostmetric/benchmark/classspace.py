@@ -232,6 +232,15 @@ def split_list(text: str | None) -> list[str] | None:
     return [p.strip() for p in text.split(",") if p.strip()]
 
 
+def check_signature(signature: str, available: Sequence[str]) -> None:
+    """`InputError` unless the dataset has signatures of type ``signature``."""
+    if signature not in available:
+        raise InputError(
+            f"unknown signature type {signature!r} for this dataset "
+            f"(it has: {', '.join(available)})"
+        )
+
+
 def check_module(module: str, params: dict | None = None) -> None:
     """`InputError` unless ``module`` resolves and takes ``params`` (checked once, not per fit)."""
     try:
@@ -282,10 +291,7 @@ def select_methods(
         mods = list(modules) if modules else list(MODULES)
         pairs = [(s, m) for s in sigs for m in mods]
     for sig, _ in pairs:
-        if sig not in have:
-            raise InputError(
-                f"unknown signature type {sig!r} for this dataset (it has: {', '.join(have)})"
-            )
+        check_signature(sig, have)
     used = list(dict.fromkeys(m for _, m in pairs))
     for mod in used:
         check_module(mod, params.get(mod))
@@ -401,12 +407,8 @@ def _check_methods(methods: object, signatures: Sequence[str]) -> list[Method]:
     names = [m for m in methods if isinstance(m, str)]
     picked = iter(select_methods(signatures, methods=names) if names else [])
     chosen = [m if isinstance(m, Method) else next(picked) for m in methods]
-    for m in dict.fromkeys(chosen):
-        if m.signature not in signatures:
-            raise InputError(
-                f"unknown signature type {m.signature!r} for this dataset "
-                f"(it has: {', '.join(signatures)})"
-            )
+    for m in dict.fromkeys(m for m in methods if isinstance(m, Method)):  # names: checked above
+        check_signature(m.signature, signatures)
         check_module(m.module, m.params_dict)
     return chosen
 
