@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     totals = np.zeros(3, int)
     for row in rows:
         method, n = Method(row["signature"], row["module"]), int(row["best_n"])
-        seed = Configuration(method, n, 0).fit_seed(resolved.fingerprint, settings)
+        seed = Configuration(method, n, 0).fit_seed(settings)
         module = fit_module(method, n, seed, signatures_of(ds.train, method.signature))
         maps, _ = inference_maps(module, ds.test, method.signature, settings)
         result = evaluate_maps(

@@ -101,13 +101,45 @@ def test_fit_seed_follows_the_fit_not_the_map_settings():
     ]
     for other in readings:
         assert config.key("fp", other) != config.key("fp", base)
-        assert config.fit_seed("fp", other) == config.fit_seed("fp", base)
-    assert config.fit_seed("fp", Settings(train_stride=2)) != config.fit_seed("fp", base)
-    assert config.fit_seed("other", base) != config.fit_seed("fp", base)
-    assert Configuration(Method("blue", "kmeans"), 28, 2).fit_seed("fp", base) != config.fit_seed(
-        "fp", base
-    )
-    assert 0 <= config.fit_seed("fp", base) < 2**31
+        assert config.fit_seed(other) == config.fit_seed(base)
+    assert config.fit_seed(Settings(train_stride=2)) != config.fit_seed(base)
+    assert Configuration(Method("blue", "kmeans"), 28, 2).fit_seed(base) != config.fit_seed(base)
+    assert 0 <= config.fit_seed(base) < 2**31
+
+
+def test_a_dataset_one_value_apart_is_fitted_from_the_same_seeds(dataset, tmp_path):
+    """The fit seed does not hash the data: another fingerprint, the same random draws.
+
+    One ulp more in one training value of ``hue`` leaves every ``intensity`` result as it was
+    (same seeds, same numbers) and fits ``hue`` from the same seeds; the keys all differ.
+    """
+    import shutil
+
+    from lostmetric.sources.run import Dataset
+
+    copy = tmp_path / "ds"
+    shutil.copytree(dataset.path, copy)
+    ds = Dataset.load(copy)
+    hue = ds.train[0].signatures["hue"]
+    hue[3, 5] = np.nextafter(hue[3, 5], np.inf, dtype=hue.dtype)
+    ds.train[0].save(copy / ds.train[0].name)
+    other = describe(copy)
+    assert other.fingerprint != dataset.fingerprint
+    methods = [Method("intensity", "kmeans"), Method("hue", "gcs")]
+    runs = []
+    for d in (dataset, other):
+        with ResultStore(":memory:") as store:
+            kw = dict(n_grid=[4, 7], seeds=2, n_jobs=1, refine=False)
+            runs.append(sorted(run_benchmark(d, methods, store, **kw).results, key=_order))
+    for a, b in zip(*runs, strict=True):
+        assert a.key != b.key and a.random_state == b.random_state
+        if a.signature == "intensity":
+            assert a.rmse == b.rmse and np.array_equal(a.scores, b.scores, equal_nan=True)
+    assert len({r.random_state for r in runs[0]}) == len(runs[0])
+
+
+def _order(r):
+    return r.signature, r.module, r.n, r.seed
 
 
 def test_configuration_equals_manual_pipeline(dataset):
@@ -124,7 +156,7 @@ def test_configuration_equals_manual_pipeline(dataset):
     (res,) = run.results
     assert run.settings == settings
     key = Configuration(method, 6, 0).key(dataset.fingerprint, settings)
-    seed = Configuration(method, 6, 0).fit_seed(dataset.fingerprint, settings)
+    seed = Configuration(method, 6, 0).fit_seed(settings)
     assert res.key == key and res.random_state == seed
     ds = Dataset.load(dataset.path)
     module = make_module("kmeans", n_classes=6, random_state=seed)

@@ -75,9 +75,7 @@ def test_key_ignores_the_order_of_the_criteria_given():
     flipped = Settings(criteria=dict(reversed(list(base.criteria.items()))))
     m = Method("hue", "kmeans")
     assert config_key("fp", flipped, m, 5, 0) == config_key("fp", base, m, 5, 0)
-    assert Configuration(m, 5, 0).fit_seed("fp", flipped) == Configuration(m, 5, 0).fit_seed(
-        "fp", base
-    )
+    assert Configuration(m, 5, 0).fit_seed(flipped) == Configuration(m, 5, 0).fit_seed(base)
 
 
 def test_scaled_map_refuses_a_zero_radius_or_area():

@@ -72,7 +72,7 @@ def test_key_changes_with_every_input():
     assert len({base, *variants}) == len(variants) + 1
     # the search budget is a reading of the scoring: it changes the key, not the fit
     c = Configuration(m, 10, 0)
-    assert c.fit_seed("fp", Settings(max_states=5)) == c.fit_seed("fp", s)
+    assert c.fit_seed(Settings(max_states=5)) == c.fit_seed(s)
 
 
 def test_numpy_settings_are_stored_as_plain_numbers(tmp_path):
@@ -100,11 +100,11 @@ def test_key_changes_with_the_results_version_but_the_fit_seed_does_not(monkeypa
 
     m = Method("hue", "kmeans", make_params({"n_init": 3}))
     c, s = Configuration(m, 10, 0), Settings()
-    key, seed = c.key("fp", s), c.fit_seed("fp", s)
+    key, seed = c.key("fp", s), c.fit_seed(s)
     assert isinstance(config.RESULTS_VERSION, int) and config.RESULTS_VERSION >= 1
     monkeypatch.setattr(config, "RESULTS_VERSION", config.RESULTS_VERSION + 1)
     assert c.key("fp", s) != key and config_key("fp", s, m, 10, 0) != key
-    assert c.fit_seed("fp", s) == seed
+    assert c.fit_seed(s) == seed
 
 
 def test_store_misses_rows_of_another_results_version(monkeypatch):

@@ -26,7 +26,7 @@ POSES = ("truth", "odometry")
 PAPER_CRITERIA = asdict(LostCriteria())
 """The paper's section 6.2 criteria (``LostCriteria``'s defaults); areas in robot-area units."""
 
-RESULTS_VERSION = 1
+RESULTS_VERSION = 2
 """Version of the results, part of every `config_key` (so of every results store row).
 
 Bump it in any commit that changes what a configuration computes from the same dataset, settings,
@@ -310,15 +310,17 @@ class Configuration:
         """SHA-256 hex key of (dataset fingerprint, settings, method, params, n, seed)."""
         return config_key(fingerprint, settings, self.method, self.n, self.seed)
 
-    def fit_seed(self, fingerprint: str, settings: Settings) -> int:
-        """The module's ``random_state``: derived from what the fit depends on only.
+    def fit_seed(self, settings: Settings) -> int:
+        """The module's ``random_state``: derived from what the fit is, not from the data.
 
-        The dataset, method, ``n``, seed index and ``train_stride`` enter; the map and scoring
-        settings (pose, map scale, starts, criteria, question, mode) do not, so every reading
-        of one dataset scores the same fitted modules and their differences are the readings'.
+        The method, its parameters, ``n``, the seed index and ``train_stride`` enter. The map and
+        scoring settings (pose, map scale, starts, criteria, question, mode) do not, so every
+        reading of one dataset scores the same fitted modules and their differences are the
+        readings'. Nor does the dataset: a dataset that differs in one byte (made on another
+        machine, say) is fitted from the same random draws, so its numbers differ only as much
+        as its data make them, and two datasets are compared with common random numbers.
         """
         payload = {
-            "dataset": fingerprint,
             "signature": self.method.signature,
             "module": self.method.module,
             "params": self.method.params_dict,

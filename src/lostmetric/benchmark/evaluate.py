@@ -144,7 +144,7 @@ def run_task(task: Task) -> ConfigResult:
     start = time.perf_counter()
     dataset = load_dataset(task.dataset_path, task.fingerprint)
     cfg, settings = task.config, task.settings
-    random_state = task.config.fit_seed(task.fingerprint, task.settings)
+    random_state = task.config.fit_seed(task.settings)
     stride = max(1, int(settings.train_stride))
     train = [
         x[::stride] for x in signatures_of(dataset.train, cfg.method.signature, task.dataset_path)
