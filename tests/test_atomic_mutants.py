@@ -1,0 +1,203 @@
+"""`lostmetric.atomic`: what an atomic write leaves on disk (contents, modes, no leftovers),
+which errors name the target rather than our temporary name, and what the sweep of a killed
+run's leftovers removes, puts back or keeps."""
+
+from __future__ import annotations
+
+import errno
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lostmetric.atomic import atomic_dir, atomic_path, check_dir_target, sweep_stale, write_text
+from lostmetric.errors import InputError
+
+
+@pytest.fixture
+def umask_022():
+    old = os.umask(0o022)
+    yield
+    os.umask(old)
+
+
+def _dead_pid() -> int:
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def _mode(path: Path) -> int:
+    return stat.S_IMODE(path.stat().st_mode)
+
+
+# ------------------------------------------------------------------------------ atomic_path
+def test_write_text_leaves_the_text_under_the_target_name_only(tmp_path, umask_022):
+    target = tmp_path / "out" / "a.txt"
+    write_text(target, "ünïcode\n")
+    assert target.read_bytes() == "ünïcode\n".encode()
+    assert os.listdir(target.parent) == ["a.txt"]
+    # mkstemp makes 0600 files; the result has the mode of a plain open(): 0666 less the umask
+    assert _mode(target) == 0o644
+
+
+def test_write_text_replaces_a_previous_file(tmp_path):
+    target = tmp_path / "a.txt"
+    target.write_text("old")
+    write_text(target, "new")
+    assert target.read_text() == "new"
+    assert os.listdir(tmp_path) == ["a.txt"]
+
+
+def test_writing_over_a_file_keeps_its_mode(tmp_path, umask_022):
+    """As ``open(path, "w")`` does: results a user made private stay private."""
+    target = tmp_path / "table2.csv"
+    target.write_text("old")
+    os.chmod(target, 0o600)
+    write_text(target, "new")
+    assert target.read_text() == "new" and _mode(target) == 0o600
+    os.chmod(target, 0o640)
+    with atomic_path(target) as tmp:
+        np.save(tmp, np.arange(3))
+    assert _mode(target) == 0o640
+
+
+def test_new_files_follow_the_umask_in_force(tmp_path):
+    old = os.umask(0o027)
+    try:
+        write_text(tmp_path / "a.txt", "x")
+        assert os.umask(0o027) == 0o027  # reading the umask left it as it was
+    finally:
+        os.umask(old)
+    assert _mode(tmp_path / "a.txt") == 0o640
+
+
+def test_a_failed_write_leaves_the_target_and_no_temporary_file(tmp_path):
+    target = tmp_path / "a.txt"
+    target.write_text("old")
+    with pytest.raises(RuntimeError, match="half way"):
+        with atomic_path(target) as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("half way")
+    assert target.read_text() == "old"
+    assert os.listdir(tmp_path) == ["a.txt"]
+
+
+def test_an_os_error_names_the_target_not_the_temporary_file(tmp_path):
+    target = tmp_path / "a.csv"
+    with pytest.raises(OSError) as info:
+        with atomic_path(target) as tmp:
+            raise OSError(errno.ENOSPC, "No space left", str(tmp), None, str(tmp) + "x")
+    assert info.value.filename == str(target)
+    assert info.value.filename2 == str(target)
+    assert os.listdir(tmp_path) == []
+
+
+def test_an_os_error_about_another_file_is_left_as_it_is(tmp_path):
+    other = str(tmp_path / "elsewhere.txt")
+    with pytest.raises(OSError) as info:
+        with atomic_path(tmp_path / "a.csv"):
+            raise OSError(errno.EACCES, "Permission denied", other)
+    assert info.value.filename == other
+
+
+def test_the_temporary_file_keeps_the_targets_extension(tmp_path):
+    """np.save appends .npy to a name without it: the temporary name must end in .npy."""
+    target = tmp_path / "x.npy"
+    with atomic_path(target) as tmp:
+        assert tmp.suffix == ".npy" and tmp.name.startswith(".x.npy.")
+        np.save(tmp, np.arange(3))
+    np.testing.assert_array_equal(np.load(target), [0, 1, 2])
+    assert os.listdir(tmp_path) == ["x.npy"]
+    with atomic_path(tmp_path / "y", suffix=".png") as tmp:
+        assert tmp.suffix == ".png"
+
+
+# ------------------------------------------------------------------------------- atomic_dir
+def test_atomic_dir_replaces_our_folder_and_leaves_no_old_copy(tmp_path, umask_022):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "run.json").write_text("old")
+    with atomic_dir(out, markers=("run.json",)) as tmp:
+        (tmp / "run.json").write_text("new")
+    assert (out / "run.json").read_text() == "new"
+    assert os.listdir(tmp_path) == ["out"]
+    # mkdtemp makes 0700 folders; the result has the mode of a plain mkdir: 0777 less the umask
+    assert _mode(out) == 0o755
+
+
+def test_atomic_dir_that_fails_leaves_the_old_folder_and_no_temporary_one(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "run.json").write_text("old")
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_dir(out, markers=("run.json",)) as tmp:
+            (tmp / "run.json").write_text("half")
+            raise KeyboardInterrupt
+    assert os.listdir(tmp_path) == ["out"]
+    assert (out / "run.json").read_text() == "old"
+
+
+def test_a_symlink_to_a_folder_is_never_replaced(tmp_path):
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "link").symlink_to(real, target_is_directory=True)
+    with pytest.raises(InputError, match="link: exists and is not a folder"):
+        check_dir_target(tmp_path / "link")
+
+
+def test_any_one_marker_makes_a_folder_ours(tmp_path):
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "table2.csv").write_text("x")
+    check_dir_target(tmp_path / "out", markers=("settings.json", "table2.csv"))
+    with pytest.raises(InputError, match="holds no output of ours"):
+        check_dir_target(tmp_path / "out")
+
+
+# ------------------------------------------------------------------------------- sweep_stale
+def test_an_old_copy_is_removed_when_the_new_folder_is_in_place(tmp_path):
+    pid = _dead_pid()
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "table2.csv").write_text("new set")
+    old = tmp_path / f".out.old-{pid}"
+    old.mkdir()
+    (old / "table2.csv").write_text("previous set")
+    sweep_stale(tmp_path / "out")
+    assert os.listdir(tmp_path) == ["out"]
+    assert (tmp_path / "out" / "table2.csv").read_text() == "new set"
+
+
+def test_a_dead_runs_temporary_folder_is_removed(tmp_path):
+    tmp = tmp_path / f".out.tmp-{_dead_pid()}-abc"
+    tmp.mkdir()
+    (tmp / "half.csv").write_text("half")
+    sweep_stale(tmp_path / "out")
+    assert os.listdir(tmp_path) == []
+
+
+def test_leftovers_of_running_processes_and_foreign_names_are_kept(tmp_path, monkeypatch):
+    dead = _dead_pid()
+    keep = [
+        f".out.tmp-{os.getpid()}-abc",  # a run still going (this one)
+        f".out.backup-{dead}",  # not a name of ours
+        f".out.tmp-x{dead}-abc",  # no pid
+        f".outer.tmp-{dead}-abc",  # another target's
+    ]
+    for name in keep:
+        (tmp_path / name).mkdir()
+    sweep_stale(tmp_path / "out")
+    assert sorted(os.listdir(tmp_path)) == sorted(keep)
+
+    # a pid we may not signal belongs to a live process (of another user)
+    def denied(pid, sig):
+        raise PermissionError(errno.EPERM, "Operation not permitted")
+
+    monkeypatch.setattr(os, "kill", denied)
+    other = tmp_path / f".out.tmp-{dead}-zzz"
+    other.mkdir()
+    sweep_stale(tmp_path / "out")
+    assert other.is_dir()
