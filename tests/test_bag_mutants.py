@@ -220,7 +220,7 @@ def test_a_zero_quaternion_is_refused_with_its_message_number(tmp_path):
     with pytest.raises(InputError) as info:
         read_bag(write(tmp_path / "b", msgs))
     assert str(info.value) == (
-        f"{tmp_path / 'b'}: odometry 1: odometry orientation quaternion is zero"
+        f"{tmp_path / 'b'}: odometry 1 (/odom): odometry orientation quaternion is zero"
     )
 
 

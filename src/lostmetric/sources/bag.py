@@ -209,9 +209,11 @@ def read_bag(
         raise InputError(
             "odometry pose is not finite (NaN)", path, f"odometry {bad[0]} ({od_topic})"
         )
-    if (np.linalg.norm(od[:, 2:], axis=1) < 1e-9).any():
-        i = int(np.flatnonzero(np.linalg.norm(od[:, 2:], axis=1) < 1e-9)[0])
-        raise InputError("odometry orientation quaternion is zero", path, f"odometry {i}")
+    zero = np.flatnonzero(np.linalg.norm(od[:, 2:], axis=1) < 1e-9)
+    if zero.size:
+        raise InputError(
+            "odometry orientation quaternion is zero", path, f"odometry {zero[0]} ({od_topic})"
+        )
     keep, idx = match_nearest(frame_t_arr, odom_t_arr, tolerance)
     if keep.size == 0:
         raise InputError(
