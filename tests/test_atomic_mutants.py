@@ -66,6 +66,27 @@ def test_writing_over_a_file_keeps_its_mode(tmp_path, umask_022):
     assert _mode(target) == 0o640
 
 
+def test_the_file_is_flushed_before_the_rename_and_the_folder_after(tmp_path, monkeypatch):
+    from lostmetric import atomic
+
+    events = []
+    real_fsync, real_replace = os.fsync, os.replace
+    monkeypatch.setattr(
+        os,
+        "fsync",
+        lambda fd: events.append(("fsync", os.readlink(f"/proc/self/fd/{fd}"))) or real_fsync(fd),
+    )
+    monkeypatch.setattr(
+        atomic.os, "replace", lambda a, b: events.append(("replace", str(b))) or real_replace(a, b)
+    )
+    target = tmp_path / "t.csv"
+    write_text(target, "x")
+    kinds = [e[0] for e in events]
+    assert kinds == ["fsync", "replace", "fsync"]
+    assert events[0][1].startswith(str(tmp_path / ".t.csv."))
+    assert events[1][1] == str(target) and events[2][1] == str(tmp_path)
+
+
 def test_new_files_follow_the_umask_in_force(tmp_path):
     old = os.umask(0o027)
     try:

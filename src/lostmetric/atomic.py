@@ -29,6 +29,20 @@ def _umask() -> int:
     return mask
 
 
+def _fsync(path: Path) -> None:
+    """Flush ``path`` (a file, or a folder's entries) to disk, where the system allows it."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
 def _blame_target(exc: BaseException, prefix: Path, target: Path) -> None:
     """Name ``target``, not our temporary file or folder (``prefix``...), in an ``OSError``."""
     if not isinstance(exc, OSError):
@@ -45,7 +59,9 @@ def _blame_target(exc: BaseException, prefix: Path, target: Path) -> None:
 def atomic_path(target: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
     """Yield a temporary path next to ``target``; on success rename it to ``target``.
 
-    On an exception the temporary file is removed and ``target`` is left untouched.
+    On an exception the temporary file is removed and ``target`` is left untouched. The file is
+    flushed to disk before the rename and the folder after it, so a power cut leaves the old file
+    or the whole new one, not an empty one under the target's name.
     ``suffix`` keeps an extension that writers such as matplotlib or NumPy look at.
     """
     target = Path(target)
@@ -67,7 +83,9 @@ def atomic_path(target: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
         except OSError:
             mode = 0o666 & ~_umask()
         os.chmod(tmp_path, mode)
+        _fsync(tmp_path)
         os.replace(tmp_path, target)
+        _fsync(target.parent)
     except BaseException as exc:
         tmp_path.unlink(missing_ok=True)
         _blame_target(exc, prefix, target)
