@@ -150,7 +150,7 @@ def test_bad_input(kwargs, X, match):
 def test_predict_errors():
     with pytest.raises(NotFittedError):
         Leader().predict([[0.0, 1.0]])
-    est = Leader(n_classes=2).fit(np.zeros((4, 3)))
+    est = Leader(n_classes=2).fit(np.arange(12.0).reshape(4, 3))
     with pytest.raises(InputError, match="3 features"):
         est.predict(np.zeros((2, 5)))
 

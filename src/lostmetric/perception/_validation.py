@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from sklearn.base import BaseEstimator
 from sklearn.metrics import pairwise_distances_argmin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from lostmetric.errors import InputError, is_finite_real, is_integer
+from lostmetric.errors import InputError, InputWarning, is_finite_real, is_integer
 
 
 def check_signatures(
@@ -51,6 +53,17 @@ def check_signatures(
                 f"distances of {X.dtype} overflow; rescale the signatures"
             )
     return X
+
+
+def warn_if_constant(X: np.ndarray, name: str) -> None:
+    """Warn (`InputWarning`) when every training signature is the same: one class at most."""
+    if X.shape[0] > 1 and np.array_equal(X.min(axis=0), X.max(axis=0)):
+        warnings.warn(
+            f"{name}: all {X.shape[0]:,} training signatures are the same, so they make one class "
+            "(a covered camera, a blank scan?)",
+            InputWarning,
+            stacklevel=3,
+        )
 
 
 def distance_limit(dtype: np.dtype, n_features: int) -> float:

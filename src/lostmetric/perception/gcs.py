@@ -21,6 +21,7 @@ from lostmetric.perception._validation import (
     check_positive,
     check_signatures,
     nearest_centre,
+    warn_if_constant,
 )
 
 if TYPE_CHECKING:
@@ -282,6 +283,7 @@ class GrowingCellStructures(ClusterMixin, BaseEstimator):
         p = self._checked_params()
         k = p["k"]
         X = check_signatures(self, X, reset=True, min_samples=k + 1)
+        warn_if_constant(X, type(self).__name__)
         rng = check_random_state(self.random_state)
         n_samples, n_features = X.shape
         cap = p["n_classes"]

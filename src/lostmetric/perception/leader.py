@@ -18,6 +18,7 @@ from lostmetric.perception._validation import (
     check_positive,
     check_signatures,
     nearest_centre,
+    warn_if_constant,
 )
 
 if TYPE_CHECKING:
@@ -210,6 +211,7 @@ class Leader(ClusterMixin, BaseEstimator):
         name = type(self).__name__
         n_classes = check_n_classes(self.n_classes, name)
         X = check_signatures(self, X, reset=True)
+        warn_if_constant(X, type(self).__name__)
         if self.threshold is None:
             threshold = fixed_threshold(X)
         elif isinstance(self.threshold, str) and self.threshold == "coverage":
