@@ -13,6 +13,34 @@ from sklearn.base import BaseEstimator, ClusterMixin
 from sklearn.cluster import KMeans
 
 
+def fake_result(key: str = "k", **fields):
+    """A stored-result row (`ConfigResult`) with plain defaults; ``fields`` override them."""
+    from lostmetric.benchmark.config import Settings
+    from lostmetric.benchmark.store import ConfigResult
+
+    n = fields.get("n", 5)
+    row = dict(
+        key=key,
+        dataset="lab",
+        fingerprint="fp",
+        settings=Settings().to_dict(),
+        signature="hue",
+        module="kmeans",
+        params={"n_init": 3},
+        n=n,
+        seed=0,
+        random_state=7,
+        rmse=0.5,
+        localised_fraction=0.75,
+        mean_steps=2.0,
+        mean_area=1.25,
+        n_areas=12.0,
+        n_classes=n,
+        scores=np.linspace(0, 1, 7),
+    )
+    return ConfigResult(**(row | fields))
+
+
 def make_run(name: str, seed: int, n: int = 240):
     """A loop around a room whose signatures are smooth functions of the position (metres)."""
     from lostmetric.sources.run import Run

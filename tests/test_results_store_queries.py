@@ -7,31 +7,12 @@ import sqlite3
 import numpy as np
 import pytest
 
-from lostmetric.benchmark.config import Settings
-from lostmetric.benchmark.store import ConfigResult, ResultStore, check_store
+from bench_helpers import fake_result
+from lostmetric.benchmark.store import ResultStore, check_store
 
 
 def _result(key: str, n: int = 5, seed: int = 0, signature="hue", module="kmeans", **kw):
-    fields = dict(
-        key=key,
-        dataset="lab",
-        fingerprint="fp",
-        settings=Settings().to_dict(),
-        signature=signature,
-        module=module,
-        params={"n_init": 3},
-        n=n,
-        seed=seed,
-        random_state=7,
-        rmse=0.5,
-        localised_fraction=0.75,
-        mean_steps=2.0,
-        mean_area=1.25,
-        n_areas=12.0,
-        n_classes=n,
-        scores=np.linspace(0, 1, 7),
-    )
-    return ConfigResult(**(fields | kw))
+    return fake_result(key, n=n, seed=seed, signature=signature, module=module, **kw)
 
 
 def test_map_labels_are_kept_only_when_they_are_integers(tmp_path):

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import optuna
 import pytest
 from optuna.distributions import IntDistribution
 from optuna.trial import TrialState, create_trial
 
+from bench_helpers import fake_result
 from lostmetric.benchmark.search import _best, _describe, _tell
 from lostmetric.benchmark.store import ConfigResult
 
@@ -99,24 +99,12 @@ def test_an_entry_reports_the_rmse_the_classes_produced_and_the_n_asked():
 
 
 def _result(rmse: float, n_classes: int, error: str | None = None) -> ConfigResult:
-    return ConfigResult(
-        key="k",
-        dataset="d",
-        fingerprint="f",
-        settings={},
-        signature="hue",
+    return fake_result(
         module="leader",
         params={"threshold": 0.5},
         n=7,
-        seed=0,
-        random_state=0,
         rmse=rmse,
-        localised_fraction=1.0,
-        mean_steps=1.0,
-        mean_area=1.0,
-        n_areas=1.0,
         n_classes=n_classes,
-        scores=np.zeros(1),
         error=error,
         exhausted=2,
     )
