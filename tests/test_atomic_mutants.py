@@ -66,7 +66,9 @@ def test_writing_over_a_file_keeps_its_mode(tmp_path, umask_022):
     assert _mode(target) == 0o640
 
 
-def test_the_file_is_flushed_before_the_rename_and_the_folder_after(tmp_path, monkeypatch):
+@pytest.fixture
+def disk_events(monkeypatch):
+    """The fsyncs (of the path each descriptor names) and renames (to their target), in order."""
     from lostmetric import atomic
 
     events = []
@@ -79,12 +81,35 @@ def test_the_file_is_flushed_before_the_rename_and_the_folder_after(tmp_path, mo
     monkeypatch.setattr(
         atomic.os, "replace", lambda a, b: events.append(("replace", str(b))) or real_replace(a, b)
     )
+    return events
+
+
+def test_the_file_is_flushed_before_the_rename_and_the_folder_after(tmp_path, disk_events):
+    events = disk_events
     target = tmp_path / "t.csv"
     write_text(target, "x")
     kinds = [e[0] for e in events]
     assert kinds == ["fsync", "replace", "fsync"]
     assert events[0][1].startswith(str(tmp_path / ".t.csv."))
     assert events[1][1] == str(target) and events[2][1] == str(tmp_path)
+
+
+def test_a_folder_is_flushed_file_by_file_before_its_rename_and_its_parent_after(
+    tmp_path, disk_events
+):
+    events = disk_events
+    target = tmp_path / "ds"
+    for generation in ("first", "second"):  # a new folder, then one replacing it
+        events.clear()
+        with atomic_dir(target, ("marker",)) as tmp:
+            (tmp / "marker").write_text(generation)
+            (tmp / "run").mkdir()
+            (tmp / "run" / "poses.npz").write_bytes(b"p")
+        last_replace = max(i for i, e in enumerate(events) if e[0] == "replace")
+        before = {Path(e[1]).name for e in events[:last_replace] if e[0] == "fsync"}
+        assert {"marker", "poses.npz", "run"} <= before
+        assert events[last_replace + 1] == ("fsync", str(tmp_path))
+        assert (target / "marker").read_text() == generation
 
 
 def test_new_files_follow_the_umask_in_force(tmp_path):

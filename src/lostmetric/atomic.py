@@ -43,6 +43,14 @@ def _fsync(path: Path) -> None:
         os.close(fd)
 
 
+def _fsync_tree(root: Path) -> None:
+    """Flush every file under ``root``, then each folder's entries, deepest first."""
+    for folder, _, files in os.walk(root, topdown=False):
+        for name in files:
+            _fsync(Path(folder, name))
+        _fsync(Path(folder))
+
+
 def _blame_target(exc: BaseException, prefix: Path, target: Path) -> None:
     """Name ``target``, not our temporary file or folder (``prefix``...), in an ``OSError``."""
     if not isinstance(exc, OSError):
@@ -142,6 +150,8 @@ def atomic_dir(target: str | os.PathLike, markers: tuple[str, ...] = ()) -> Iter
 
     ``target`` must be missing, empty, or hold one of ``markers`` (see `check_dir_target`).
     A killed run leaves the old ``target`` or the new one; its leftovers are swept next time.
+    Every file and folder of the new one is flushed to disk before the rename, and the parent
+    folder after it, as in `atomic_path`.
     """
     target = Path(target)
     check_dir_target(target, markers)
@@ -156,13 +166,16 @@ def atomic_dir(target: str | os.PathLike, markers: tuple[str, ...] = ()) -> Iter
     try:
         yield tmp
         os.chmod(tmp, 0o777 & ~_umask())
+        _fsync_tree(tmp)
         if target.exists():
             old = target.with_name(f".{target.name}.old-{os.getpid()}")
             os.replace(target, old)
             os.replace(tmp, target)
+            _fsync(target.parent)
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.replace(tmp, target)
+            _fsync(target.parent)
     except BaseException as exc:
         shutil.rmtree(tmp, ignore_errors=True)
         _blame_target(exc, prefix, target)
