@@ -561,3 +561,44 @@ def test_classes_used_are_the_test_runs_distinct_classes_not_n(dataset):
     )
     used = {c for r in ds.test for c in leader.predict(r.signatures["intensity"]).tolist()}
     assert res.n_classes == len(used) < 100
+
+
+def test_a_growth_radius_over_a_test_runs_extent_is_warned_once(dataset):
+    """The benchmark warns once, naming the first such test run, not once per configuration
+    (their map builds, in the workers, stay quiet)."""
+    from lostmetric.errors import GrowthRadiusWarning
+
+    with pytest.warns(GrowthRadiusWarning) as caught, ResultStore(":memory:") as store:
+        run_benchmark(
+            dataset,
+            ["hue/kmeans"],
+            store,
+            n_grid=[2, 3],
+            seeds=2,
+            n_jobs=1,
+            settings=Settings(robot_area=418.0, min_starts=0),
+            refine=False,
+        )
+    ours = [w for w in caught if issubclass(w.category, GrowthRadiusWarning)]
+    assert len(ours) == 1
+    assert "larger than the extent of test run test-0" in str(ours[0].message)
+    assert "robot area of 418 m²" in str(ours[0].message)
+
+
+def test_a_growth_radius_of_hundreds_of_location_spacings_is_warned_once(tmp_path):
+    """Test runs 50 m across, 1 cm apart: a 2 m radius is inside the runs but 200 spacings."""
+    from lostmetric.benchmark.classspace import _warn_oversized_radius
+    from lostmetric.benchmark.datasets import ResolvedDataset
+    from lostmetric.errors import GrowthRadiusWarning
+
+    ds = ResolvedDataset(
+        "d", "d", tmp_path, "f", ("hue",), "camera", (10,), 0.01, (), (("a", 50.0), ("b", 40.0))
+    )
+    resolved = Settings(growth_radius=2.0).resolve("camera", 0.01)
+    with pytest.warns(GrowthRadiusWarning) as caught:
+        _warn_oversized_radius(ds, resolved)
+    assert len(caught) == 1
+    assert "2 m (as given) is 200 times the median location spacing of the test runs" in str(
+        caught[0].message
+    )
+    _warn_oversized_radius(ds, Settings(growth_radius=0.5).resolve("camera", 0.01))  # 50: quiet

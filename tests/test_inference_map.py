@@ -252,3 +252,32 @@ def test_diagonal_corners_of_a_square_meet_at_a_point_and_do_not_touch():
     codes = imap.graph.codes
     assert imap.graph.edges.tolist() == [[0, 1], [0, 3], [1, 2], [2, 3]]
     assert {tuple(sorted(codes[e])) for e in imap.graph.edges} == {(0, 1), (1, 2)}
+
+
+def test_a_robot_area_in_square_centimetres_is_warned_about_not_taken():
+    """418 (cm² given as m²) makes an 11.5 m radius: on a 2 m path every region would reach
+    past the path; on a 20 m one with locations 1 cm apart each region would cover over a
+    thousand of them. Either way the sizes are mostly ground the robot never saw."""
+    import warnings
+
+    from lostmetric.errors import GrowthRadiusWarning
+    from lostmetric.inference_map import path_extent, path_geometry
+
+    xy = np.c_[np.linspace(0, 2, 41), np.zeros(41)]
+    assert path_extent(xy) == 2.0
+    with pytest.warns(GrowthRadiusWarning, match=r"11\.5\d* m \(from the robot area of 418 m²"):
+        build_inference_map(xy, [0] * 41, robot_area=418)
+    with pytest.warns(GrowthRadiusWarning, match=r"3 m \(as given\).*extent of the path \(2 m\)"):
+        path_geometry(xy, growth_radius=3.0)
+    long = np.c_[np.arange(2001) * 0.01, np.zeros(2001)]
+    with pytest.warns(
+        GrowthRadiusWarning, match=r"1153 times the median location spacing.*0\.01 m"
+    ):
+        path_geometry(long, robot_area=418)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", GrowthRadiusWarning)
+        path_geometry(xy)  # the Pioneer's 0.115 m
+        path_geometry(xy, growth_radius=2.0)  # equal to the extent: not larger
+        path_geometry(long, growth_radius=0.99)  # 99 spacings: not over 100
+        path_geometry(long)  # 11.5 spacings
+        path_geometry(np.zeros((3, 2)), growth_radius=5.0)  # one point: nothing to compare

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 
-from lostmetric.errors import InputError
+from lostmetric.errors import GrowthRadiusWarning, InputError
 from lostmetric.inference_map import AreaGraph, build_inference_map, encode_classes
 from lostmetric.inference_map.grid import _regions_grid
 from lostmetric.inference_map.raster import area_outlines, area_raster
@@ -70,7 +71,9 @@ def test_exact_square_lattice_diagonals_do_not_touch():
     point (a zero-length Voronoi ridge), not along a stretch of ridge, so they do not touch."""
     xy = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     for radius in (0.8, 2.0):
-        imap = build_inference_map(xy, [0, 1, 2, 3], growth_radius=radius)
+        with warnings.catch_warnings():  # 2 m is over the square's 1 m extent, on purpose
+            warnings.simplefilter("ignore", GrowthRadiusWarning)
+            imap = build_inference_map(xy, [0, 1, 2, 3], growth_radius=radius)
         edges = {tuple(e) for e in imap.graph.edges.tolist()}
         assert edges == {(0, 1), (1, 2), (2, 3), (0, 3)}, radius
 

@@ -181,6 +181,22 @@ def test_coincident_locations_warn_on_one_line(tmp_path, capsys):
     assert "p.csv: 25 of 26 perception areas have no region" in err[0]
 
 
+def test_a_robot_area_in_square_centimetres_warns_naming_the_file(tmp_path, capsys):
+    rows = "".join(f"{i},{i * 0.05:.2f},0,0,{i // 10}\n" for i in range(60))
+    (tmp_path / "p.csv").write_text("t,x,y,theta,class\n" + rows)
+    for command in (["evaluate"], ["plot-map", "-o", str(tmp_path / "m.png")]):
+        assert main([*command, str(tmp_path / "p.csv"), "--robot-area", "418"]) == 0
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"lostmetric {command[0]}: warning: ")
+        assert (
+            f"{tmp_path / 'p.csv'}: growth radius 11.5349 m (from the robot area of 418 m²"
+            in err[0]
+        )
+        assert "larger than the extent of the path (2.95 m)" in err[0]
+    assert main(["evaluate", str(tmp_path / "p.csv")]) == 0
+    assert capsys.readouterr().err == ""
+
+
 def test_csv_with_bom_reads_like_without(tmp_path, capsys):
     rows = "t,x,y,theta,class\n" + "".join(f"{i},{i * 0.1},0,0,{i % 3}\n" for i in range(40))
     (tmp_path / "a.csv").write_text(rows, encoding="utf-8")

@@ -2,8 +2,24 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike
+
+STILL_STEP_M = 1e-3
+"""Steps shorter than this (metres) are a robot standing still: `median_spacing` skips them."""
+
+
+def median_spacing(paths: Sequence[ArrayLike]) -> float:
+    """Median distance (metres) between consecutive locations x, y of ``paths`` (each of shape
+    (n, 2) or more columns, the first two taken), steps under `STILL_STEP_M` left out; NaN when
+    no path moves."""
+    xys = [np.asarray(p)[:, :2] for p in paths]
+    per_path = [np.hypot(*np.diff(xy, axis=0).T) for xy in xys if len(xy) > 1]
+    steps = np.concatenate(per_path) if per_path else np.zeros(0)
+    steps = steps[steps >= STILL_STEP_M]
+    return float(np.median(steps)) if steps.size else float("nan")
 
 
 def unique_ints(values: ArrayLike) -> np.ndarray:

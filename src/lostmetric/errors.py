@@ -86,3 +86,7 @@ def counted(n: int, noun: str, plural: str | None = None) -> str:
 
 class InputWarning(UserWarning):
     """Input that is accepted but probably not what was meant; the CLI prints it on one line."""
+
+
+class GrowthRadiusWarning(InputWarning):
+    """A growth radius larger than a path's whole extent (often a robot area in cm², not m²)."""

@@ -24,6 +24,7 @@ import numpy as np
 
 from lostmetric.benchmark import warmup
 from lostmetric.errors import InputError
+from lostmetric.inference_map import path_extent
 from lostmetric.signatures import SignatureConfig, sign_run
 from lostmetric.sources import registry, sim
 from lostmetric.sources.detect import (
@@ -82,6 +83,9 @@ class ResolvedDataset:
         1 mm, a robot standing still, left out).
     warnings : tuple of str
         What the readers warned about when the dataset was made (clock repairs, poses).
+    test_extents : tuple of (str, float)
+        Each test run's name and the longer side of its odometry's bounding box, metres
+        (`path_extent`).
     """
 
     spec: str
@@ -93,6 +97,7 @@ class ResolvedDataset:
     train_sizes: tuple[int, ...] = ()
     spacing: float = float("nan")
     warnings: tuple[str, ...] = ()
+    test_extents: tuple[tuple[str, float], ...] = ()
 
     def train_size(self, stride: int = 1) -> int:
         """Training signatures a module is fitted on with ``stride`` (every stride-th)."""
@@ -158,6 +163,7 @@ def describe(path: str | os.PathLike, spec: str | None = None) -> ResolvedDatase
         train_sizes=tuple(len(r) for r in ds.train),
         spacing=location_spacing(ds.test),
         warnings=tuple(ds.meta.get("warnings", [])),
+        test_extents=tuple((r.name, path_extent(np.asarray(r.odom)[:, :2])) for r in ds.test),
     )
 
 

@@ -17,7 +17,7 @@ from lostmetric.arrays import unique_ints
 from lostmetric.benchmark.config import Configuration, Method, Settings
 from lostmetric.benchmark.store import ConfigResult
 from lostmetric.criteria import LostCriteria
-from lostmetric.errors import InputError
+from lostmetric.errors import GrowthRadiusWarning, InputError
 from lostmetric.inference_map import PathGeometry, build_inference_map, path_geometry
 from lostmetric.metric import evaluate_maps
 from lostmetric.perception.plugins import make_module
@@ -107,14 +107,20 @@ def inference_maps(module, runs, signature: str, settings: Settings) -> tuple[li
 
 def build_maps(runs, labels: list[np.ndarray], settings: Settings) -> list:
     """The inference map of each run from its classes and map pose x, y (metres); settings not
-    yet resolved (`Settings.resolve`) take the map scale of these runs."""
+    yet resolved (`Settings.resolve`) take the map scale of these runs.
+
+    A growth radius over a run's extent is not warned about here: `run_benchmark` warns once
+    for the whole benchmark, where this runs for every configuration.
+    """
     if runs and (settings.map_scale is None or settings.robot_area is None):
         settings = settings.resolve(runs[0].kind, location_spacing(runs))
     maps = []
-    for run, lab in zip(runs, labels, strict=True):
-        xy, used = map_pose(run, settings.pose)
-        geometry = _geometry(run, used, xy, settings.growth_radius, settings.robot_area)
-        maps.append(build_inference_map(xy, lab, geometry=geometry))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GrowthRadiusWarning)
+        for run, lab in zip(runs, labels, strict=True):
+            xy, used = map_pose(run, settings.pose)
+            geometry = _geometry(run, used, xy, settings.growth_radius, settings.robot_area)
+            maps.append(build_inference_map(xy, lab, geometry=geometry))
     return maps
 
 

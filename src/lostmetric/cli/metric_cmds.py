@@ -12,7 +12,7 @@ from lostmetric.cli import options
 from lostmetric.cli.output import print_json, wrote
 from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
 from lostmetric.demo import demo_path, evaluate_demo
-from lostmetric.errors import InputError, InputWarning, counted
+from lostmetric.errors import GrowthRadiusWarning, InputError, InputWarning, counted
 from lostmetric.formats import (
     area_graph_from_json,
     read_path_csv,
@@ -108,6 +108,32 @@ def warn_empty_areas(imap: Any, source: str) -> None:
         )
 
 
+def _path_map(name: str, args: argparse.Namespace) -> Any:
+    """The inference map of path CSV ``name`` with the geometry options of ``args``; its errors
+    and warnings name the file."""
+    path = read_path_csv(name)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", GrowthRadiusWarning)
+        try:
+            imap = build_inference_map(
+                path.xy,
+                path.labels,
+                args.growth_radius,
+                args.robot_area,
+                args.method,
+                args.cell_size,
+            )
+        except InputError as exc:
+            raise InputError(exc.what, name, exc.where) from None
+    for w in caught:
+        if issubclass(w.category, GrowthRadiusWarning):
+            warnings.warn(f"{name}: {w.message}", GrowthRadiusWarning, stacklevel=2)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    warn_empty_areas(imap, name)
+    return imap
+
+
 def _criteria(args: argparse.Namespace) -> LostCriteria:
     return options.lost_criteria(args.criteria)
 
@@ -169,21 +195,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     criteria = _criteria(args)
     maps = []
     for name in args.paths:
-        path = read_path_csv(name)
-        try:
-            maps.append(
-                build_inference_map(
-                    path.xy,
-                    path.labels,
-                    args.growth_radius,
-                    args.robot_area,
-                    args.method,
-                    args.cell_size,
-                )
-            )
-        except InputError as exc:
-            raise InputError(exc.what, name, exc.where) from None
-        warn_empty_areas(maps[-1], name)
+        maps.append(_path_map(name, args))
     total = sum(start_count(m.n_locations, args.start_fraction) for m in maps)
     with progress_bar("localising", total, options.show_progress(args), "starts") as advance:
         result = evaluate_maps(
@@ -290,15 +302,7 @@ def cmd_plot_map(args: argparse.Namespace) -> int:
     from lostmetric.report.figures import plot_inference_map, save_figure
 
     _refuse_cell_size(args)
-    path = read_path_csv(args.path)
-    try:
-        imap = build_inference_map(
-            path.xy, path.labels, args.growth_radius, args.robot_area, args.method, args.cell_size
-        )
-    except InputError as exc:
-        raise InputError(exc.what, args.path, exc.where) from None
-    warn_empty_areas(imap, args.path)
-    ax = plot_inference_map(imap)
+    ax = plot_inference_map(_path_map(args.path, args))
     save_figure(ax.figure, args.out)
     wrote(args, args.out)
     return 0

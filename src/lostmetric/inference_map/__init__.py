@@ -35,6 +35,8 @@ from lostmetric.inference_map.map import (
     PathGeometry,
     PerceptionArea,
     build_inference_map,
+    oversized_radius,
+    path_extent,
     path_geometry,
     robot_radius,
 )
@@ -50,6 +52,8 @@ __all__ = [
     "PerceptionArea",
     "build_inference_map",
     "encode_classes",
+    "oversized_radius",
+    "path_extent",
     "path_geometry",
     "robot_radius",
 ]

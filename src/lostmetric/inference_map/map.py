@@ -7,6 +7,7 @@ package notes); ``build_inference_map`` merges same-class regions that overlap i
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -17,8 +18,9 @@ from numpy.typing import ArrayLike
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from lostmetric.arrays import median_spacing
 from lostmetric.criteria import PIONEER_AREA_M2
-from lostmetric.errors import InputError, is_finite_real, is_real
+from lostmetric.errors import GrowthRadiusWarning, InputError, is_finite_real, is_real
 from lostmetric.inference_map.area_graph import AreaGraph, encode_classes
 from lostmetric.inference_map.exact import _regions_exact
 from lostmetric.inference_map.grid import _regions_grid
@@ -33,6 +35,11 @@ that offset agree with those at the origin to 1e-8 m² (``build_inference_map`` 
 MIN_GROWTH_RADIUS_M = 1e-6
 """Smallest growth radius, metres (a micrometre): below it the regions' areas lose their
 precision and, far below, underflow to 0."""
+
+MAX_RADIUS_SPACINGS = 100
+"""A growth radius over this many median location spacings draws a `GrowthRadiusWarning`: an
+area in cm² given as m² makes the radius 100 times the meant one (the paper's robot radius is
+3.1 spacings of the simulated 5 Hz lab, 0.1-0.2 of the Carmen logs)."""
 
 MAX_GRID_CELLS = 10**9
 """The ``grid`` method refuses a bounding box of more than 10⁹ cells (at the default cell size
@@ -203,6 +210,48 @@ class PathGeometry:
     overlap: np.ndarray
 
 
+def path_extent(xy: ArrayLike) -> float:
+    """The longer side (metres) of the bounding box of a path's locations x, y (0 for none)."""
+    pts = np.asarray(xy, dtype=float).reshape(-1, 2)
+    return float(np.ptp(pts, axis=0).max()) if len(pts) else 0.0
+
+
+def oversized_radius(
+    radius: float,
+    extent: float,
+    spacing: float,
+    robot_area: float,
+    from_area: bool,
+    where: str = "the path",
+) -> str | None:
+    """The warning for a growth radius (metres) larger than a path's ``extent`` (metres, see
+    `path_extent`) or over `MAX_RADIUS_SPACINGS` times the median ``spacing`` of its locations
+    (metres, `median_spacing`), else None. A path at one point is not warned about.
+
+    Every region then reaches past the whole path, or each one covers hundreds of locations,
+    so the areas' sizes are mostly ground the robot never saw. ``from_area`` says the radius
+    came from ``robot_area`` (square metres).
+    """
+    if extent > 0 and radius > extent:
+        what = (
+            f"is larger than the extent of {where} ({extent:.3g} m): every region reaches past "
+            "the whole path"
+        )
+    elif spacing > 0 and radius > MAX_RADIUS_SPACINGS * spacing:
+        what = (
+            f"is {radius / spacing:.0f} times the median location spacing of {where} "
+            f"({spacing:.3g} m): each region covers hundreds of locations"
+        )
+    else:
+        return None
+    cause = (
+        f"from the robot area of {robot_area:g} m², is that square metres?"
+        if from_area
+        else "as given"
+    )
+    return f"growth radius {radius:g} m ({cause}) {what}"
+
+
 def path_geometry(
     xy: ArrayLike,
     growth_radius: float | None = None,
@@ -234,6 +283,11 @@ def path_geometry(
     cell = radius / GRID_CELLS_PER_RADIUS if cell_size is None else float(cell_size)
     if not math.isfinite(cell) or cell <= 0:
         raise InputError(f"cell size must be a positive number of metres, got {cell_size}")
+    message = oversized_radius(
+        radius, path_extent(pts), median_spacing([pts]), robot_area, growth_radius is None
+    )
+    if message:
+        warnings.warn(message, GrowthRadiusWarning, stacklevel=2)
     if method == "exact":
         sizes_m2, touch, overlap = _regions_exact(pts, radius)
     elif method == "grid":

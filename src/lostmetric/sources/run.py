@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from lostmetric.arrays import median_spacing
 from lostmetric.atomic import atomic_dir
 from lostmetric.errors import InputError
 from lostmetric.jsonfile import read_json, require
@@ -431,11 +432,8 @@ class Dataset:
 
 def location_spacing(runs: Sequence[Run]) -> float:
     """Median distance (metres) between consecutive locations of ``runs``, ignoring steps < 1 mm;
-    NaN when no run moves."""
-    per_run = [np.hypot(*np.diff(np.asarray(r.odom)[:, :2], axis=0).T) for r in runs if len(r) > 1]
-    steps = np.concatenate(per_run) if per_run else np.zeros(0)
-    steps = steps[steps >= 1e-3]
-    return float(np.median(steps)) if steps.size else float("nan")
+    NaN when no run moves (`median_spacing` of their odometry)."""
+    return median_spacing([r.odom for r in runs])
 
 
 def run_names(head: dict[str, Any], source: str | os.PathLike) -> list[str]:
