@@ -28,3 +28,12 @@ def test_one_differing_value_does_not_warn(module):
     with warnings.catch_warnings():
         warnings.simplefilter("error", InputWarning)
         est.fit(X)
+
+
+def test_fcm_refuses_constant_signatures_saying_so():
+    """Before, they reached the iteration and were refused as distances out of float range."""
+    from lostmetric.errors import InputError
+
+    X = np.full((40, 8), 3.5, dtype=np.float32)
+    with pytest.raises(InputError, match="all 40 training signatures are the same"):
+        make_module("fcm", n_classes=5, random_state=0).fit(X)

@@ -609,7 +609,12 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
             m = fuzzifier(X.shape[0], X.shape[1])
         check_enough_samples(X, n_classes, name)
         spread = self._spread(X)
-        if 0.0 < spread < MIN_SPREAD:
+        if spread == 0.0:
+            raise InputError(
+                f"{name}: all {X.shape[0]} training signatures are the same, so there is "
+                "nothing to cluster (a covered camera, a blank scan?)"
+            )
+        if spread < MIN_SPREAD:
             raise InputError(
                 f"{name}: the signatures lie within {spread:.3g} of their mean (RMS), below "
                 f"{MIN_SPREAD:g}, where distances reach the floor of 2.2e-16 that memberships "
