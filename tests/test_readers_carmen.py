@@ -285,5 +285,9 @@ def test_inspect_carmen_name_prints_warnings(tmp_path, monkeypatch, capsys):
         "4 scan timestamps did not increase: each set 1 ms after the previous"
     ]
     assert main(["signatures", "carmen:intel", "-o", str(tmp_path / "run")]) == 0
+    assert (
+        "lostmetric signatures: warning: intel-corrected: 4 scan timestamps did not increase"
+        in capsys.readouterr().err
+    )
     assert main(["inspect", "carmen:nosuch"]) == 2
     assert "unknown Carmen building 'nosuch'" in capsys.readouterr().err

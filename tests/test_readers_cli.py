@@ -247,3 +247,23 @@ def test_a_run_directory_benches_like_any_recording(tmp_path, capsys, monkeypatc
         ["range", "leader", "8"],
         ["range-sorted", "leader", "8"],
     ]
+
+
+def test_a_dataset_names_its_run_folders_for_a_figure_and_its_missing_frames(tmp_path, capsys):
+    """`inspect DATASET -o` asked for bag topics; `signatures DATASET` of a camera dataset made
+    without frames pointed nowhere (session 23's docs audit)."""
+    from bench_helpers import make_dataset
+
+    ds = make_dataset(tmp_path / "ds")
+    assert main(["inspect", str(ds), "-o", str(tmp_path / "f.png")]) == 2
+    err = capsys.readouterr().err
+    assert "-o draws one run, and the dataset holds 4 runs" in err
+    assert f"name one of its run folders ({ds / 'train-0'}, ...)" in err
+    assert not (tmp_path / "f.png").exists()
+    assert main(["inspect", str(ds / "train-0"), "-o", str(tmp_path / "f.png")]) == 0
+    assert cv2.imread(str(tmp_path / "f.png")) is not None
+    capsys.readouterr()
+    assert main(["signatures", str(ds), "-o", str(tmp_path / "again")]) == 2
+    err = capsys.readouterr().err
+    assert "has no frames to compute signatures from" in err
+    assert "simulate --save-frames" in err and not (tmp_path / "again").exists()

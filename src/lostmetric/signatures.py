@@ -690,7 +690,10 @@ def sign_run(
         return run.with_signatures(sigs, laser_params(mr, cfg.sectors, nr))
     if run.frames is None or len(run.frames) == 0:
         raise InputError(
-            f"camera run {run.name!r} has no frames to compute signatures from", source
+            f"camera run {run.name!r} has no frames to compute signatures from (a dataset "
+            "keeps them only when made by simulate --save-frames: make it anew from its "
+            "recording instead)",
+            source,
         )
     parts: list[dict[str, np.ndarray]] = []
     step = 64

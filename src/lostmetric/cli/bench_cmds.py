@@ -208,8 +208,9 @@ def _refuse_unused_dataset_options(args: argparse.Namespace) -> None:
         options.refuse_unused(
             args,
             [*building, "dataset_seed"],
-            f"{spec} is a dataset folder, used as it is (lostmetric signatures DATASET -o DIR "
-            "makes its signatures anew, from frames it keeps)",
+            f"{spec} is a dataset folder, used as it is (make it anew from its recording with "
+            "these options; lostmetric signatures DATASET -o DIR recomputes a dataset that "
+            "keeps its frames or scans, as simulate --save-frames makes)",
         )
         return
     if kind == "sim":

@@ -27,13 +27,20 @@ from lostmetric.progress import progress_bar
 from lostmetric.report.paths import result_record
 
 
-def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> None:
-    """Options shared by the commands that score maps."""
+def add_metric_options(
+    p: argparse.ArgumentParser, recorded: bool = True, refused: tuple[str, ...] = ()
+) -> None:
+    """Options shared by the commands that score maps; those named in ``refused`` (``question``,
+    ``robot_area``) are left out of ``--help``, and the command refuses them saying why."""
+
+    def helped(dest: str, text: str) -> str:
+        return argparse.SUPPRESS if dest in refused else text
+
     p.add_argument(
         "--question",
         choices=QUESTIONS,
         default="where-was-i",
-        help="localisation question (paper section 4); default where-was-i",
+        help=helped("question", "localisation question (paper section 4); default where-was-i"),
     )
     if recorded:
         p.add_argument(
@@ -47,7 +54,10 @@ def add_metric_options(p: argparse.ArgumentParser, recorded: bool = True) -> Non
         type=options.positive,
         default=PIONEER_AREA_M2,
         metavar="M2",
-        help=f"robot footprint in m² (one robot-area unit); default {PIONEER_AREA_M2:g}",
+        help=helped(
+            "robot_area",
+            f"robot footprint in m² (one robot-area unit); default {PIONEER_AREA_M2:g}",
+        ),
     )
     options.add_criteria(p)
     p.add_argument(
@@ -368,8 +378,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_evaluate_map)
 
     p = sub.add_parser("starmaze", help="the paper's Starmaze under both questions")
-    p.add_argument("--arms", type=options.count_up_to(options.MAX_ARMS), default=9)
-    add_metric_options(p, recorded=False)
+    p.add_argument(
+        "--arms",
+        type=options.count_up_to(options.MAX_ARMS),
+        default=9,
+        help="arms of the Starmaze (default 9, the paper's)",
+    )
+    add_metric_options(p, recorded=False, refused=("question", "robot_area"))
     p.set_defaults(func=cmd_starmaze)
 
     p = sub.add_parser("plot-criteria", help="draw the Lost Metric surface (paper Figure 4)")
@@ -385,13 +400,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot-map", help="draw the inference map of a classified path")
     p.add_argument("path", metavar="PATH.csv")
     _figure_options(p, "MAP.png|.svg|.pdf")
-    p.add_argument("--robot-area", type=options.positive, default=PIONEER_AREA_M2, metavar="M2")
+    p.add_argument(
+        "--robot-area",
+        type=options.positive,
+        default=PIONEER_AREA_M2,
+        metavar="M2",
+        help=f"robot footprint in m² (one robot-area unit); default {PIONEER_AREA_M2:g}",
+    )
     _map_options(p)
     p.set_defaults(func=cmd_plot_map)
 
     p = sub.add_parser("demo", help="evaluate a synthetic classified wander")
     p.add_argument(
-        "--locations", type=options.count_up_to(options.MAX_DEMO_LOCATIONS), default=3000
+        "--locations",
+        type=options.count_up_to(options.MAX_DEMO_LOCATIONS),
+        default=3000,
+        help="locations of the synthetic wander (default 3000)",
     )
     options.add_seed(p, "dataset", "the wander and its classes", ("--seed",))
     options.add_seed(p, "start", "the start locations (default: the dataset seed)", default=None)

@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
 from lostmetric.cli import options
 from lostmetric.cli.output import wrote
-from lostmetric.errors import InputError, counted
+from lostmetric.errors import InputError, InputWarning, counted
 from lostmetric.report.inspect_plot import save_inspect_figure
 from lostmetric.signatures import SignatureConfig, sign_dataset, sign_run
 from lostmetric.sources.detect import open_run, source_kind, source_path, source_sensor
@@ -131,7 +132,7 @@ def cmd_signatures(args: argparse.Namespace) -> int:
 
 def _warn(run: Run) -> None:
     for w in run_warnings(run):
-        print(f"lostmetric: warning: {run.name}: {w}", file=sys.stderr)
+        warnings.warn(f"{run.name}: {w}", InputWarning, stacklevel=2)
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
@@ -146,6 +147,13 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         options.refuse_unused(args, ("centre", "radii", "panorama", "sectors"), "no -o figure")
     info, run = summarise_source(path, **read_options(args))
     if args.out is not None:
+        if info["kind"] == "dataset":
+            names = [r["name"] for r in info["runs"]]
+            raise InputError(
+                f"-o draws one run, and the dataset holds {counted(len(names), 'run')}: name "
+                f"one of its run folders ({Path(path) / names[0]}, ...)",
+                path,
+            )
         if run is None:
             raise InputError("no run could be read (name --image-topic and --odom-topic)", path)
         save_inspect_figure(run, args.out, signature_config(args))
