@@ -33,14 +33,12 @@ def add_metric_options(
     """Options shared by the commands that score maps; those named in ``refused`` (``question``,
     ``robot_area``) are left out of ``--help``, and the command refuses them saying why."""
 
-    def helped(dest: str, text: str) -> str:
-        return argparse.SUPPRESS if dest in refused else text
-
+    text = "localisation question (paper section 4); default where-was-i"
     p.add_argument(
         "--question",
         choices=QUESTIONS,
         default="where-was-i",
-        help=helped("question", "localisation question (paper section 4); default where-was-i"),
+        help=argparse.SUPPRESS if "question" in refused else text,
     )
     if recorded:
         p.add_argument(
@@ -49,16 +47,7 @@ def add_metric_options(
             default="explore",
             help="explore neighbouring areas, or follow the recorded path",
         )
-    p.add_argument(
-        "--robot-area",
-        type=options.positive,
-        default=PIONEER_AREA_M2,
-        metavar="M2",
-        help=helped(
-            "robot_area",
-            f"robot footprint in m² (one robot-area unit); default {PIONEER_AREA_M2:g}",
-        ),
-    )
+    _add_robot_area(p, hidden="robot_area" in refused)
     options.add_criteria(p)
     p.add_argument(
         "--max-steps",
@@ -75,6 +64,17 @@ def add_metric_options(
         "the results do not depend on it",
     )
     options.add_json(p)
+
+
+def _add_robot_area(p: argparse.ArgumentParser, hidden: bool = False) -> None:
+    text = f"robot footprint in m² (one robot-area unit); default {PIONEER_AREA_M2:g}"
+    p.add_argument(
+        "--robot-area",
+        type=options.positive,
+        default=PIONEER_AREA_M2,
+        metavar="M2",
+        help=argparse.SUPPRESS if hidden else text,
+    )
 
 
 def _map_options(p: argparse.ArgumentParser) -> None:
@@ -400,13 +400,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot-map", help="draw the inference map of a classified path")
     p.add_argument("path", metavar="PATH.csv")
     _figure_options(p, "MAP.png|.svg|.pdf")
-    p.add_argument(
-        "--robot-area",
-        type=options.positive,
-        default=PIONEER_AREA_M2,
-        metavar="M2",
-        help=f"robot footprint in m² (one robot-area unit); default {PIONEER_AREA_M2:g}",
-    )
+    _add_robot_area(p)
     _map_options(p)
     p.set_defaults(func=cmd_plot_map)
 
