@@ -249,7 +249,19 @@ def test_exhausted_round_trips_and_an_older_store_reads_it_as_unknown(tmp_path):
 
 @pytest.mark.parametrize(
     ("column", "value", "needle"),
-    [("params", "{not json", "Expecting property name"), ("scores", b"12345", "buffer size")],
+    [
+        ("params", "{not json", "Expecting property name"),
+        ("scores", b"12345", "buffer size"),
+        ("rmse", -0.5, "rmse is -0.5, expected a value in [0, 1]"),
+        ("rmse", "abc", "rmse is 'abc', expected a number"),
+        ("rmse", None, "rmse is nan, expected a value in [0, 1]"),  # NULL, yet no error
+        ("n", "four", "n is 'four', expected an integer >= 1"),
+        ("seed", 1.5, "seed is 1.5, expected an integer >= 0"),
+        ("localised_fraction", 3.0, "localised_fraction is 3.0"),
+        ("exhausted", -5, "exhausted is -5"),
+        ("mean_area", -1.0, "mean_area is -1.0, expected a value >= 0"),
+        ("scores", np.array([0.5, 1.5]).tobytes(), "scores outside [0, 1]"),
+    ],
 )
 def test_a_damaged_row_is_an_input_error_naming_store_and_key(tmp_path, column, value, needle):
     db = tmp_path / "s.sqlite"
@@ -263,6 +275,30 @@ def test_a_damaged_row_is_an_input_error_naming_store_and_key(tmp_path, column, 
     assert err.value.source == str(db)
     assert err.value.where == "the row of key 'k1'"
     assert needle in err.value.what
+
+
+def test_a_failed_row_may_hold_nan_metrics(tmp_path):
+    from dataclasses import replace
+
+    nan = float("nan")
+    failed = replace(_result("k1"), error="boom", rmse=nan, localised_fraction=nan)
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        store.put(failed)
+        assert store.get("k1").error == "boom"
+
+
+def test_a_store_with_a_trigger_is_refused_untouched(tmp_path):
+    """A trigger ran on bench's first insert and deleted every stored row (session 23)."""
+    db = tmp_path / "s.sqlite"
+    with ResultStore(db) as store:
+        store.put(_result("k1"))
+    with sqlite3.connect(db) as conn:
+        conn.execute("CREATE TRIGGER wipe AFTER INSERT ON results BEGIN DELETE FROM results; END")
+    conn.close()
+    before = db.read_bytes()
+    with pytest.raises(InputError, match=r"holds a trigger \(wipe\)"):
+        ResultStore(db)
+    assert db.read_bytes() == before
 
 
 def test_markdown_export_keeps_one_line_per_row_whatever_the_cells_hold():

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from lostmetric.errors import InputError, is_finite_real
+from lostmetric.errors import InputError, is_finite_real, plain_number_text
 
 PIONEER_AREA_M2 = 0.0418
 """Footprint of the paper's Pioneer robot, 418 cm², in square metres: one robot-area unit."""
@@ -109,8 +109,13 @@ class LostCriteria:
         for name, value in items:
             key = self.ALIASES.get(name, name)
             if key not in names:
-                raise InputError(f"unknown criterion {name!r}; known: {', '.join(sorted(names))}")
+                known = sorted("lambda" if n == "lam" else n for n in names)
+                raise InputError(f"unknown criterion {name!r}; known: {', '.join(known)}")
+            if key in changes:
+                raise InputError(f"criterion {name} is given twice")
             try:
+                if isinstance(value, str) and not plain_number_text(value):
+                    raise ValueError(value)
                 changes[key] = float(value)
             except (TypeError, ValueError):
                 raise InputError(f"criterion {name} must be a number, got {value!r}") from None

@@ -24,6 +24,12 @@ class InputError(ValueError):
         super().__init__(": ".join(parts))
 
 
+def plain_number_text(text: str) -> bool:
+    """Whether ``text`` may be handed to ``float`` or ``int``: ASCII and no ``_``, which Python
+    reads (``1_0`` as 10, Arabic-Indic digits as digits) and a CSV or an option should not."""
+    return text.isascii() and "_" not in text
+
+
 def parse_float(
     text: str,
     name: str,
@@ -48,7 +54,7 @@ def parse_float(
     """
     where = None if line is None else f"line {line}"
     try:
-        if "_" in text:
+        if not plain_number_text(text):
             raise ValueError(text)
         value = float(text)
     except ValueError:

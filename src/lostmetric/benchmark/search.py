@@ -176,7 +176,7 @@ def run_search(
             sampler=make_sampler(sampler, seed, n_trials),
             directions=["minimize", "minimize"] if two else ["minimize"],
         )
-    except (ValueError, SQLAlchemyError) as exc:
+    except (ValueError, SQLAlchemyError, ImportError) as exc:  # ImportError: no DB driver
         reason = " ".join(str(exc).split())[:200]
         raise InputError(f"cannot open the Optuna study {name!r} ({reason})", storage) from None
     batch = DEFAULT_BATCH if batch is None else max(1, int(batch))
@@ -247,10 +247,18 @@ def check_storage(storage: str) -> None:
     from sqlalchemy.exc import ArgumentError, NoSuchModuleError
 
     try:
-        make_url(storage).get_dialect()
+        dialect = make_url(storage).get_dialect()
     except (ArgumentError, NoSuchModuleError, ValueError, ImportError) as exc:
         reason = " ".join(str(exc).split())[:160]
         raise InputError(f"not a usable Optuna storage URL ({reason})", storage) from None
+    try:
+        dialect.import_dbapi()
+    except ImportError as exc:
+        raise InputError(
+            f"the {dialect.name} database driver is not installed ({exc}); install it, or use "
+            "sqlite:///FILE",
+            storage,
+        ) from None
     if storage.startswith("sqlite:///"):
         check_optuna_sqlite(Path(storage[len("sqlite:///") :]))
 

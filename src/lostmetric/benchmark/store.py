@@ -185,7 +185,8 @@ def _to_sql(result: ConfigResult, created: float) -> tuple:
 
 
 def _from_sql(row: dict[str, Any]) -> ConfigResult:
-    """The `ConfigResult` of a stored row (column name -> SQLite value)."""
+    """The `ConfigResult` of a stored row (column name -> SQLite value); a value of the wrong
+    type or outside its range raises ``ValueError`` (`_check_row`)."""
     d = dict(row)
     for name in _JSON_COLUMNS:
         d[name] = json.loads(d[name])
@@ -195,7 +196,43 @@ def _from_sql(row: dict[str, Any]) -> ConfigResult:
         d[name] = float("nan") if d[name] is None else d[name]
     labels = d.get("map_labels")
     d["map_labels"] = None if labels is None else np.frombuffer(labels, dtype="<i8").copy()
+    _check_row(d)
     return ConfigResult(**d)
+
+
+_INT_COLUMNS = {"n": 1, "seed": 0, "random_state": 0, "n_classes": 0}
+"""Integer columns and their smallest value."""
+_UNIT_COLUMNS = ("rmse", "localised_fraction")
+"""Real columns of a computed configuration that lie in [0, 1]."""
+
+
+def _check_row(d: dict[str, Any]) -> None:
+    """Refuse (``ValueError``) a row whose values no benchmark writes: a store edited by hand
+    or by another program, which would otherwise crash or print an RMSE of -0.5 as valid."""
+    for name, low in _INT_COLUMNS.items():
+        value = d[name]
+        if not isinstance(value, int) or value < low:
+            raise ValueError(f"{name} is {value!r}, expected an integer >= {low}")
+    exhausted = d.get("exhausted")
+    if exhausted is not None and (not isinstance(exhausted, int) or exhausted < 0):
+        raise ValueError(f"exhausted is {exhausted!r}, expected an integer >= 0 or NULL")
+    for name in (*_NULL_NAN, "fit_seconds", "total_seconds", "created"):
+        value = d[name]
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ValueError(f"{name} is {value!r}, expected a number")
+    if d["error"] is not None:
+        return
+    for name in _UNIT_COLUMNS:
+        if not 0.0 <= d[name] <= 1.0:
+            raise ValueError(f"{name} is {d[name]!r}, expected a value in [0, 1]")
+    for name in ("mean_steps", "mean_area", "n_areas"):
+        if d[name] < 0:  # NaN (no path localised) passes
+            raise ValueError(f"{name} is {d[name]!r}, expected a value >= 0")
+    scores = d["scores"]
+    if scores.size and not (
+        np.isfinite(scores).all() and (scores >= 0).all() and (scores <= 1).all()
+    ):
+        raise ValueError("scores outside [0, 1]")
 
 
 class ResultStore:
@@ -266,6 +303,10 @@ class ResultStore:
                     for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")
                     if not r[0].startswith("sqlite_")
                 }
+                triggers = [
+                    r[0]
+                    for r in conn.execute("SELECT name FROM sqlite_master WHERE type='trigger'")
+                ]
                 version = None
                 if names == {"meta", "results"}:
                     version = conn.execute("SELECT value FROM meta WHERE name='schema'").fetchone()
@@ -277,6 +318,12 @@ class ResultStore:
             shown = ", ".join(sorted(names)[:5]) or "none"
             raise InputError(
                 f"not a lostmetric results database (its tables: {shown}); left untouched",
+                self.path,
+            )
+        if triggers:
+            raise InputError(
+                f"holds a trigger ({triggers[0]}), which a lostmetric results database never "
+                "has and which would run on every write; left untouched",
                 self.path,
             )
         if version is None or version[0] != str(SCHEMA_VERSION):

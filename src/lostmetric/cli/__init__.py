@@ -97,11 +97,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status."""
-    parser = build_parser()
-    try:
+    try:  # building the parser imports every command's libraries: a second or two
+        parser = build_parser()
         args, extra = parser.parse_known_args(argv)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else EXIT_INPUT
+    except KeyboardInterrupt:
+        print("lostmetric: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPT
     prog = f"lostmetric {args.command}"
     args.given, args.flags = _given(argv, args.command)
     if extra:

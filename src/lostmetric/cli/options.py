@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from lostmetric.criteria import LostCriteria
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, plain_number_text
 from lostmetric.localisation import MAX_BUDGET, MAX_STATES
 from lostmetric.signatures import MAX_RANGE_LIMITS
 from lostmetric.sources.run import check_name
@@ -32,6 +32,8 @@ FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 def _int(text: str) -> int:
     try:
+        if not plain_number_text(text):
+            raise ValueError(text)
         return int(text)
     except ValueError:
         shown = text if len(text) <= 40 else text[:37] + "..."
@@ -41,6 +43,8 @@ def _int(text: str) -> int:
 def number(text: str) -> float:
     """A finite float."""
     try:
+        if not plain_number_text(text):
+            raise ValueError(text)
         value = float(text)
     except ValueError:
         shown = text if len(text) <= 40 else text[:37] + "..."

@@ -14,6 +14,7 @@ import cv2
 import numpy as np
 
 from lostmetric.errors import InputError
+from lostmetric.jsonfile import require_regular_file
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 _PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -63,7 +64,9 @@ def read_frames(
     frames: np.ndarray | None = None
     for i, f in enumerate(files):
         try:
-            data = Path(f).read_bytes()
+            data = require_regular_file(f).read_bytes()
+        except InputError as exc:
+            raise InputError(exc.what, f, f"frame {i}") from None
         except OSError as exc:
             raise InputError(f"cannot read image ({exc.strerror})", f, f"frame {i}") from exc
         img = decode_image(data, f, f"frame {i}")

@@ -31,7 +31,7 @@ import numpy as np
 from lostmetric.arrays import median_spacing
 from lostmetric.atomic import atomic_dir
 from lostmetric.errors import InputError
-from lostmetric.jsonfile import read_json, require
+from lostmetric.jsonfile import read_json, require, require_regular_file
 from lostmetric.signatures import STORED_CAMERA_TYPES, align_signatures, check_signature_params
 from lostmetric.sources.common import check_increasing, encode_png, read_frames
 
@@ -148,9 +148,10 @@ class Run:
         sigs = {}
         for key, value in dict(self.signatures).items():
             arr = np.asarray(value, dtype=np.float32)
-            if arr.ndim != 2 or arr.shape[0] != n:
+            if arr.ndim != 2 or arr.shape[0] != n or (n and arr.shape[1] == 0):
                 raise InputError(
-                    f"signature {key!r} must have shape ({n}, sectors), got {arr.shape}"
+                    f"signature {key!r} must have shape ({n}, sectors) with sectors >= 1, got "
+                    f"{arr.shape}"
                 )
             bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
             if bad.size:
@@ -466,7 +467,9 @@ def check_npz(path: Path) -> None:
 
     Raises `InputError` when a member declares more data than it holds (a hostile or truncated
     file), is compressed beyond what deflate can do, or holds objects (pickles).
+    A device or FIFO under its name is refused before it is opened.
     """
+    require_regular_file(path)
     try:
         with zipfile.ZipFile(path) as archive:
             for info in archive.infolist():

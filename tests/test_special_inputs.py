@@ -1,0 +1,101 @@
+"""Inputs from session 23's bad-input audit: special files, strict numbers, tracebacks."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lostmetric.cli import main
+from lostmetric.criteria import LostCriteria
+from lostmetric.errors import InputError, parse_float
+from lostmetric.sources.common import read_frames
+from lostmetric.sources.run import Run
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_readers_folder import rand_frames, write_frames  # noqa: E402
+
+
+@pytest.mark.parametrize("kind", ["fifo", "devzero"])
+def test_a_frame_that_is_a_fifo_or_a_device_is_refused_naming_it(tmp_path, kind):
+    """A FIFO frame hung the reader; a frame linked to /dev/zero ate all memory."""
+    paths = write_frames(tmp_path, rand_frames(4))
+    paths[2].unlink()
+    if kind == "fifo":
+        os.mkfifo(paths[2])
+    else:
+        paths[2].symlink_to("/dev/zero")
+    with pytest.raises(InputError) as err:
+        read_frames(paths)
+    assert err.value.source == str(paths[2]) and err.value.where == "frame 2"
+    assert "not a regular file" in err.value.what
+
+
+def test_a_run_file_linked_to_a_device_is_refused(tmp_path):
+    rng = np.random.default_rng(0)
+    Run("r", np.arange(5.0), rng.normal(size=(5, 3)), signatures={"red": np.ones((5, 4))}).save(
+        tmp_path / "r"
+    )
+    npz = tmp_path / "r" / "signatures.npz"
+    npz.unlink()
+    npz.symlink_to("/dev/zero")
+    with pytest.raises(InputError, match="not a regular file") as err:
+        Run.load(tmp_path / "r")
+    assert err.value.source == str(npz)
+
+
+def test_a_signature_of_no_sectors_is_refused():
+    """It passed the checks and crashed the dataset's alignment (an FFT of 0 points)."""
+    with pytest.raises(InputError, match=r"sectors >= 1, got \(5, 0\)"):
+        Run("r", np.arange(5.0), np.zeros((5, 3)), signatures={"red": np.zeros((5, 0))})
+
+
+@pytest.mark.parametrize("text", ["1_0", "٣", "１"])
+def test_numbers_python_reads_but_a_file_or_option_should_not(text):
+    """``float`` reads ``1_0`` as 10 and non-ASCII digits as digits."""
+    with pytest.raises(InputError, match="is not a number"):
+        parse_float(text, "x", "f.csv", 3)
+    with pytest.raises(InputError, match="must be a number"):
+        LostCriteria().with_overrides([f"omega={text}"])
+    assert main(["starmaze", "--arms", text]) == 2
+    assert parse_float("1e1", "x") == LostCriteria().with_overrides(["omega=10"]).omega == 10
+
+
+def test_a_criterion_given_twice_is_refused_and_the_known_names_are_the_papers():
+    with pytest.raises(InputError, match="criterion omega is given twice"):
+        LostCriteria().with_overrides(["omega=5", "omega=6"])
+    with pytest.raises(InputError, match="given twice"):
+        LostCriteria().with_overrides({"lambda": 1, "lam": 2})
+    with pytest.raises(InputError, match="known: lambda, omega, t_lambda, t_theta, t_w, theta"):
+        LostCriteria().with_overrides(["lamda=1"])
+
+
+def test_ctrl_c_while_the_commands_load_is_one_line(monkeypatch, capsys):
+    """It printed a 60-line KeyboardInterrupt traceback in the first second or two."""
+    import lostmetric.cli as cli
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "build_parser", interrupted)
+    assert main(["evaluate", "x.csv"]) == 130
+    assert capsys.readouterr().err == "lostmetric: interrupted\n"
+
+
+def test_a_storage_url_without_its_database_driver_is_refused_up_front(monkeypatch):
+    """Optuna raised a bare ImportError once the dataset had been made."""
+    from sqlalchemy.engine import make_url
+
+    from lostmetric.benchmark.search import check_storage
+
+    dialect = make_url("postgresql://u@127.0.0.1:1/db").get_dialect()
+
+    def missing(cls):
+        raise ModuleNotFoundError("No module named 'psycopg'")
+
+    monkeypatch.setattr(dialect, "import_dbapi", classmethod(missing))
+    with pytest.raises(InputError, match="the postgresql database driver is not installed"):
+        check_storage("postgresql://u@127.0.0.1:1/db")
