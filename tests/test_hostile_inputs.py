@@ -138,6 +138,18 @@ SIMPLE = {
         ["evaluate", CSV, "--method", "grid", "--cell-size", "1e-7"],
         "path.csv",
     ),
+    "evaluate-cell-size-over-radius": (
+        ["evaluate", CSV, "--method", "grid", "--cell-size", "5"],
+        "cell size 5 m is larger than the growth radius 0.115349 m",
+    ),
+    "evaluate-recorded-max-states": (
+        ["evaluate", CSV, "--mode", "recorded", "--max-states", "1"],
+        "--max-states has no effect here: --mode recorded follows the robot's own path",
+    ),
+    "evaluate-recorded-threads": (
+        ["evaluate", CSV, "--mode", "recorded", "--threads", "2"],
+        "--threads has no effect here",
+    ),
     "evaluate-start-fraction-0": (["evaluate", CSV, "--start-fraction", "0"], "--start-fraction"),
     "evaluate-start-fraction-1.5": (
         ["evaluate", CSV, "--start-fraction", "1.5"],
@@ -463,6 +475,10 @@ SIMPLE = {
     "results-store-missing": (["results", "--store", "{d}/none.db"], "{d}/none.db"),
     "results-store-empty": (["results", "--store", "{d}/empty.db"], "{d}/empty.db"),
     "results-store-foreign": (["results", "--store", "{d}/app.db"], "{d}/app.db"),
+    "results-out-over-a-database": (
+        ["results", "--store", "{d}/none.db", "-o", "{d}/app.db"],
+        "{d}/app.db: is an SQLite database",
+    ),
     "results-store-junk": (["results", "--store", "{d}/f.txt"], "{d}/f.txt"),
     "results-store-folder": (["results", "--store", "{d}/sub.png"], "{d}/sub.png"),
     "results-default-store-missing": (["results"], "results.sqlite"),

@@ -39,6 +39,34 @@ def test_scans_are_timed_by_the_ipc_timestamp_not_the_logger_one(tmp_path):
     assert run.meta["source"]["time_source"] == "ipc"
 
 
+@pytest.mark.parametrize("gz", [False, True])
+def test_a_byte_order_mark_does_not_cost_the_first_scan(tmp_path, gz):
+    """It was read as part of the first keyword, so the first FLASER line was skipped."""
+    import gzip
+
+    text = "".join(_flaser([1, 2, 3, 4], 1.0 + i) for i in range(3)).encode()
+    p = tmp_path / "b.log"
+    p.write_bytes(gzip.compress(b"\xef\xbb\xbf" + text) if gz else b"\xef\xbb\xbf" + text)
+    run = read_carmen(p, sectors=4)
+    np.testing.assert_array_equal(run.t, [1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize(
+    ("bad", "needle"),
+    [
+        ("ODOM 1 2 0.5 0 0 0 nan host 1.5\n", "ODOM value is not finite"),
+        ("ODOM 1 2 0.5 0 0 0 1_5 host 1.5\n", "ODOM line has a field that is not a number"),
+    ],
+)
+def test_a_bad_odom_line_is_named(tmp_path, bad, needle):
+    """A NaN ODOM stamp reached the scans' times: 'frame 1: timestamp is not finite', no file."""
+    p = tmp_path / "o.log"
+    p.write_text(_flaser([1, 2, 3, 4], 1.0) + bad + _flaser([1, 2, 3, 4], 2.0))
+    with pytest.raises(InputError, match=needle) as err:
+        read_carmen(p, sectors=4)
+    assert err.value.source == str(p) and err.value.where == "line 2"
+
+
 def test_pose_odometry_takes_the_raw_odometry_fields(tmp_path):
     p = tmp_path / "o.log"
     p.write_text("".join(_flaser([1, 2, 3, 4], 1.0 + i) for i in range(3)))

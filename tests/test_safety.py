@@ -197,6 +197,18 @@ def test_a_robot_area_in_square_centimetres_warns_naming_the_file(tmp_path, caps
     assert capsys.readouterr().err == ""
 
 
+def test_a_map_of_one_area_warns_that_its_rmse_of_0_says_nothing(tmp_path, capsys):
+    rows = "".join(f"{i},1.0,1.0,0,3\n" for i in range(100))
+    (tmp_path / "p.csv").write_text("t,x,y,theta,class\n" + rows)
+    assert main(["evaluate", str(tmp_path / "p.csv"), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert '"rmse": 0.0' in captured.out
+    assert f"{tmp_path / 'p.csv'}: the map has one perception area" in captured.err
+    (tmp_path / "g.json").write_text('{"areas": [{"id": 0, "class": 1, "size": 2}], "edges": []}')
+    assert main(["evaluate-map", str(tmp_path / "g.json")]) == 0
+    assert "g.json: the map has one perception area" in capsys.readouterr().err
+
+
 def test_csv_with_bom_reads_like_without(tmp_path, capsys):
     rows = "t,x,y,theta,class\n" + "".join(f"{i},{i * 0.1},0,0,{i % 3}\n" for i in range(40))
     (tmp_path / "a.csv").write_text(rows, encoding="utf-8")

@@ -119,8 +119,12 @@ def build_maps(runs, labels: list[np.ndarray], settings: Settings) -> list:
         warnings.simplefilter("ignore", GrowthRadiusWarning)
         for run, lab in zip(runs, labels, strict=True):
             xy, used = map_pose(run, settings.pose)
-            geometry = _geometry(run, used, xy, settings.growth_radius, settings.robot_area)
-            maps.append(build_inference_map(xy, lab, geometry=geometry))
+            try:
+                geometry = _geometry(run, used, xy, settings.growth_radius, settings.robot_area)
+                maps.append(build_inference_map(xy, lab, geometry=geometry))
+            except InputError as exc:
+                where = f"test run {run.name} ({used})"
+                raise InputError(exc.what, exc.source, where) from None
     return maps
 
 

@@ -172,6 +172,7 @@ def split_options(args: argparse.Namespace) -> SplitOptions:
 
 
 def _settings(args: argparse.Namespace, dataset: Any) -> Settings:
+    options.refuse_unsearched(args)
     criteria = options.lost_criteria(args.criteria)
     return Settings(
         criteria=dataclasses.asdict(criteria),
@@ -439,11 +440,28 @@ RESULT_SUFFIXES = {".csv": "csv", ".md": "markdown", ".tex": "latex", ".json": "
 """The format of ``results -o FILE`` by FILE's suffix, when --format is not given."""
 
 
+def _is_sqlite(path: Path) -> bool:
+    """Whether ``path`` is a regular file that starts as an SQLite database does."""
+    if not path.is_file():
+        return False
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(16) == b"SQLite format 3\x00"
+    except OSError:
+        return False
+
+
 def cmd_results(args: argparse.Namespace) -> int:
     """List stored results, or export them as CSV, Markdown or LaTeX."""
     path = args.store or _store_default()
     if args.out is not None and Path(args.out).resolve() == Path(path).resolve():
         raise InputError("-o names the results database itself; choose another file", path)
+    if args.out is not None and _is_sqlite(Path(args.out)):
+        raise InputError(
+            "is an SQLite database; -o writes an export (.csv, .md, .tex, .json) and will not "
+            "replace it",
+            args.out,
+        )
     with ResultStore(path, readonly=True) as store:
         rows = store.query(dataset=args.dataset, signature=args.signature, module=args.module)
     if args.json and not args.out:

@@ -118,6 +118,18 @@ def warn_empty_areas(imap: Any, source: str) -> None:
         )
 
 
+def warn_one_area(n_areas: int, source: str) -> None:
+    """Warn when a map has one perception area: every start is localised at once, so its
+    RMSE of 0 says nothing of the map (a path that never moves, a classifier of one class)."""
+    if n_areas == 1:
+        warnings.warn(
+            f"{source}: the map has one perception area, so every start is localised at once "
+            "and scores 1 (a path that does not move, or one class throughout?)",
+            InputWarning,
+            stacklevel=2,
+        )
+
+
 def _path_map(name: str, args: argparse.Namespace) -> Any:
     """The inference map of path CSV ``name`` with the geometry options of ``args``; its errors
     and warnings name the file."""
@@ -202,10 +214,12 @@ def _refuse_cell_size(args: argparse.Namespace) -> None:
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     _refuse_cell_size(args)
+    options.refuse_unsearched(args)
     criteria = _criteria(args)
     maps = []
     for name in args.paths:
         maps.append(_path_map(name, args))
+        warn_one_area(maps[-1].n_areas, name)
     total = sum(start_count(m.n_locations, args.start_fraction) for m in maps)
     with progress_bar("localising", total, options.show_progress(args), "starts") as advance:
         result = evaluate_maps(
@@ -233,6 +247,7 @@ def cmd_evaluate_map(args: argparse.Namespace) -> int:
         why = f"{args.map}'s sizes are in robot-area units (unit m2 would convert them)"
         options.refuse_unused(args, ["robot_area"], why)
     graph = area_graph_from_json(doc, str(args.map), args.robot_area)
+    warn_one_area(graph.n_areas, str(args.map))
     with progress_bar(
         "localising", graph.n_areas, options.show_progress(args), "starts"
     ) as advance:

@@ -602,6 +602,17 @@ def refuse_unused(args: argparse.Namespace, dests: Any, why: str) -> None:
         raise InputError(f"{', '.join(hit)} {verb} no effect here: {why}")
 
 
+def refuse_unsearched(args: argparse.Namespace) -> None:
+    """Refuse the explore search's options (``--max-states``, ``--threads``) under ``--mode
+    recorded``, which follows the robot's own path and searches nothing."""
+    if getattr(args, "mode", "explore") == "recorded":
+        refuse_unused(
+            args,
+            ["max_states", "threads"],
+            "--mode recorded follows the robot's own path and does not search",
+        )
+
+
 def refuse_unused_readers(
     args: argparse.Namespace, kind: str, name: str, reader_pose: bool = True
 ) -> None:

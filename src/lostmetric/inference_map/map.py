@@ -283,6 +283,11 @@ def path_geometry(
     cell = radius / GRID_CELLS_PER_RADIUS if cell_size is None else float(cell_size)
     if not math.isfinite(cell) or cell <= 0:
         raise InputError(f"cell size must be a positive number of metres, got {cell_size}")
+    if method == "grid" and cell > radius:
+        raise InputError(
+            f"cell size {cell:g} m is larger than the growth radius {radius:g} m: the grid "
+            f"cannot draw the regions (the default is R/{GRID_CELLS_PER_RADIUS})"
+        )
     message = oversized_radius(
         radius, path_extent(pts), median_spacing([pts]), robot_area, growth_radius is None
     )

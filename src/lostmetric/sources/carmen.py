@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, plain_number_text
 from lostmetric.jsonfile import require_regular_file
 from lostmetric.signatures import DEFAULT_MAX_RANGE, laser_params, laser_signatures
 from lostmetric.sources.common import check_increasing
@@ -96,12 +96,14 @@ def _open_text(path: Path) -> io.TextIOBase:
     with open(path, "rb") as fh:
         magic = fh.read(2)
     if magic == _GZIP_MAGIC:
-        return io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8", errors="replace")
-    return open(path, encoding="utf-8", errors="replace")
+        return io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8-sig", errors="replace")
+    return open(path, encoding="utf-8-sig", errors="replace")
 
 
 def _floats(parts: list[str], path: Path, ln: int, kind: str) -> np.ndarray:
     try:
+        if not plain_number_text("".join(parts)):
+            raise ValueError(parts)
         arr = np.array(parts, dtype=np.float64)
     except ValueError as exc:
         raise InputError(
@@ -180,7 +182,10 @@ def read_carmen_log(path: str | os.PathLike) -> CarmenLog:
                             path,
                             f"line {ln}",
                         )
-                    odom_rows.append(_floats(parts[1:8], path, ln, "ODOM"))
+                    row = _floats(parts[1:8], path, ln, "ODOM")
+                    if not np.isfinite(row).all():
+                        raise InputError("ODOM value is not finite", path, f"line {ln}")
+                    odom_rows.append(row)
                     odom_lines.append(ln)
                 elif tag == "PARAM" and len(parts) >= 3:
                     params[parts[1]] = parts[2]
