@@ -247,3 +247,34 @@ def test_leftovers_of_running_processes_and_foreign_names_are_kept(tmp_path, mon
     other.mkdir()
     sweep_stale(tmp_path / "out")
     assert other.is_dir()
+
+
+def test_a_marked_folder_holding_files_of_someone_else_is_not_replaced(tmp_path):
+    """`dataset -o DS` and `bench -o OUT` deleted NOTES.txt, a store, a folder of analyses put
+    in an output folder of ours (session 23's audit)."""
+    from lostmetric.report.outputs import is_output_entry
+    from lostmetric.sources.run import Run, is_dataset_entry
+
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in ("table2.csv", "settings.json", "report.html"):
+        (out / name).write_text("x")
+    (out / "figures").mkdir()
+    check_dir_target(out, ("table2.csv",), is_output_entry)  # only ours: replaceable
+    (out / "NOTES.txt").write_text("mine")
+    (out / "st.sqlite").write_text("")
+    with pytest.raises(InputError, match=r"holds 'NOTES.txt' and 1 more, which lostmetric"):
+        check_dir_target(out, ("table2.csv",), is_output_entry)
+    check_dir_target(out, ("table2.csv",))  # without the test, as before
+
+    rng = np.random.default_rng(0)
+    run = Run("r", np.arange(4.0), rng.normal(size=(4, 3)), signatures={"red": np.ones((4, 2))})
+    run.save(tmp_path / "ds" / "train-0")
+    (tmp_path / "ds" / "dataset.json").write_text("{}")
+    check_dir_target(tmp_path / "ds", ("dataset.json",), is_dataset_entry)
+    (tmp_path / "ds" / "train-0" / "a.py").write_text("print(1)")
+    with pytest.raises(InputError, match="holds 'train-0'"):
+        check_dir_target(tmp_path / "ds", ("dataset.json",), is_dataset_entry)
+    with pytest.raises(InputError, match="holds 'a.py'"):
+        run.save(tmp_path / "ds" / "train-0")
+    assert (tmp_path / "ds" / "train-0" / "a.py").read_text() == "print(1)"

@@ -51,6 +51,16 @@ def test_poses_csv_with_frame_column(tmp_path):
     np.testing.assert_array_equal(run.frames, frames[[2, 0]])
 
 
+def test_a_frame_named_by_two_poses_is_refused(tmp_path):
+    """Every row naming 0000.png gave a run of one image repeated (session 23's audit)."""
+    write_frames(tmp_path, rand_frames(3))
+    rows = "".join(f"{i},{i},0,0,0000.png\n" for i in range(3))
+    (tmp_path / "poses.csv").write_text("t,x,y,theta,frame\n" + rows)
+    with pytest.raises(InputError, match=r"'0000.png' is named again \(first by pose 0\)") as err:
+        read_folder(tmp_path)
+    assert err.value.where == "pose 1"
+
+
 def test_tum_with_numeric_names(tmp_path):
     frames = rand_frames(3)
     write_frames(tmp_path, frames, names=["10.00.png", "10.50.png", "11.02.png"])

@@ -8,7 +8,7 @@ import os
 import shutil
 import stat
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from lostmetric.errors import InputError
@@ -127,10 +127,16 @@ def sweep_stale(target: str | os.PathLike) -> None:
             shutil.rmtree(leftover, ignore_errors=True)
 
 
-def check_dir_target(target: str | os.PathLike, markers: tuple[str, ...] = ()) -> None:
+def check_dir_target(
+    target: str | os.PathLike,
+    markers: tuple[str, ...] = (),
+    ours: Callable[[Path], bool] | None = None,
+) -> None:
     """Refuse (`InputError`) to replace ``target`` unless it is missing, an empty folder, or a
     folder holding one of ``markers`` (a folder we wrote before): never a file, never a folder
-    of someone else's files."""
+    of someone else's files. With ``ours`` (does a top-level entry look like one we write?), a
+    marked folder that also holds other entries is refused too: replacing it would delete them.
+    """
     target = Path(target)
     if not target.exists() and not target.is_symlink():
         return
@@ -142,19 +148,33 @@ def check_dir_target(target: str | os.PathLike, markers: tuple[str, ...] = ()) -
             "will not replace it (name a new folder)",
             target,
         )
+    if ours is not None:
+        foreign = sorted(e.name for e in target.iterdir() if not ours(e))
+        if foreign:
+            more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
+            raise InputError(
+                f"holds {foreign[0]!r}{more}, which lostmetric does not write there; will not "
+                "replace the folder and delete them (move them out, or name a new folder)",
+                target,
+            )
 
 
 @contextlib.contextmanager
-def atomic_dir(target: str | os.PathLike, markers: tuple[str, ...] = ()) -> Iterator[Path]:
+def atomic_dir(
+    target: str | os.PathLike,
+    markers: tuple[str, ...] = (),
+    ours: Callable[[Path], bool] | None = None,
+) -> Iterator[Path]:
     """Yield a temporary directory next to ``target``; on success it replaces ``target``.
 
-    ``target`` must be missing, empty, or hold one of ``markers`` (see `check_dir_target`).
+    ``target`` must be missing, empty, or hold one of ``markers`` and, with ``ours``, nothing
+    else (see `check_dir_target`).
     A killed run leaves the old ``target`` or the new one; its leftovers are swept next time.
     Every file and folder of the new one is flushed to disk before the rename, and the parent
     folder after it, as in `atomic_path`.
     """
     target = Path(target)
-    check_dir_target(target, markers)
+    check_dir_target(target, markers, ours)
     prefix = target.parent / f".{target.name}."
     try:
         target.parent.mkdir(parents=True, exist_ok=True)

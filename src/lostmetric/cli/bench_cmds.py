@@ -38,7 +38,7 @@ from lostmetric.cli import options
 from lostmetric.cli.output import finite, print_json
 from lostmetric.cli.source_cmds import read_options, signature_config
 from lostmetric.errors import InputError, counted
-from lostmetric.report.outputs import OUTPUT_MARKERS, write_outputs
+from lostmetric.report.outputs import OUTPUT_MARKERS, is_output_entry, write_outputs
 from lostmetric.report.tables import export_row, export_rows, format_table
 
 
@@ -267,7 +267,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     """Run the class-space benchmark and write Table 2, curves and the report."""
     check_store(args.store or _store_default())
     if args.out:
-        check_dir_target(args.out, OUTPUT_MARKERS)
+        check_dir_target(args.out, OUTPUT_MARKERS, is_output_entry)
         _store_outside(args.store or _store_default(), args.out)
     n_grid = parse_n_grid(args.n_grid)
     if args.seeds is None:

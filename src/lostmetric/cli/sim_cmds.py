@@ -9,6 +9,7 @@ from lostmetric.atomic import check_dir_target
 from lostmetric.cli import options
 from lostmetric.cli.output import wrote
 from lostmetric.errors import InputError
+from lostmetric.sources.run import is_dataset_entry
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -116,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if not args.out:
         raise InputError("give -o/--out DIR for the dataset (or --gallery PNG)")
-    check_dir_target(args.out, ("dataset.json",))
+    check_dir_target(args.out, ("dataset.json",), is_dataset_entry)
     minutes = DEFAULT_TEST_MINUTES if args.test_minutes is None else args.test_minutes
     path = make_dataset(
         scene,

@@ -58,6 +58,15 @@ def scene_plan(run: BenchmarkRun) -> list[np.ndarray] | None:
 
 OUTPUT_MARKERS = ("table2.csv", "settings.json")
 """An existing ``--out`` folder is replaced only if empty or holding one of these (ours)."""
+OUTPUT_ENTRIES = frozenset(
+    {"table2.csv", "curves.csv", "comparison.json", "settings.json", "report.html", "figures"}
+)
+"""What ``bench --out`` writes; a folder that holds anything else is not replaced."""
+
+
+def is_output_entry(entry: Path) -> bool:
+    """Whether ``entry`` is one ``bench --out`` writes (`OUTPUT_ENTRIES`)."""
+    return entry.name in OUTPUT_ENTRIES
 
 
 def write_outputs(run: BenchmarkRun, out: str | Path, report: bool = True) -> dict[str, Path]:
@@ -67,7 +76,7 @@ def write_outputs(run: BenchmarkRun, out: str | Path, report: bool = True) -> di
     output name -> final path.
     """
     out = Path(out)
-    with atomic_dir(out, markers=OUTPUT_MARKERS) as tmp:
+    with atomic_dir(out, markers=OUTPUT_MARKERS, ours=is_output_entry) as tmp:
         paths = _write_set(run, tmp, report)
     return {name: out / path.relative_to(tmp) for name, path in paths.items()}
 

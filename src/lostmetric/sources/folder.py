@@ -215,9 +215,18 @@ def read_folder(
         if names is not None:
             by_name = {f.name: f for f in files}
             chosen = []
+            first: dict[str, int] = {}
             for i, nm in enumerate(names):
                 if nm not in by_name:
                     raise InputError(f"frame file {nm!r} not in frames/", pose_file, f"pose {i}")
+                if nm in first:
+                    raise InputError(
+                        f"frame file {nm!r} is named again (first by pose {first[nm]}): each "
+                        "pose needs its own frame",
+                        pose_file,
+                        f"pose {i}",
+                    )
+                first[nm] = i
                 chosen.append(by_name[nm])
             files = chosen
         elif len(files) != len(t):

@@ -256,7 +256,7 @@ class Run:
     def save(self, path: str | os.PathLike) -> Path:
         """Write the run directory atomically (replacing an existing one) and return its path."""
         path = Path(path)
-        with atomic_dir(path, markers=("run.json",)) as tmp:
+        with atomic_dir(path, markers=("run.json",), ours=is_run_entry) as tmp:
             self._write(tmp, path)
         return path
 
@@ -404,7 +404,7 @@ class Dataset:
             text = json.dumps(head, indent=2, allow_nan=False)
         except (TypeError, ValueError) as exc:
             raise InputError(f"dataset meta is not JSON-serialisable: {exc}", source=path) from exc
-        with atomic_dir(path, markers=("dataset.json",)) as tmp:
+        with atomic_dir(path, markers=("dataset.json",), ours=is_dataset_entry) as tmp:
             for run in self.runs:
                 run._write(tmp / run.name, path / run.name)
             (tmp / "dataset.json").write_text(text + "\n", encoding="utf-8")
@@ -429,6 +429,25 @@ class Dataset:
             return cls(head["name"], train, test, meta)
         except InputError as exc:
             raise InputError(exc.what, src, exc.where) from None
+
+
+RUN_ENTRIES = frozenset({"run.json", "poses.npz", "signatures.npz", "scans.npz", "frames"})
+"""What a run directory holds (`Run.save`)."""
+
+
+def is_run_entry(entry: Path) -> bool:
+    """Whether ``entry`` is one `Run.save` writes into a run directory."""
+    return entry.name in RUN_ENTRIES
+
+
+def is_dataset_entry(entry: Path) -> bool:
+    """Whether ``entry`` is one `Dataset.save` writes: ``dataset.json`` or a run directory of
+    nothing but run entries."""
+    if entry.name == "dataset.json":
+        return True
+    if entry.is_symlink() or not (entry / "run.json").is_file():
+        return False
+    return all(is_run_entry(e) for e in entry.iterdir())
 
 
 def location_spacing(runs: Sequence[Run]) -> float:
