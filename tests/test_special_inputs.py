@@ -99,3 +99,19 @@ def test_a_storage_url_without_its_database_driver_is_refused_up_front(monkeypat
     monkeypatch.setattr(dialect, "import_dbapi", classmethod(missing))
     with pytest.raises(InputError, match="the postgresql database driver is not installed"):
         check_storage("postgresql://u@127.0.0.1:1/db")
+
+
+def test_a_pose_beyond_the_coordinate_limit_is_refused_when_read_naming_the_source(tmp_path):
+    """inspect, dataset and signatures took 1e300 m (a path length of 2e+300); bench refused
+    it only later, in a test run."""
+    from lostmetric.sources.detect import open_run
+
+    with pytest.raises(InputError, match=r"pose \(1e\+300, 0\) lies beyond ±1e\+07 m") as err:
+        Run("r", np.arange(3.0), [[0, 0, 0], [1e300, 0, 0], [1, 0, 0]])
+    assert err.value.where == "frame 1"
+    write_frames(tmp_path, rand_frames(3))
+    (tmp_path / "poses.csv").write_text("t,x,y,theta\n0,0,0,0\n1,2e7,0,0\n2,1,0,0\n")
+    with pytest.raises(InputError, match="lies beyond") as err:
+        open_run(tmp_path)
+    assert err.value.source == str(tmp_path) and err.value.where == "frame 1"
+    Run("r", np.arange(2.0), [[1e7, -1e7, 0], [0, 0, 1e9]])  # at the limit; theta is free

@@ -7,6 +7,11 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+MAX_COORDINATE_M = 1e7
+"""Locations beyond ±10,000 km are refused, by the readers (`Run`) and by the inference map:
+UTM coordinates fit, and region areas computed at that offset agree with those at the origin to
+1e-8 m² (``build_inference_map`` centres them)."""
+
 STILL_STEP_M = 1e-3
 """Steps shorter than this (metres) are a robot standing still: `median_spacing` skips them."""
 

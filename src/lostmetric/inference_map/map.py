@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from lostmetric.arrays import median_spacing
+from lostmetric.arrays import MAX_COORDINATE_M, median_spacing
 from lostmetric.criteria import PIONEER_AREA_M2
 from lostmetric.errors import GrowthRadiusWarning, InputError, is_finite_real, is_real
 from lostmetric.inference_map.area_graph import AreaGraph, encode_classes
@@ -29,9 +29,6 @@ from lostmetric.inference_map.raster import area_outlines, area_raster
 GRID_CELLS_PER_RADIUS = 50
 """Default grid cell side is ``R / 50``: corridor areas within 1% of the exact value."""
 
-MAX_COORDINATE_M = 1e7
-"""Locations beyond ±10,000 km are refused: UTM coordinates fit, and region areas computed at
-that offset agree with those at the origin to 1e-8 m² (``build_inference_map`` centres them)."""
 MIN_GROWTH_RADIUS_M = 1e-6
 """Smallest growth radius, metres (a micrometre): below it the regions' areas lose their
 precision and, far below, underflow to 0."""

@@ -113,11 +113,16 @@ def open_run(path: str | os.PathLike, **options: Any) -> Run:
         raise InputError("a dataset holds several runs: name one of its run folders", path)
     if kind == "run":
         return Run.load(path, frames=options.get("frames", True))
-    if kind == "bag":
-        return read_bag(path, **_pick(options, READER_KEYWORDS["bag"]))
-    if kind == "folder":
-        return read_folder(path, **_pick(options, READER_KEYWORDS["folder"]))
-    return read_carmen(path, **_pick(options, READER_KEYWORDS["carmen"]))
+    try:
+        if kind == "bag":
+            return read_bag(path, **_pick(options, READER_KEYWORDS["bag"]))
+        if kind == "folder":
+            return read_folder(path, **_pick(options, READER_KEYWORDS["folder"]))
+        return read_carmen(path, **_pick(options, READER_KEYWORDS["carmen"]))
+    except InputError as exc:  # the run's own checks (its poses) name no file: the source's
+        if exc.source is not None:
+            raise
+        raise InputError(exc.what, path, exc.where) from None
 
 
 def _pick(options: dict[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:

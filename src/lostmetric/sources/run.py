@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from lostmetric.arrays import median_spacing
+from lostmetric.arrays import MAX_COORDINATE_M, median_spacing
 from lostmetric.atomic import atomic_dir
 from lostmetric.errors import InputError
 from lostmetric.jsonfile import read_json, require, require_regular_file
@@ -49,6 +49,13 @@ def _as_poses(value: Any, n: int, what: str) -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
     if bad.size:
         raise InputError(f"{what} pose is not finite (NaN or infinite)", where=f"frame {bad[0]}")
+    far = np.flatnonzero((np.abs(arr[:, :2]) > MAX_COORDINATE_M).any(axis=1))
+    if far.size:
+        x, y = arr[far[0], :2]
+        raise InputError(
+            f"{what} pose ({x:g}, {y:g}) lies beyond ±{MAX_COORDINATE_M:g} m",
+            where=f"frame {far[0]}",
+        )
     return arr
 
 
