@@ -67,6 +67,15 @@ def test_a_bad_odom_line_is_named(tmp_path, bad, needle):
     assert err.value.source == str(p) and err.value.where == "line 2"
 
 
+def test_invalid_range_readings_are_counted_in_the_warnings(tmp_path):
+    p = tmp_path / "r.log"
+    p.write_text(_flaser([1, "nan", -2, 4], 1.0) + _flaser([1, 2, 0, 4], 2.0))
+    run = read_carmen(p, sectors=4)
+    assert "3 of 8 range readings are NaN or not positive" in run.meta["source"]["warnings"][0]
+    p.write_text(_flaser([1, 2, 3, 4], 1.0) + _flaser([1, 2, 3, 4], 2.0))
+    assert read_carmen(p, sectors=4).meta["source"]["warnings"] == []
+
+
 def test_pose_odometry_takes_the_raw_odometry_fields(tmp_path):
     p = tmp_path / "o.log"
     p.write_text("".join(_flaser([1, 2, 3, 4], 1.0 + i) for i in range(3)))

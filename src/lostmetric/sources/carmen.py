@@ -348,6 +348,12 @@ def read_carmen(
             "--pose odometry: this log's FLASER odometry equals its corrected pose, "
             "so the results are those of the corrected pose"
         )
+    invalid = int(np.count_nonzero(~(log.ranges > 0)))  # NaN or <= 0
+    if invalid:
+        warnings.append(
+            f"{invalid} of {log.ranges.size} range readings are NaN or not positive: ignored, "
+            "as readings with no range"
+        )
     mr = float(max_range) if max_range is not None else DEFAULT_MAX_RANGE
     no_return = no_return_value(log.ranges)
     sigs = laser_signatures(log.ranges, mr, sectors, no_return=no_return, source=path)
