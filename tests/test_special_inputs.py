@@ -115,3 +115,13 @@ def test_a_pose_beyond_the_coordinate_limit_is_refused_when_read_naming_the_sour
         open_run(tmp_path)
     assert err.value.source == str(tmp_path) and err.value.where == "frame 1"
     Run("r", np.arange(2.0), [[1e7, -1e7, 0], [0, 0, 1e9]])  # at the limit; theta is free
+
+
+def test_a_csv_field_over_the_csv_limit_names_its_line(tmp_path):
+    from lostmetric.formats import read_path_csv
+
+    p = tmp_path / "long.csv"
+    p.write_text("t,x,y,theta,class\n0,0,0,0,1\n1,0.1,0,0," + "9" * 200_000 + "\n")
+    with pytest.raises(InputError, match="field larger than field limit") as err:
+        read_path_csv(p)
+    assert err.value.where == "line 3"

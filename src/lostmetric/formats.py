@@ -150,7 +150,8 @@ def read_path_csv(path: str | os.PathLike) -> ClassifiedPath:
         except UnicodeDecodeError:
             raise InputError(f"not a UTF-8 text file ({_first_bad_byte(source)})", source) from None
         except csv.Error as exc:
-            raise InputError(f"malformed CSV ({exc})", source) from None
+            where = f"line {reader.line_num}" if reader.line_num else None
+            raise InputError(f"malformed CSV ({exc})", source, where) from None
     if not t:
         raise InputError("the path is empty (a header but no rows)", source)
     if all(_canonical_int(v) for v in labels):
