@@ -25,8 +25,10 @@ def demo_csv(tmp_path):
     return path
 
 
-def test_evaluate_json(capsys, demo_csv):
-    code, out, _ = run(capsys, "evaluate", str(demo_csv), str(demo_csv), "--json", "--seed", "2")
+def test_evaluate_json(capsys, demo_csv, tmp_path):
+    copy = tmp_path / "copy.csv"
+    copy.write_bytes(demo_csv.read_bytes())  # the same file twice is refused
+    code, out, _ = run(capsys, "evaluate", str(demo_csv), str(copy), "--json", "--seed", "2")
     assert code == 0
     doc = json.loads(out)
     for key in (

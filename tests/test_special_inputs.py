@@ -125,3 +125,19 @@ def test_a_csv_field_over_the_csv_limit_names_its_line(tmp_path):
     with pytest.raises(InputError, match="field larger than field limit") as err:
         read_path_csv(p)
     assert err.value.where == "line 3"
+
+
+def test_a_json_key_given_twice_is_refused(tmp_path):
+    """Python keeps the last of a repeated key, which hid an edit of run.json gone wrong."""
+    from lostmetric.jsonfile import parse_json
+
+    assert parse_json('{"a": 1, "b": {"a": 2}}') == {"a": 1, "b": {"a": 2}}  # nested: fine
+    with pytest.raises(InputError, match="key 'a' appears twice in one object"):
+        parse_json('{"a": 1, "b": 2, "a": 3}', "f.json")
+
+
+def test_one_path_file_given_twice_is_refused(tmp_path, capsys):
+    p = tmp_path / "p.csv"
+    p.write_text("t,x,y,theta,class\n" + "".join(f"{i},{i * 0.1},0,0,{i % 3}\n" for i in range(40)))
+    assert main(["evaluate", str(p), str(tmp_path / "." / "p.csv")]) == 2
+    assert "p.csv: is given twice" in capsys.readouterr().err

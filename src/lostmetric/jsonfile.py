@@ -47,8 +47,20 @@ def _depth(doc: Any) -> int:
     return deepest
 
 
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object whose keys are each given once; Python keeps the last of a repeated key,
+    which hides an edit gone wrong."""
+    doc = dict(pairs)
+    if len(doc) < len(pairs):
+        keys = [k for k, _ in pairs]
+        twice = next(k for i, k in enumerate(keys) if k in keys[:i])
+        raise ValueError(f"key {twice!r} appears twice in one object")
+    return doc
+
+
 def parse_json(text: str, source: str | os.PathLike | None = None) -> Any:
-    """Parse JSON text: finite numbers only, nesting at most `MAX_JSON_DEPTH` deep.
+    """Parse JSON text: finite numbers only, each key once per object, nesting at most
+    `MAX_JSON_DEPTH` deep.
 
     Raises
     ------
@@ -58,7 +70,12 @@ def parse_json(text: str, source: str | os.PathLike | None = None) -> Any:
     if text.startswith("\ufeff"):
         text = text[1:]
     try:
-        doc = json.loads(text, parse_float=_finite, parse_constant=_no_constant)
+        doc = json.loads(
+            text,
+            parse_float=_finite,
+            parse_constant=_no_constant,
+            object_pairs_hook=_unique_keys,
+        )
     except json.JSONDecodeError as exc:
         raise InputError(
             f"not valid JSON ({exc.msg})", source, f"line {exc.lineno} column {exc.colno}"

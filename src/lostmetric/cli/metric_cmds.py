@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import warnings
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -217,7 +218,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     options.refuse_unsearched(args)
     criteria = _criteria(args)
     maps = []
+    seen: set[Path] = set()
     for name in args.paths:
+        if Path(name).resolve() in seen:
+            raise InputError("is given twice: its paths would count twice", name)
+        seen.add(Path(name).resolve())
         maps.append(_path_map(name, args))
         warn_one_area(maps[-1].n_areas, name)
     total = sum(start_count(m.n_locations, args.start_fraction) for m in maps)
