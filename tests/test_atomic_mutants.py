@@ -278,3 +278,14 @@ def test_a_marked_folder_holding_files_of_someone_else_is_not_replaced(tmp_path)
     with pytest.raises(InputError, match="holds 'a.py'"):
         run.save(tmp_path / "ds" / "train-0")
     assert (tmp_path / "ds" / "train-0" / "a.py").read_text() == "print(1)"
+
+
+def test_a_write_error_that_names_no_file_names_the_target(tmp_path):
+    """A full disk said 'No space left on device' and no path (session 23's audit)."""
+    target = tmp_path / "t.csv"
+    with pytest.raises(OSError) as err, atomic_path(target):
+        raise OSError(errno.ENOSPC, "No space left on device")
+    assert err.value.filename == str(target)
+    with pytest.raises(OSError) as err, atomic_dir(tmp_path / "d"):
+        raise OSError(errno.ENOSPC, "No space left on device")
+    assert err.value.filename == str(tmp_path / "d")

@@ -167,6 +167,22 @@ def test_the_yaw_comes_from_the_quaternion(tmp_path):
     np.testing.assert_allclose(run.odom[:, 2], yaw, atol=1e-12)
 
 
+def test_a_huge_quaternion_gives_its_yaw_without_overflow_warnings(tmp_path):
+    """1e300 times a unit quaternion printed NumPy's overflow warnings and SciPy's gimbal lock."""
+    import warnings
+
+    yaw = 0.5
+    q = tuple(1e300 * v for v in (0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)))
+    msgs = [
+        ("/camera", 1.0, _image(1.0, _pixels(1)[0], "rgb8")),
+        ("/odom", 1.0, _odom(1.0, 0, 0, q)),
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        run = read_bag(write(tmp_path / "b", msgs))
+    np.testing.assert_allclose(run.odom[:, 2], [yaw], atol=1e-12)
+
+
 def test_the_run_is_named_after_the_bag(tmp_path):
     frames, t_img, t_odom, poses = scene(2)
     ros1 = write_bag(tmp_path / "night", 1, frames, t_img, t_odom, poses)

@@ -52,8 +52,12 @@ def _fsync_tree(root: Path) -> None:
 
 
 def _blame_target(exc: BaseException, prefix: Path, target: Path) -> None:
-    """Name ``target``, not our temporary file or folder (``prefix``...), in an ``OSError``."""
+    """Name ``target``, not our temporary file or folder (``prefix``...), in an ``OSError``;
+    one that names no file (a write to a full disk) is given ``target``'s name."""
     if not isinstance(exc, OSError):
+        return
+    if exc.filename is None:
+        exc.filename = os.fspath(target)
         return
     for attr in ("filename", "filename2"):
         name = getattr(exc, attr, None)
