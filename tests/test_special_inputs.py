@@ -141,3 +141,16 @@ def test_one_path_file_given_twice_is_refused(tmp_path, capsys):
     p.write_text("t,x,y,theta,class\n" + "".join(f"{i},{i * 0.1},0,0,{i % 3}\n" for i in range(40)))
     assert main(["evaluate", str(p), str(tmp_path / "." / "p.csv")]) == 2
     assert "p.csv: is given twice" in capsys.readouterr().err
+
+
+def test_a_16_bit_png_of_8_bit_values_is_refused_and_a_true_one_is_read(tmp_path):
+    """It read as black: all-zero signatures without a word (session 23's audit)."""
+    import cv2
+
+    low = np.random.default_rng(0).integers(0, 256, (8, 10, 3)).astype(np.uint16)
+    cv2.imwrite(str(tmp_path / "low.png"), low)
+    with pytest.raises(InputError, match="16-bit PNG whose values all lie below 256") as err:
+        read_frames([tmp_path / "low.png"])
+    assert err.value.where == "frame 0"
+    cv2.imwrite(str(tmp_path / "full.png"), low * 257)  # 0-255 spread over 0-65535
+    np.testing.assert_array_equal(read_frames([tmp_path / "full.png"])[0], low[..., ::-1])

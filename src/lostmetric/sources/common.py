@@ -35,9 +35,19 @@ def decode_image(data: bytes, source: str | os.PathLike, where: str | None = Non
             raise InputError("truncated JPEG image (no end-of-image marker)", source, where)
     else:
         raise InputError("not a PNG or JPEG image", source, where)
-    img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_COLOR)
+    buf = np.frombuffer(data, dtype=np.uint8)
+    img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
     if img is None:
         raise InputError("the image could not be decoded", source, where)
+    if data.startswith(_PNG_MAGIC) and len(data) > 24 and data[24] == 16:  # IHDR bit depth
+        raw = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+        if raw is not None and raw.max() < 256:
+            raise InputError(
+                "a 16-bit PNG whose values all lie below 256 (8-bit data stored in 16 bits): it "
+                "would read as black; save it as 8-bit",
+                source,
+                where,
+            )
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
