@@ -587,7 +587,7 @@ def test_a_growth_radius_over_a_test_runs_extent_is_warned_once(dataset):
 
 def test_a_growth_radius_of_hundreds_of_location_spacings_is_warned_once(tmp_path):
     """Test runs 50 m across, 1 cm apart: a 2 m radius is inside the runs but 200 spacings."""
-    from lostmetric.benchmark.classspace import _warn_oversized_radius
+    from lostmetric.benchmark.classspace import _warn_radius_mismatch
     from lostmetric.benchmark.datasets import ResolvedDataset
     from lostmetric.errors import GrowthRadiusWarning
 
@@ -596,9 +596,9 @@ def test_a_growth_radius_of_hundreds_of_location_spacings_is_warned_once(tmp_pat
     )
     resolved = Settings(growth_radius=2.0).resolve("camera", 0.01)
     with pytest.warns(GrowthRadiusWarning) as caught:
-        _warn_oversized_radius(ds, resolved)
+        _warn_radius_mismatch(ds, resolved)
     assert len(caught) == 1
     assert "2 m (as given) is 200 times the median location spacing of the test runs" in str(
         caught[0].message
     )
-    _warn_oversized_radius(ds, Settings(growth_radius=0.5).resolve("camera", 0.01))  # 50: quiet
+    _warn_radius_mismatch(ds, Settings(growth_radius=0.5).resolve("camera", 0.01))  # 50: quiet

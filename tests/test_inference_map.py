@@ -70,6 +70,7 @@ def test_perceptual_aliasing_keeps_separate_areas():
     assert sorted(map(tuple, imap.graph.edges.tolist())) == [(0, 1), (1, 2)]
 
 
+@pytest.mark.filterwarnings("ignore::lostmetric.errors.GrowthRadiusWarning")  # sparse on purpose
 def test_consecutive_locations_are_neighbours_even_apart():
     # a jump of 5 m along the path: regions never touch, yet the areas are neighbours
     imap = build_inference_map([[0, 0], [5, 0]], ["a", "b"])
@@ -102,6 +103,7 @@ def test_same_class_far_apart_not_merged_same_class_overlapping_merged():
     assert imap.location_area.tolist() == [0, 1, 1]
 
 
+@pytest.mark.filterwarnings("ignore::lostmetric.errors.GrowthRadiusWarning")  # sparse on purpose
 def test_tangent_regions_touch_but_do_not_merge():
     imap = build_inference_map([[0, 0], [5, 5], [2 * R, 0]], [0, 1, 0])
     assert imap.n_areas == 3
@@ -128,6 +130,7 @@ def test_exact_agrees_with_the_grid_reference(seed, n_classes):
     assert np.abs(grid.location_size - exact.location_size).max() < 40 * (R / 60) ** 2 + 1e-4
 
 
+@pytest.mark.filterwarnings("ignore::lostmetric.errors.GrowthRadiusWarning")  # sparse on purpose
 def test_grid_memory_is_tiled_on_a_building_sized_map():
     # 100 m x 100 m: a dense grid at R/50 would be ~ 1.9e9 cells; tiles only cover the path
     rng = np.random.default_rng(3)
@@ -274,8 +277,13 @@ def test_a_robot_area_in_square_centimetres_is_warned_about_not_taken():
         GrowthRadiusWarning, match=r"1153 times the median location spacing.*0\.01 m"
     ):
         path_geometry(long, robot_area=418)
+    cm = np.c_[np.arange(300) * 3.7, np.zeros(300)]  # a 5 Hz robot's centimetres read as m
+    with pytest.warns(GrowthRadiusWarning, match=r"is 0.031 of the median location spacing"):
+        path_geometry(cm)
     with warnings.catch_warnings():
         warnings.simplefilter("error", GrowthRadiusWarning)
+        path_geometry(cm, growth_radius=0.19)  # 0.051 spacings: not under 0.05
+        path_geometry(xy[::20])  # Carmen-like: 0.115 m at 1 m spacing, 0.115 spacings
         path_geometry(xy)  # the Pioneer's 0.115 m
         path_geometry(xy, growth_radius=2.0)  # equal to the extent: not larger
         path_geometry(long, growth_radius=0.99)  # 99 spacings: not over 100

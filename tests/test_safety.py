@@ -164,6 +164,7 @@ def test_coordinates_beyond_the_bound_are_refused():
     np.testing.assert_allclose(far.graph.sizes, home.graph.sizes, rtol=1e-6)
 
 
+@pytest.mark.filterwarnings("ignore::lostmetric.errors.GrowthRadiusWarning")  # sparse on purpose
 def test_grid_refuses_too_many_cells_at_once():
     xy = np.array([[0.0, 0.0], [100_000.0, 0.0], [0.0, 100_000.0]])
     with pytest.raises(InputError, match="cells"):

@@ -35,7 +35,7 @@ from lostmetric.benchmark.execution import run_tasks
 from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_comparison
 from lostmetric.benchmark.store import ConfigResult, ResultStore
 from lostmetric.errors import GrowthRadiusWarning, InputError, counted, is_integer
-from lostmetric.inference_map import oversized_radius, robot_radius
+from lostmetric.inference_map import radius_mismatch, robot_radius
 from lostmetric.perception.plugins import (
     MODULES,
     is_deterministic,
@@ -489,7 +489,7 @@ def run_benchmark(
     dataset = _check_dataset(dataset)
     settings = settings.resolve(dataset.kind, dataset.spacing)
     chosen = _check_methods(methods, dataset.signatures)
-    _warn_oversized_radius(dataset, settings)
+    _warn_radius_mismatch(dataset, settings)
     store = ResultStore(":memory:") if store is None else store
     size = dataset.train_size(settings.train_stride)
     impossible: list[Configuration] = []
@@ -583,7 +583,7 @@ def run_benchmark(
     )
 
 
-def _warn_oversized_radius(dataset: ResolvedDataset, settings: Settings) -> None:
+def _warn_radius_mismatch(dataset: ResolvedDataset, settings: Settings) -> None:
     """Warn once, here, for the first test run whose extent is under the growth radius, or for
     a radius of hundreds of the test runs' location spacings (the configurations' own map
     builds do not repeat it)."""
@@ -593,7 +593,7 @@ def _warn_oversized_radius(dataset: ResolvedDataset, settings: Settings) -> None
     radius = robot_radius(area) if settings.growth_radius is None else settings.growth_radius
     checks = [(extent, math.nan, f"test run {name}") for name, extent in dataset.test_extents]
     for extent, spacing, where in [*checks, (0.0, dataset.spacing, "the test runs")]:
-        message = oversized_radius(
+        message = radius_mismatch(
             radius, extent, spacing, area, settings.growth_radius is None, where
         )
         if message:

@@ -35,9 +35,9 @@ from lostmetric.inference_map.map import (
     PathGeometry,
     PerceptionArea,
     build_inference_map,
-    oversized_radius,
     path_extent,
     path_geometry,
+    radius_mismatch,
     robot_radius,
 )
 
@@ -52,8 +52,8 @@ __all__ = [
     "PerceptionArea",
     "build_inference_map",
     "encode_classes",
-    "oversized_radius",
     "path_extent",
     "path_geometry",
+    "radius_mismatch",
     "robot_radius",
 ]

@@ -38,6 +38,11 @@ MAX_RADIUS_SPACINGS = 100
 area in cm² given as m² makes the radius 100 times the meant one (the paper's robot radius is
 3.1 spacings of the simulated 5 Hz lab, 0.1-0.2 of the Carmen logs)."""
 
+MIN_RADIUS_SPACINGS = 0.05
+"""A growth radius under this many median location spacings draws a `GrowthRadiusWarning`:
+coordinates in cm read as metres make the spacing 100 times too large (the Carmen logs' 0.1-0.2
+spacings at the robot scale are the sparsest real data here)."""
+
 MAX_GRID_CELLS = 10**9
 """The ``grid`` method refuses a bounding box of more than 10⁹ cells (at the default cell size
 R/50, a building about 70 m × 70 m); use the ``exact`` method, or a larger ``cell_size``."""
@@ -213,7 +218,7 @@ def path_extent(xy: ArrayLike) -> float:
     return float(np.ptp(pts, axis=0).max()) if len(pts) else 0.0
 
 
-def oversized_radius(
+def radius_mismatch(
     radius: float,
     extent: float,
     spacing: float,
@@ -221,14 +226,21 @@ def oversized_radius(
     from_area: bool,
     where: str = "the path",
 ) -> str | None:
-    """The warning for a growth radius (metres) larger than a path's ``extent`` (metres, see
-    `path_extent`) or over `MAX_RADIUS_SPACINGS` times the median ``spacing`` of its locations
-    (metres, `median_spacing`), else None. A path at one point is not warned about.
+    """The warning for a growth radius (metres) that does not fit its path, else None.
 
-    Every region then reaches past the whole path, or each one covers hundreds of locations,
-    so the areas' sizes are mostly ground the robot never saw. ``from_area`` says the radius
-    came from ``robot_area`` (square metres).
+    Too large: over a path's ``extent`` (metres, `path_extent`) or over `MAX_RADIUS_SPACINGS`
+    times the median ``spacing`` of its locations (metres, `median_spacing`); every region then
+    reaches past the whole path, or covers hundreds of locations, so the areas' sizes are mostly
+    ground the robot never saw (a robot area in cm², most often). Too small: under
+    `MIN_RADIUS_SPACINGS` spacings; every location is then an isolated disc (coordinates in cm,
+    most often). ``from_area`` says the radius came from ``robot_area`` (square metres). A path
+    at one point is not warned about.
     """
+    cause = (
+        f"from the robot area of {robot_area:g} m², is that square metres?"
+        if from_area
+        else "as given"
+    )
     if extent > 0 and radius > extent:
         what = (
             f"is larger than the extent of {where} ({extent:.3g} m): every region reaches past "
@@ -239,13 +251,15 @@ def oversized_radius(
             f"is {radius / spacing:.0f} times the median location spacing of {where} "
             f"({spacing:.3g} m): each region covers hundreds of locations"
         )
+    elif spacing > 0 and radius < MIN_RADIUS_SPACINGS * spacing:
+        cause = "from the robot area" if from_area else "as given"
+        what = (
+            f"is {radius / spacing:.2g} of the median location spacing of {where} "
+            f"({spacing:.3g} m): every location is an isolated disc (are the coordinates in "
+            "metres? a sparse log needs a larger growth radius)"
+        )
     else:
         return None
-    cause = (
-        f"from the robot area of {robot_area:g} m², is that square metres?"
-        if from_area
-        else "as given"
-    )
     return f"growth radius {radius:g} m ({cause}) {what}"
 
 
@@ -285,7 +299,7 @@ def path_geometry(
             f"cell size {cell:g} m is larger than the growth radius {radius:g} m: the grid "
             f"cannot draw the regions (the default is R/{GRID_CELLS_PER_RADIUS})"
         )
-    message = oversized_radius(
+    message = radius_mismatch(
         radius, path_extent(pts), median_spacing([pts]), robot_area, growth_radius is None
     )
     if message:
