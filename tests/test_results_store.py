@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from bench_helpers import fake_result
 from lostmetric.benchmark.config import (
     Configuration,
     Method,
@@ -27,25 +28,13 @@ from lostmetric.report.tables import export_rows, latex_escape
 
 
 def _result(key: str, n: int = 5, seed: int = 0, rmse: float = 0.5, mean_steps=2.0) -> ConfigResult:
-    scores = np.linspace(0, 1, 7)
-    return ConfigResult(
-        key=key,
-        dataset="lab <&>",
-        fingerprint="fp",
-        settings=Settings().to_dict(),
-        signature="hue",
-        module="kmeans",
-        params={"n_init": 3},
+    return fake_result(
+        key,
         n=n,
         seed=seed,
-        random_state=7,
         rmse=rmse,
-        localised_fraction=0.75,
         mean_steps=mean_steps,
-        mean_area=1.25,
-        n_areas=12.0,
-        n_classes=n,
-        scores=scores,
+        dataset="lab <&>",
         steps=np.array([1.0, np.nan, 3.0]),
         areas=np.array([0.5, np.nan, 2.0]),
         fit_seconds=0.1,

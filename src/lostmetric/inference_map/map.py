@@ -236,11 +236,7 @@ def radius_mismatch(
     most often). ``from_area`` says the radius came from ``robot_area`` (square metres). A path
     at one point is not warned about.
     """
-    cause = (
-        f"from the robot area of {robot_area:g} m², is that square metres?"
-        if from_area
-        else "as given"
-    )
+    too_large = True
     if extent > 0 and radius > extent:
         what = (
             f"is larger than the extent of {where} ({extent:.3g} m): every region reaches past "
@@ -252,7 +248,7 @@ def radius_mismatch(
             f"({spacing:.3g} m): each region covers hundreds of locations"
         )
     elif spacing > 0 and radius < MIN_RADIUS_SPACINGS * spacing:
-        cause = "from the robot area" if from_area else "as given"
+        too_large = False
         what = (
             f"is {radius / spacing:.2g} of the median location spacing of {where} "
             f"({spacing:.3g} m): every location is an isolated disc (are the coordinates in "
@@ -260,6 +256,12 @@ def radius_mismatch(
         )
     else:
         return None
+    if not from_area:
+        cause = "as given"
+    elif too_large:  # the area's unit is the likely mistake
+        cause = f"from the robot area of {robot_area:g} m², is that square metres?"
+    else:
+        cause = "from the robot area"
     return f"growth radius {radius:g} m ({cause}) {what}"
 
 

@@ -611,7 +611,7 @@ class FuzzyCMeans(ClusterMixin, BaseEstimator):
         spread = self._spread(X)
         if spread == 0.0:
             raise InputError(
-                f"{name}: all {X.shape[0]} training signatures are the same, so there is "
+                f"{name}: all {X.shape[0]:,} training signatures are the same, so there is "
                 "nothing to cluster (a covered camera, a blank scan?)"
             )
         if spread < MIN_SPREAD:

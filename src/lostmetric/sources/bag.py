@@ -209,8 +209,9 @@ def read_bag(
         raise InputError(
             "odometry pose is not finite (NaN)", path, f"odometry {bad[0]} ({od_topic})"
         )
-    huge = np.abs(od[:, 2:]).max(axis=1) > 1e150  # its norm would overflow: scale it first
-    od[huge, 2:] /= np.abs(od[huge, 2:]).max(axis=1, keepdims=True)
+    scale = np.abs(od[:, 2:]).max(axis=1, keepdims=True)
+    huge = scale[:, 0] > 1e150  # its norm would overflow: scale it first
+    od[huge, 2:] /= scale[huge]
     zero = np.flatnonzero(np.linalg.norm(od[:, 2:], axis=1) < 1e-9)
     if zero.size:
         raise InputError(
