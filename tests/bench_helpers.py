@@ -5,6 +5,7 @@ Importable by worker processes as ``bench_helpers`` (the tests put this folder o
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -67,15 +68,28 @@ def make_dataset(path: Path, name: str = "synthetic", n_test: int = 3) -> Path:
 
 
 class SlowKMeans(ClusterMixin, BaseEstimator):
-    """k-means whose ``fit`` also sleeps ``delay`` seconds (to keep workers busy in tests)."""
+    """k-means whose ``fit`` also sleeps ``delay`` seconds (to keep workers busy in tests), and
+    with ``hold_upto`` waits while the file ``gate`` exists before fitting ``hold_upto`` classes
+    or fewer (to stop a run at a known point; the bench runs the largest N first)."""
 
-    def __init__(self, n_classes: int = 8, delay: float = 0.0, random_state=None):
+    def __init__(
+        self,
+        n_classes: int = 8,
+        delay: float = 0.0,
+        random_state=None,
+        hold_upto: int = 0,
+        gate: str = "",
+    ):
         self.n_classes = n_classes
         self.delay = delay
         self.random_state = random_state
+        self.hold_upto = hold_upto
+        self.gate = gate
 
     def fit(self, X, y=None):
         time.sleep(self.delay)
+        while self.n_classes <= self.hold_upto and os.path.exists(self.gate):
+            time.sleep(0.05)
         self.model_ = KMeans(self.n_classes, n_init=1, random_state=self.random_state).fit(X)
         self.labels_ = self.model_.labels_
         return self

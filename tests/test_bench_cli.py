@@ -229,8 +229,15 @@ def test_search_resumes(data, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_killed_bench_process_resumes_with_same_table(data, tmp_path):
-    """SIGKILL a real ``lostmetric bench`` mid-run; the rerun computes only what is missing."""
+    """SIGKILL a real ``lostmetric bench`` mid-run; the rerun computes only what is missing.
+
+    The bench runs the largest N first and the fits of N <= 6 wait while a gate file exists, so
+    the kill comes after exactly the three configurations N = 9, 8, 7 are stored, however loaded
+    the machine is."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([TESTS, os.environ.get("PYTHONPATH", "")])}
+    gate = tmp_path / "gate"
+    gate.touch()
+    params = json.dumps({"hold_upto": 6, "gate": str(gate)})
     common = [
         "--n-grid",
         "2,3,4,5,6,7,8,9",
@@ -243,25 +250,27 @@ def test_killed_bench_process_resumes_with_same_table(data, tmp_path):
         "--modules",
         "bench_helpers:SlowKMeans",
         "--params",
-        'bench_helpers:SlowKMeans={"delay": 0.4}',
+        f"bench_helpers:SlowKMeans={params}",
         "--signatures",
         "hue",
     ]
     cmd = [sys.executable, "-m", "lostmetric", "bench", str(data), *common]
     killed_db = tmp_path / "killed.sqlite"
     proc = subprocess.Popen([*cmd, "--store", str(killed_db)], env=env)
-    deadline = time.time() + 120
-    while time.time() < deadline:
+    deadline = time.time() + 300
+    stored = 0
+    while time.time() < deadline and proc.poll() is None and stored < 3:
         time.sleep(0.2)
         if killed_db.exists():
             with ResultStore(killed_db) as s:
-                if len(s) >= 3:
-                    break
+                stored = len(s)
+    time.sleep(0.5)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     with ResultStore(killed_db) as s:
         partial = len(s)
-    assert 3 <= partial < 8
+    assert partial == 3
+    gate.unlink()
     out = tmp_path / "o1"
     rerun = subprocess.run(
         [*cmd, "--store", str(killed_db), "--out", str(out), "--no-report"],
