@@ -135,6 +135,37 @@ class FragileKMeans(ClusterMixin, BaseEstimator):
         return self.model_.predict(X)
 
 
+class FaultyLabels(ClusterMixin, BaseEstimator):
+    """k-means whose ``predict`` breaks the module contract as ``fault`` says: ``"nan"`` (a NaN
+    label), ``"half"`` (a label of 0.5), ``"text"`` (string labels), ``"many"`` (one class a
+    row), ``"floats"`` (integer classes as floats, which the contract allows) or ``"none"``;
+    always seeded 0, so that only ``fault`` tells two of them apart."""
+
+    def __init__(self, n_classes: int = 8, fault: str = "nan"):
+        self.n_classes = n_classes
+        self.fault = fault
+
+    def fit(self, X, y=None):
+        self.model_ = KMeans(self.n_classes, n_init=1, random_state=0).fit(X)
+        self.labels_ = self.model_.labels_
+        return self
+
+    def predict(self, X):
+        labels = self.model_.predict(X)
+        if self.fault == "many":
+            return np.arange(len(X))
+        if self.fault == "text":
+            return labels.astype(str)
+        if self.fault == "none":
+            return labels
+        out = labels.astype(float)
+        if self.fault == "nan":
+            out[3] = np.nan
+        elif self.fault == "half":
+            out[5] = 0.5
+        return out
+
+
 def make_drifting_dataset(path: Path) -> Path:
     """Like `make_dataset`, but every run has a drift-free ``truth`` and an ``odom`` that
     drifts away from it (0.4 m over a run)."""

@@ -531,6 +531,35 @@ def test_a_method_that_only_fails_is_a_warning_naming_its_first_failure(dataset)
     assert run.best is None and run.failed == 2
 
 
+@pytest.mark.parametrize(
+    "fault, match",
+    [
+        ("nan", r"FaultyLabels.predict gave the label nan for signature 3 of test run test-0"),
+        ("half", r"gave the label 0.5 for signature 5 of test run test-0; it must give one"),
+        ("text", r"gave labels of type <U\d+ for test run test-0"),
+        ("many", r"made \d+ classes with N = 4; a module may make at most N"),
+    ],
+)
+def test_labels_that_break_the_module_contract_fail_only_their_configuration(dataset, fault, match):
+    """A NaN, fractional or text label, or more than N classes, fails that configuration with a
+    message naming the module and the run; the other methods of the run are scored as usual."""
+    bad = Method("intensity", "bench_helpers:FaultyLabels", (("fault", fault),))
+    good = Method("intensity", "kmeans")
+    with pytest.warns(MethodFailedWarning, match=match):
+        run = run_benchmark(dataset, [bad, good], n_grid=[4], seeds=1, n_jobs=1, refine=False)
+    assert run.failed == 1 and run.best is not None and run.best.module == "kmeans"
+
+
+def test_integer_classes_given_as_floats_score_as_the_integers(dataset):
+    floats = Method("intensity", "bench_helpers:FaultyLabels", (("fault", "floats"),))
+    ints = Method("intensity", "bench_helpers:FaultyLabels", (("fault", "none"),))
+    run = run_benchmark(dataset, [floats, ints], n_grid=[4], seeds=1, n_jobs=1, refine=False)
+    a, b = run.results
+    assert a.error is None and b.error is None
+    assert a.rmse == b.rmse and a.n_classes == b.n_classes == 4
+    assert np.array_equal(a.scores, b.scores)
+
+
 def test_a_notebook_plug_in_that_workers_cannot_import_says_so():
     from lostmetric.perception.plugins import resolve_module
 

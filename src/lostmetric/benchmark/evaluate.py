@@ -88,6 +88,30 @@ def fit_module(method: Method, n: int, random_state: int, train: list[np.ndarray
     return module
 
 
+def checked_labels(labels: np.ndarray, n: int, who: str, run: str) -> np.ndarray:
+    """A module's ``labels`` for the ``n`` signatures of test run ``run`` as int64;
+    ``InputError`` naming ``who`` and the run unless they are one integer class a row."""
+    if labels.shape != (n,):
+        raise InputError(
+            f"{who} gave labels of shape {labels.shape} for the {n} signatures of test run {run}"
+        )
+    if labels.dtype.kind in "iub":
+        return labels.astype(np.int64, copy=False)
+    if labels.dtype.kind != "f":
+        raise InputError(
+            f"{who} gave labels of type {labels.dtype} for test run {run}; "
+            "it must give one integer class a row"
+        )
+    bad = ~np.isfinite(labels) | (labels != np.round(labels)) | (np.abs(labels) > 2.0**53)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise InputError(
+            f"{who} gave the label {float(labels[i])!r} for signature {i} of test run {run}; it must "
+            "give one integer class a row"
+        )
+    return labels.astype(np.int64)
+
+
 def map_pose(run, pose: str) -> tuple[np.ndarray, str]:
     """The x, y (metres) that place a run's classes on its map, and which pose they are.
 
@@ -167,12 +191,16 @@ def run_task(task: Task) -> ConfigResult:
             module = fit_module(cfg.method, cfg.n, random_state, train)
             fit_seconds = time.perf_counter() - t0
             labels = [np.asarray(module.predict(x)) for x in test]
-            for run, x, lab in zip(dataset.test, test, labels, strict=True):
-                if lab.shape != (len(x),):
-                    raise InputError(
-                        f"{cfg.method.module}.predict gave labels of shape {lab.shape} for the "
-                        f"{len(x)} signatures of test run {run.name}"
-                    )
+            labels = [
+                checked_labels(lab, len(x), f"{cfg.method.module}.predict", run.name)
+                for run, x, lab in zip(dataset.test, test, labels, strict=True)
+            ]
+            used = unique_ints(np.concatenate(labels)).size if labels else 0
+            if used > cfg.n:
+                raise InputError(
+                    f"{cfg.method.module} made {used} classes with N = {cfg.n}; a module may "
+                    "make at most N"
+                )
         except Exception as exc:  # a module's fit or predict: a failed configuration
             seconds = time.perf_counter() - start
             return _failed(task, random_state, failure_reason(exc), seconds, _messages(caught))
@@ -204,7 +232,7 @@ def run_task(task: Task) -> ConfigResult:
         mean_steps=_nan_if_none(res.mean_steps),
         mean_area=_nan_if_none(res.mean_area),
         n_areas=float(res.n_areas) / max(1, len(maps)),
-        n_classes=int(unique_ints(np.concatenate(labels)).size),
+        n_classes=int(used),
         scores=np.asarray(res.scores, dtype=float),
         steps=np.asarray(res.steps, dtype=float),
         areas=np.asarray(res.area, dtype=float),
