@@ -511,8 +511,13 @@ def test_run_benchmark_refuses_a_dataset_object_with_a_hint(dataset):
 
 
 def test_method_params_may_be_a_dict():
-    with pytest.raises(InputError, match="give its import path, such as 'package.module:KMeans'"):
-        Method("intensity", KMeans)
+    assert Method("intensity", KMeans).module == f"{KMeans.__module__}:KMeans"
+
+    class Local(KMeans):
+        pass
+
+    with pytest.raises(InputError, match="give its import path, such as 'package.module:Local'"):
+        Method("intensity", Local)
     assert Method("intensity", "kmeans", {"tol": 0.1, "max_iter": 5}) == Method(
         "intensity", "kmeans", (("max_iter", 5), ("tol", 0.1))
     )
@@ -565,6 +570,22 @@ def test_a_notebook_plug_in_that_workers_cannot_import_says_so():
 
     with pytest.raises(InputError, match="not there in worker processes.*n_jobs=1"):
         resolve_module("__main__:NotebookModule")
+
+
+def test_a_script_s_own_module_class_runs_in_one_process(dataset, monkeypatch):
+    """A class defined in a script (``__main__``) is given as itself; with ``n_jobs=1`` the
+    benchmark runs it and records it as ``__main__:Name``."""
+    import sys
+
+    class ScriptKMeans(KMeans):
+        pass
+
+    ScriptKMeans.__module__, ScriptKMeans.__qualname__ = "__main__", "ScriptKMeans"
+    monkeypatch.setattr(sys.modules["__main__"], "ScriptKMeans", ScriptKMeans, raising=False)
+    run = run_benchmark(
+        dataset, [Method("intensity", ScriptKMeans)], n_grid=[4], seeds=1, n_jobs=1, refine=False
+    )
+    assert run.failed == 0 and run.best.module == "__main__:ScriptKMeans"
 
 
 def test_a_method_with_no_possible_n_is_a_warning_not_a_silent_gap(dataset):

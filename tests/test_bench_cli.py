@@ -291,6 +291,43 @@ def test_killed_bench_process_resumes_with_same_table(data, tmp_path):
     assert (out / "curves.csv").read_text() == (clean / "curves.csv").read_text()
 
 
+def test_editing_a_plug_in_file_computes_its_results_anew(data, tmp_path):
+    """The key of a plug-in's configuration covers its class's source file: after an edit the
+    store no longer serves the old code's results; an unchanged file is served again."""
+    plugin = tmp_path / "my_plugin.py"
+    code = (
+        "from sklearn.cluster import KMeans\n\n\n"
+        "class Mine(KMeans):\n"
+        "    def predict(self, X):\n"
+        "        return super().predict(X){}\n"
+    )
+    plugin.write_text(code.format(""))
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), TESTS])}
+    cmd = [
+        sys.executable,
+        "-m",
+        "lostmetric",
+        "bench",
+        str(data),
+        "--methods",
+        "hue/my_plugin:Mine",
+    ]
+    cmd += ["--n-grid", "6", "--no-refine", "--seeds", "1", "--jobs", "1", "--no-progress"]
+    cmd += ["--no-report", "--store", str(tmp_path / "s.db"), "--out"]
+
+    def bench(out: str) -> str:
+        done = subprocess.run([*cmd, str(tmp_path / out)], env=env, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        return done.stdout
+
+    assert "1 configuration computed, 0 taken" in bench("a")
+    assert "0 configurations computed, 1 taken" in bench("b")
+    plugin.write_text(code.format(" % 2"))
+    assert "1 configuration computed, 0 taken" in bench("c")
+    used = [next(csv.DictReader((tmp_path / out / "table2.csv").open()))["n_used"] for out in "abc"]
+    assert used == ["6.0", "6.0", "2.0"]  # the edited module uses 2 classes
+
+
 def test_a_closed_stdout_costs_no_output_file(data, tmp_path):
     """``lostmetric bench ... | head`` closes stdout early: the files are written first, and the
     exit status is that of SIGPIPE (128 + 13), not 0 as if all were well."""

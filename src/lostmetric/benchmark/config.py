@@ -9,9 +9,11 @@ stored under a key is valid for exactly those inputs and that version of the cod
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,6 +21,7 @@ import numpy as np
 from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
 from lostmetric.errors import InputError, is_finite_real, is_integer
 from lostmetric.localisation import MAX_STATES, check_question, search_budget
+from lostmetric.perception.plugins import MODULES, resolve_module
 
 POSES = ("truth", "odometry")
 """Map pose sources (see :class:`Settings`)."""
@@ -255,13 +258,20 @@ def scaled_map(
 
 @dataclass(frozen=True)
 class Method:
-    """A benchmark method: a signature type and a perception module spec with its parameters."""
+    """A benchmark method: a signature type and a perception module spec with its parameters.
+
+    ``module`` may be given as a class that is importable by its path; it is kept as that path
+    (``"package.module:Class"``), the form worker processes import and results stores record.
+    """
 
     signature: str
     module: str
     params: tuple = ()
 
     def __post_init__(self) -> None:
+        if isinstance(self.module, type) and "<locals>" not in self.module.__qualname__:
+            spec = f"{self.module.__module__}:{self.module.__qualname__}"
+            object.__setattr__(self, "module", spec)
         for name in ("signature", "module"):
             value = getattr(self, name)
             if not isinstance(value, str):
@@ -335,9 +345,10 @@ def config_key(fingerprint: str, settings: Settings, method: Method, n: int, see
     """Return the hex SHA-256 key identifying one configuration's result.
 
     It covers the dataset ``fingerprint``, every setting, the method and its parameters, ``n``,
-    the seed index and `RESULTS_VERSION`.
+    the seed index and `RESULTS_VERSION`; for a plug-in module also `module_source`, so that a
+    store does not serve the results of a plug-in's earlier code.
     """
-    payload = {
+    payload: dict[str, Any] = {
         "results_version": RESULTS_VERSION,
         "dataset": fingerprint,
         "settings": settings.to_dict(),
@@ -347,7 +358,22 @@ def config_key(fingerprint: str, settings: Settings, method: Method, n: int, see
         "n": int(n),
         "seed": int(seed),
     }
+    if method.module not in MODULES:
+        payload["module_source"] = module_source(method.module)
     return digest(payload)
+
+
+def module_source(spec: str) -> str:
+    """The SHA-256 of the file that defines a plug-in module's class, as it is now ("" when the
+    class has no source file): part of its configurations' keys. Edits to other files that the
+    class uses are not seen (docs/perception.md)."""
+    try:
+        path = inspect.getsourcefile(resolve_module(spec))
+    except TypeError:  # a class without a file
+        path = None
+    if not path or not Path(path).is_file():
+        return ""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def derive_seed(key: str) -> int:

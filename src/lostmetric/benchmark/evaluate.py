@@ -106,8 +106,8 @@ def checked_labels(labels: np.ndarray, n: int, who: str, run: str) -> np.ndarray
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise InputError(
-            f"{who} gave the label {float(labels[i])!r} for signature {i} of test run {run}; it must "
-            "give one integer class a row"
+            f"{who} gave the label {float(labels[i])!r} for signature {i} of test run {run}; "
+            "it must give one integer class a row"
         )
     return labels.astype(np.int64)
 
