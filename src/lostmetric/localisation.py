@@ -44,12 +44,12 @@ import numpy as np
 
 from lostmetric import _explore_kernel as k
 from lostmetric.arrays import unique_ints
-from lostmetric.criteria import AreaBand, LostCriteria
+from lostmetric.criteria import AreaBand, LostCriteria, f_steps
 from lostmetric.errors import InputError, is_integer
 from lostmetric.inference_map import AreaGraph, InferenceMap
 
 QUESTIONS = ("where-was-i", "where-am-i")
-MODES = ("explore", "recorded")
+MODES = ("explore", "recorded", "explore-best")
 MAX_STATES = 20_000
 """The default search budget: states one start's explore search may expand before the start is
 scored as lost and flagged ``exhausted`` (``max_states=`` of the searches and evaluations,
@@ -165,6 +165,16 @@ def area_band(criteria: LostCriteria) -> AreaBand:
 
 def _band_score(y: float, band: AreaBand | None) -> float:
     return -y if band is None else band.score(y)
+
+
+def exhausted_effect(mode: str) -> str:
+    """What an exhausted search does to its path under ``mode``, in words."""
+    if mode == "explore-best":
+        return (
+            "count as lost, or, where the fewest-steps walk was found, keep the best walk found "
+            "so far"
+        )
+    return "count as lost"
 
 
 def usable_threads(threads: int | None = None) -> int:
@@ -500,6 +510,201 @@ def explore_path_reference(
     return LocalisationPath(start, None, None, None)
 
 
+BEST_TIE = 1e-12
+"""Scores, and areas, closer than this are equal in ``explore-best``'s choice of walk (sums of
+the same areas in another order differ in the last bits)."""
+
+
+def _may_beat(score: float, x: int, y: float, best: tuple[float, int, float]) -> bool:
+    """Whether a walk scored ``score`` with ``x`` steps and area ``y`` ranks above ``best``
+    (score, steps, area): the higher score, then fewer steps, then the smaller area. With
+    upper bounds for ``score`` and lower ones for ``x`` and ``y``: whether one could."""
+    if score > best[0] + BEST_TIE:
+        return True
+    if score < best[0] - BEST_TIE:
+        return False
+    return x < best[1] or (x == best[1] and y < best[2] - BEST_TIE)
+
+
+def explore_best_path(
+    graph: AreaGraph,
+    start: int,
+    criteria: LostCriteria,
+    question: str = "where-was-i",
+    max_steps: int = 75,
+    max_states: int = MAX_STATES,
+    incumbent: LocalisationPath | None = None,
+) -> LocalisationPath:
+    """The localising walk from ``start`` with the highest ``f_lost`` (mode ``explore-best``).
+
+    Among the walks that localise at their last area (and not before) within ``max_steps``, the
+    highest ``f_lost = f_steps(x) f_area(y)`` wins, then the fewer steps, then the smaller
+    area, then the first found breadth-first. Exact: a state is dropped only when its best
+    completion cannot rank above the best walk found (``f_steps`` of one more step times the
+    best ``f_area`` of an area at least its own), or when an earlier state at its area has a
+    subset of its hypotheses and of its visited areas and an area of at least ``t_w`` (from
+    there ``f_area`` only falls as the area grows, so that state's walks rank at least as high),
+    or the same hypotheses and visited areas.
+
+    Parameters
+    ----------
+    graph : AreaGraph
+    start : int
+        Start area index.
+    criteria : LostCriteria
+        The criteria the walk is scored by.
+    question : {"where-was-i", "where-am-i"}
+    max_steps : int
+        Step limit.
+    max_states : int
+        Search budget (states expanded). A start that needs more keeps the best walk found so
+        far, at least ``incumbent``, flagged ``exhausted``; with none found it is lost.
+    incumbent : LocalisationPath, optional
+        A localising walk of this start already known (the fewest-steps one of
+        ``explore_paths``): the search starts from its score and returns it unless a walk ranks
+        above it.
+    """
+    check_question(question)
+    sizes = graph.sizes.tolist()
+    codes = graph.codes.tolist()
+    band = criteria.band()
+    t_w = band.t_w
+    limit = int(max_steps)
+    steps_score = f_steps(np.arange(limit + 2, dtype=float), criteria).tolist()
+
+    def area_bound(y: float) -> float:
+        return 1.0 if y <= band.t_lambda else band.score(y)
+
+    h0 = _initial(graph, start, question)
+    if limit < 1:
+        return LocalisationPath(start, None, None, None)
+    if _done(h0, start, question):
+        return LocalisationPath(start, (start,), 1, sizes[start])
+    best: tuple[float, int, float] | None = None
+    best_walk: tuple[int, ...] | None = incumbent.walk if incumbent is not None else None
+    if incumbent is not None and incumbent.walk is not None:
+        assert incumbent.steps is not None and incumbent.area is not None
+        best = (
+            steps_score[incumbent.steps] * band.score(incumbent.area),
+            incumbent.steps,
+            incumbent.area,
+        )
+    best_at: tuple[int, int] | None = None
+    # state: (area, hypotheses, visited, y, parent)
+    states = [(start, h0, frozenset((start,)), float(sizes[start]), -1)]
+    at_area: dict[int, list[int]] = {start: [0]} if sizes[start] >= t_w else {}
+    seen = {(start, h0, states[0][2])}
+    layer = [0]
+    expanded = 0
+    exhausted = False
+    for steps in range(2, limit + 1):
+        if best is not None and not _may_beat(steps_score[steps], steps, 0.0, best):
+            break
+        nxt: list[int] = []
+        for s in layer:
+            a, hyp, visited, y, _ = states[s]
+            if best is not None and not _may_beat(
+                steps_score[steps] * area_bound(y), steps, y, best
+            ):
+                continue
+            expanded += 1
+            if expanded > max_states:
+                exhausted = True
+                break
+            for b in graph.adjacency[a]:
+                h2 = _step(graph, hyp, codes[b])
+                new = b not in visited
+                y2 = y + sizes[b] if new else y
+                verdict = _done(h2, b, question)
+                if verdict:
+                    f = steps_score[steps] * band.score(y2)
+                    if best is None or _may_beat(f, steps, y2, best):
+                        best, best_at = (f, steps, y2), (s, b)
+                    continue
+                if verdict is None:
+                    continue
+                if best is not None and not _may_beat(
+                    steps_score[steps + 1] * area_bound(y2), steps + 1, y2, best
+                ):
+                    continue
+                v2 = visited | {b} if new else visited
+                if (b, h2, v2) in seen or any(
+                    states[t][1] <= h2 and states[t][2] <= v2 for t in at_area.get(b, ())
+                ):
+                    continue
+                seen.add((b, h2, v2))
+                if y2 >= t_w:
+                    at_area.setdefault(b, []).append(len(states))
+                nxt.append(len(states))
+                states.append((b, h2, v2, y2, s))
+        if exhausted or not nxt:
+            break
+        layer = nxt
+    if best_at is not None:
+        s, b = best_at
+        walk = [b]
+        while s >= 0:
+            walk.append(states[s][0])
+            s = states[s][4]
+        best_walk = tuple(reversed(walk))
+    if best is None or best_walk is None:
+        return LocalisationPath(start, None, None, None, exhausted=exhausted)
+    return LocalisationPath(start, best_walk, best[1], best[2], exhausted=exhausted)
+
+
+def explore_best_paths(
+    graph: AreaGraph,
+    starts: Iterable[int],
+    criteria: LostCriteria,
+    question: str = "where-was-i",
+    max_steps: int = 75,
+    max_states: int = MAX_STATES,
+    threads: int | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> list[LocalisationPath]:
+    """``explore-best`` paths for many start areas: the localising walk with the highest
+    ``f_lost`` of each (``explore_best_path``), each distinct start searched once.
+
+    The fewest-steps walks of ``explore_paths`` (compiled, in ``threads``) come first; a start
+    whose fewest-steps walk scores below 1 is then searched for a walk that ranks above it
+    (plain Python, one thread). A start that localises in no walk, or whose first search
+    exhausts the budget, is lost as in ``explore_paths``; one whose second search exhausts it
+    keeps the best walk found, flagged ``exhausted``. ``progress`` is called with the number of
+    ``starts`` (repeats counted) whose paths are done.
+    """
+    check_question(question)
+    if not isinstance(criteria, LostCriteria):
+        raise InputError(f"explore-best needs LostCriteria, got {type(criteria).__name__}")
+    max_states = search_budget(max_states)
+    fewest = explore_paths(
+        graph, starts, question, max_steps, criteria.band(), max_states, threads=threads
+    )
+    f_one = f_steps(np.arange(int(max_steps) + 2, dtype=float), criteria).tolist()
+    band = criteria.band()
+    best: dict[int, LocalisationPath] = {}
+    for i, path in enumerate(fewest):
+        s = path.start_area
+        if s not in best:
+            if (
+                path.steps is None
+                or path.area is None
+                or f_one[path.steps] * band.score(path.area) >= 1.0
+            ):
+                best[s] = path
+            else:
+                best[s] = explore_best_path(
+                    graph, s, criteria, question, max_steps, max_states, incumbent=path
+                )
+        if progress is not None and (i + 1) % 64 == 0:
+            progress(64)
+    if progress is not None and len(fewest) % 64:
+        progress(len(fewest) % 64)
+    return [
+        LocalisationPath(s, b.walk, b.steps, b.area, exhausted=b.exhausted)
+        for s, b in ((p.start_area, best[p.start_area]) for p in fewest)
+    ]
+
+
 def recorded_path(
     graph: AreaGraph,
     onward: Sequence[int],
@@ -547,6 +752,7 @@ def localisation_paths(
     threads: int | None = None,
     max_states: int = MAX_STATES,
     progress: Callable[[int], None] | None = None,
+    criteria: LostCriteria | None = None,
 ) -> list[LocalisationPath]:
     """Localisation paths from start locations of an inference map.
 
@@ -556,7 +762,9 @@ def localisation_paths(
     start_locations : iterable of int
         Location indices along the map's path.
     question : {"where-was-i", "where-am-i"}
-    mode : {"explore", "recorded"}
+    mode : {"explore", "recorded", "explore-best"}
+        The fewest-steps walk (``explore_paths``), the robot's own onward path
+        (``recorded_path``) or the walk with the highest ``f_lost`` (``explore_best_paths``).
     max_steps : int
     band : AreaBand, optional
         Area tie-break preference (``criteria.band()``), explore mode.
@@ -567,13 +775,28 @@ def localisation_paths(
     progress : callable, optional
         Called with the number of start locations whose paths are done, as parts of them are
         (``explore_paths``); recorded paths report all at once.
+    criteria : LostCriteria, optional
+        The criteria the walks are scored by; needed by ``explore-best``.
     """
     check_question(question, mode)
     starts = np.asarray(list(start_locations), dtype=np.int64)
     if starts.size and (starts.min() < 0 or starts.max() >= imap.n_locations):
         raise InputError("a start location index is outside the path")
     areas = imap.location_area
-    if mode == "explore":
+    if mode == "explore-best":
+        if criteria is None:
+            raise InputError("mode 'explore-best' needs the criteria its walks are scored by")
+        paths = explore_best_paths(
+            imap.graph,
+            areas[starts].tolist(),
+            criteria,
+            question,
+            max_steps,
+            max_states,
+            threads=threads,
+            progress=progress,
+        )
+    elif mode == "explore":
         paths = explore_paths(
             imap.graph,
             areas[starts].tolist(),

@@ -21,6 +21,8 @@ from lostmetric.localisation import (
     MAX_BUDGET,
     MAX_STATES,
     LocalisationPath,
+    check_question,
+    explore_best_paths,
     explore_paths,
     localisation_paths,
     search_budget,
@@ -232,8 +234,9 @@ def evaluate_graphs(
     graphs : sequence of AreaGraph
     criteria : LostCriteria
     question : {"where-was-i", "where-am-i"}
-    mode : {"explore"}
-        Area graphs have no recorded path, so only ``explore`` applies.
+    mode : {"explore", "explore-best"}
+        The fewest-steps walk or the walk with the highest ``f_lost``; area graphs have no
+        recorded path.
     starts : sequence of sequences of int, optional
         Start area indices per graph.
     max_steps : int, optional
@@ -247,8 +250,12 @@ def evaluate_graphs(
     progress : callable, optional
         Called with the number of starts whose paths are done, as parts of them are.
     """
-    if mode != "explore":
-        raise InputError(f"mode {mode!r} needs a recorded path; area graphs support 'explore' only")
+    if mode not in ("explore", "explore-best"):
+        check_question(question, mode)
+        raise InputError(
+            f"mode {mode!r} needs a recorded path; area graphs support 'explore' and "
+            "'explore-best' only"
+        )
     _check_criteria(criteria)
     _check_progress(progress)
     limit = step_limit(criteria, max_steps)
@@ -264,16 +271,21 @@ def evaluate_graphs(
     paths: list[LocalisationPath] = []
     for g, graph in enumerate(graphs):
         start_areas = range(graph.n_areas) if starts is None else starts[g]
-        found = explore_paths(
-            graph,
-            start_areas,
-            question=question,
-            max_steps=limit,
-            band=criteria.band(),
-            max_states=budget,
-            threads=threads,
-            progress=progress,
-        )
+        if mode == "explore-best":
+            found = explore_best_paths(
+                graph, start_areas, criteria, question, limit, budget, threads, progress
+            )
+        else:
+            found = explore_paths(
+                graph,
+                start_areas,
+                question=question,
+                max_steps=limit,
+                band=criteria.band(),
+                max_states=budget,
+                threads=threads,
+                progress=progress,
+            )
         for p in found:
             p.map = g
         paths.extend(found)
@@ -339,9 +351,11 @@ def evaluate_maps(
     criteria : LostCriteria
     question : {"where-was-i", "where-am-i"}
         Paper section 4; ``where-was-i`` is the paper's choice.
-    mode : {"explore", "recorded"}
-        ``explore`` takes the shortest localising walk through neighbouring areas; ``recorded``
-        follows the robot's own onward path.
+    mode : {"explore", "recorded", "explore-best"}
+        ``explore`` takes the shortest localising walk through neighbouring areas (the one with
+        the best area score among them); ``recorded`` follows the robot's own onward path;
+        ``explore-best`` takes the localising walk with the highest ``f_lost`` (our other
+        reading, docs/core.md).
     start_fraction : float
         Fraction of each map's locations used as start locations (the paper's 10%).
     seed : int, optional
@@ -394,6 +408,7 @@ def evaluate_maps(
             threads=threads,
             max_states=budget,
             progress=progress,
+            criteria=criteria,
         )
         for p in found:
             p.map = m

@@ -36,6 +36,7 @@ from lostmetric.benchmark.stats import PairedComparison, bootstrap_rmse, paired_
 from lostmetric.benchmark.store import ConfigResult, ResultStore
 from lostmetric.errors import GrowthRadiusWarning, InputError, counted, is_integer
 from lostmetric.inference_map import radius_mismatch, robot_radius
+from lostmetric.localisation import exhausted_effect
 from lostmetric.perception.plugins import (
     MODULES,
     is_deterministic,
@@ -197,8 +198,8 @@ class BenchmarkRun:
             paths = counted(e["paths"], "localisation path")
             text = (
                 f"{paths} in {counted(e['configurations'], 'configuration')} "
-                f"exhausted {budget} and count as lost; a larger --max-states can lower "
-                "their RMSE, never raise it"
+                f"exhausted {budget} and {exhausted_effect(self.settings.mode)}; a larger "
+                "--max-states can lower their RMSE, never raise it"
             )
         else:
             text = f"no localisation path exhausted {budget}"

@@ -38,6 +38,7 @@ from lostmetric.cli import options
 from lostmetric.cli.output import finite, print_json
 from lostmetric.cli.source_cmds import read_options, signature_config
 from lostmetric.errors import InputError, counted
+from lostmetric.localisation import MODES
 from lostmetric.report.outputs import OUTPUT_MARKERS, is_output_entry, write_outputs
 from lostmetric.report.tables import export_row, export_rows, format_table
 
@@ -90,7 +91,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         "--criteria or after --",
     )
     p.add_argument("--question", default="where-was-i", choices=["where-was-i", "where-am-i"])
-    p.add_argument("--mode", default="explore", choices=["explore", "recorded"])
+    p.add_argument("--mode", default="explore", choices=MODES, help=options.MODE_HELP)
     options.add_seed(p, "start", "the start locations", ("--eval-seed",))
     options.add_seed(p, "dataset", "a simulated dataset", ("--sim-seed",))
     options.add_max_states(p)

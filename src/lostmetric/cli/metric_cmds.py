@@ -22,7 +22,7 @@ from lostmetric.formats import (
 )
 from lostmetric.inference_map import build_inference_map
 from lostmetric.jsonfile import read_json
-from lostmetric.localisation import MAX_BUDGET, MODES, QUESTIONS
+from lostmetric.localisation import MAX_BUDGET, MODES, QUESTIONS, exhausted_effect
 from lostmetric.metric import LostMetricResult, evaluate_graphs, evaluate_maps, start_count
 from lostmetric.progress import progress_bar
 from lostmetric.report.paths import result_record
@@ -41,12 +41,12 @@ def add_metric_options(
         default="where-was-i",
         help=argparse.SUPPRESS if "question" in refused else text,
     )
-    if recorded:
+    if "mode" not in refused:
         p.add_argument(
             "--mode",
-            choices=MODES,
+            choices=MODES if recorded else [m for m in MODES if m != "recorded"],
             default="explore",
-            help="explore neighbouring areas, or follow the recorded path",
+            help=options.MODE_HELP + ("" if recorded else " (an area graph has no recorded path)"),
         )
     _add_robot_area(p, hidden="robot_area" in refused)
     options.add_criteria(p)
@@ -204,7 +204,8 @@ def print_summary(
     if result.exhausted:
         console.print(
             f"{counted(result.exhausted, 'localisation path')} exhausted the search budget and "
-            "count as lost; a larger --max-states can lower the RMSE, never raise it"
+            f"{exhausted_effect(result.mode)}; a larger --max-states can lower the RMSE, never "
+            "raise it"
         )
 
 
@@ -260,7 +261,7 @@ def cmd_evaluate_map(args: argparse.Namespace) -> int:
             [graph],
             _criteria(args),
             args.question,
-            "explore",
+            args.mode,
             max_steps=args.max_steps,
             threads=args.threads,
             max_states=args.max_states,
@@ -404,7 +405,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=9,
         help="arms of the Starmaze (default 9, the paper's)",
     )
-    add_metric_options(p, recorded=False, refused=("question", "robot_area"))
+    add_metric_options(p, recorded=False, refused=("question", "robot_area", "mode"))
     p.set_defaults(func=cmd_starmaze)
 
     p = sub.add_parser("plot-criteria", help="draw the Lost Metric surface (paper Figure 4)")

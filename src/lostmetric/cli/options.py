@@ -29,6 +29,12 @@ MAX_SEED = 2**32 - 1
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 """Figure formats matplotlib writes for us; the file name's suffix picks one."""
 
+MODE_HELP = (
+    "explore: the localising walk with the fewest steps, then the best area score (default); "
+    "explore-best: the localising walk with the highest f_lost; recorded: follow the robot's "
+    "own path"
+)
+
 
 def _int(text: str) -> int:
     try:
