@@ -42,8 +42,10 @@ def fake_result(key: str = "k", **fields):
     return ConfigResult(**(row | fields))
 
 
-def make_run(name: str, seed: int, n: int = 240):
-    """A loop around a room whose signatures are smooth functions of the position (metres)."""
+def make_run(name: str, seed: int, n: int = 240, kind: str = "camera"):
+    """A loop around a room whose signatures are smooth functions of the position (metres);
+    ``kind`` is the run's sensor kind (``"laser"``: the benchmark scales its maps by the
+    location spacing)."""
     from lostmetric.sources.run import Run
 
     rng = np.random.default_rng(seed)
@@ -54,15 +56,18 @@ def make_run(name: str, seed: int, n: int = 240):
     feat = np.stack([np.sin(2 * x + 0.1 * k) + np.cos(3 * y - 0.2 * k) for k in range(12)], 1)
     feat += rng.normal(0, 0.05, feat.shape)
     sigs = {"hue": feat.astype(np.float32), "intensity": (feat**2).astype(np.float32)}
-    return Run(name, t, np.c_[x, y, ang], signatures=sigs)
+    return Run(name, t, np.c_[x, y, ang], signatures=sigs, kind=kind)
 
 
-def make_dataset(path: Path, name: str = "synthetic", n_test: int = 3) -> Path:
-    """Save a dataset with one training run and ``n_test`` test runs at ``path``."""
+def make_dataset(
+    path: Path, name: str = "synthetic", n_test: int = 3, kind: str = "camera"
+) -> Path:
+    """Save a dataset with one training run and ``n_test`` test runs, all of ``kind``, at
+    ``path``."""
     from lostmetric.sources.run import Dataset
 
-    train = [make_run("train-0", 0, 480)]
-    test = [make_run(f"test-{i}", i + 1) for i in range(n_test)]
+    train = [make_run("train-0", 0, 480, kind)]
+    test = [make_run(f"test-{i}", i + 1, kind=kind) for i in range(n_test)]
     Dataset(name, train, test, {}).save(path)
     return path
 

@@ -151,6 +151,13 @@ SIMPLE = {
         "--threads has no effect here",
     ),
     "evaluate-start-fraction-0": (["evaluate", CSV, "--start-fraction", "0"], "--start-fraction"),
+    "evaluate-min-starts-negative": (["evaluate", CSV, "--min-starts", "-1"], "--min-starts"),
+    "evaluate-min-starts-float": (["evaluate", CSV, "--min-starts", "1.5"], "--min-starts"),
+    "evaluate-map-scale-unknown": (["evaluate", CSV, "--map-scale", "metres"], "--map-scale"),
+    "plot-map-map-scale-unknown": (
+        ["plot-map", CSV, "-o", "{d}/m.png", "--map-scale", "metres"],
+        "--map-scale",
+    ),
     "evaluate-start-fraction-1.5": (
         ["evaluate", CSV, "--start-fraction", "1.5"],
         "--start-fraction",

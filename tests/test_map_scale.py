@@ -2,15 +2,28 @@
 
 from __future__ import annotations
 
+import csv
+import json
 import math
 
 import numpy as np
 import pytest
 
-from lostmetric.benchmark.config import PIONEER_AREA_M2, SPACING_RADII, Settings, scaled_map
+from bench_helpers import make_dataset
+from lostmetric.benchmark.classspace import run_benchmark
+from lostmetric.benchmark.config import (
+    PIONEER_AREA_M2,
+    SPACING_RADII,
+    Configuration,
+    Method,
+    Settings,
+    scaled_map,
+)
+from lostmetric.benchmark.evaluate import fit_module, load_dataset, map_pose, signatures_of
+from lostmetric.cli import main
 from lostmetric.errors import InputError
 from lostmetric.inference_map import build_inference_map
-from lostmetric.metric import choose_starts, evaluate_maps
+from lostmetric.metric import choose_starts, evaluate_maps, start_counts
 
 
 def test_scaled_map_readings():
@@ -58,3 +71,84 @@ def test_min_starts_shared_out_over_maps():
     assert more.scores.size == 20 + 40  # in proportion to the map sizes
     every = evaluate_maps(maps, start_fraction=0.1, seed=0, min_starts=300)
     assert every.scores.size == 120  # fewer locations than asked: all of them
+    assert start_counts([40, 80], 0.1, 60) == [20, 40] and start_counts([40, 80], 0.1) == [4, 8]
+    assert start_counts([40, 80], 0.1, 10**400) == [40, 80]  # no float overflow
+    assert start_counts([3, 4], 0.1, 5) == [3, 3]  # 15/7 and 20/7 rounded up
+
+
+def _write_exact_csv(path, t, xy, theta, labels):
+    """A path CSV with every float as Python writes it back exactly (`write_path_csv` rounds to
+    micrometres, which moves an RMSE in its ninth digit)."""
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["t", "x", "y", "theta", "class"])
+        for row in zip(t, xy[:, 0], xy[:, 1], theta, labels, strict=True):
+            w.writerow([repr(float(v)) for v in row[:4]] + [int(row[4])])
+
+
+def test_evaluate_reproduces_a_bench_configuration_of_laser_data(tmp_path, capsys):
+    """A bench configuration's classified test runs, exported as path CSVs, score the bench's
+    RMSE and paths exactly with evaluate --map-scale spacing --min-starts 300."""
+    dataset = make_dataset(tmp_path / "ds", kind="laser")
+    method = Method("hue", "kmeans")
+    run = run_benchmark(dataset, [method], n_grid=[6], seeds=1, n_jobs=1, refine=False)
+    settings, bench = run.settings, run.results[0]
+    assert settings.map_scale == "spacing"  # the bench's default for laser data
+    ds = load_dataset(dataset)
+    seed = Configuration(method, bench.n, bench.seed).fit_seed(settings)
+    module = fit_module(method, bench.n, seed, signatures_of(ds.train, "hue"))
+    names = []
+    for r in ds.test:
+        xy, _ = map_pose(r, settings.pose)
+        names.append(str(tmp_path / f"{r.name}.csv"))
+        _write_exact_csv(names[-1], r.t, xy, r.odom[:, 2], module.predict(r.signatures["hue"]))
+    common = [*names, "--json", "--no-progress", "--start-seed", str(settings.eval_seed)]
+
+    assert main(["evaluate", *common, "--map-scale", "spacing", "--min-starts", "300"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["rmse"] == bench.rmse and doc["n_paths"] == bench.scores.size > 3 * 24
+    np.testing.assert_array_equal([p["score"] for p in doc["paths"]], np.nan_to_num(bench.scores))
+    assert (doc["growth_radius"], doc["robot_area"]) == (
+        settings.growth_radius,
+        settings.robot_area,
+    )
+    assert doc["map_scale"] == "spacing" and doc["min_starts"] == 300
+
+    # The defaults are unchanged: the Pioneer's radius and area, 10% of each map's locations.
+    assert main(["evaluate", *common]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["n_paths"] == 3 * 24 and doc["rmse"] != bench.rmse
+    assert doc["robot_area"] == PIONEER_AREA_M2 and doc["map_scale"] == "robot"
+    assert doc["growth_radius"] == pytest.approx(math.sqrt(PIONEER_AREA_M2 / math.pi))
+
+
+def test_evaluate_map_scale_with_an_explicit_radius_or_area(tmp_path, capsys):
+    """As in bench, a given --growth-radius or --robot-area wins over the map scale's, and the
+    spacing reading's area unit follows the radius given."""
+    x = np.linspace(0.0, 4.0, 81)  # 0.05 m apart
+    path = tmp_path / "p.csv"
+    _write_exact_csv(path, x, np.c_[x, 0 * x], 0 * x, (np.arange(81) // 9) % 4)
+
+    def geometry(*extra):
+        assert main(["evaluate", str(path), "--json", "--no-progress", *extra]) == 0
+        doc = json.loads(capsys.readouterr().out)
+        return doc["growth_radius"], doc["robot_area"]
+
+    assert geometry("--map-scale", "spacing") == (0.15, round(math.pi * 0.15**2, 9))
+    radius = ("--growth-radius", "0.4")
+    assert geometry("--map-scale", "spacing", *radius) == (0.4, round(math.pi * 0.16, 9))
+    assert geometry("--map-scale", "spacing", "--robot-area", "0.1") == (0.15, 0.1)
+    assert geometry("--map-scale", "robot", *radius) == (0.4, PIONEER_AREA_M2)
+
+
+@pytest.mark.parametrize("command", ["evaluate", "plot-map"])
+def test_spacing_scale_of_a_path_that_does_not_move(tmp_path, capsys, command):
+    path = tmp_path / "still.csv"
+    _write_exact_csv(path, np.arange(5.0), np.zeros((5, 2)), np.zeros(5), [0, 1, 0, 1, 0])
+    argv = [command, str(path), "--map-scale", "spacing"]
+    if command == "plot-map":
+        argv += ["-o", str(tmp_path / "m.png")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: --map-scale spacing: no path moves 1 mm or more" in err
+    assert "(give --growth-radius)" in err

@@ -6,7 +6,6 @@ module scores localisation paths and pools them per benchmark.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -42,6 +41,7 @@ __all__ = [
     "rmse",
     "score_paths",
     "start_count",
+    "start_counts",
     "step_limit",
 ]
 
@@ -329,6 +329,15 @@ def start_count(n_locations: int, fraction: float, at_least: int = 1) -> int:
     return min(n_locations, max(1, int(at_least), int(round(fraction * n_locations))))
 
 
+def start_counts(sizes: Sequence[int], fraction: float, min_starts: int = 0) -> list[int]:
+    """How many start locations `evaluate_maps` draws from each of maps of ``sizes`` locations:
+    ``fraction`` of each, and at least ``min_starts`` over all of them, shared out in proportion
+    to the sizes (every location when they hold fewer)."""
+    total = sum(sizes)
+    shares = [-(-min_starts * n // total) if min_starts > 0 else 1 for n in sizes]
+    return [start_count(n, fraction, k) for n, k in zip(sizes, shares, strict=True)]
+
+
 def evaluate_maps(
     maps: Sequence[InferenceMap],
     criteria: LostCriteria = LostCriteria(),
@@ -373,7 +382,7 @@ def evaluate_maps(
         and counted in ``LostMetricResult.exhausted``.
     progress : callable, optional
         Called with the number of start locations whose paths are done, as parts of them are;
-        they number ``start_count(n_locations, start_fraction)`` a map when ``min_starts`` is 0.
+        they number `start_counts` of the maps' location counts.
 
     Returns
     -------
@@ -394,10 +403,9 @@ def evaluate_maps(
     limit = step_limit(criteria, max_steps)
     budget = search_budget(max_states)
     paths: list[LocalisationPath] = []
-    total = sum(imap.n_locations for imap in maps)
+    counts = start_counts([imap.n_locations for imap in maps], start_fraction, min_starts)
     for m, imap in enumerate(maps):
-        need = math.ceil(min_starts * imap.n_locations / total) if min_starts > 0 else 1
-        starts = choose_starts(imap.n_locations, start_fraction, rng, need)
+        starts = choose_starts(imap.n_locations, start_fraction, rng, counts[m])
         found = localisation_paths(
             imap,
             starts,

@@ -113,12 +113,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     options.add_no_progress(p)
     options.add_json(p)
     g = p.add_argument_group("map scale and starts")
-    g.add_argument(
-        "--map-scale",
-        choices=["robot", "spacing"],
-        help="robot: the Pioneer's area unit and radius; spacing: radius 3 median location "
-        "spacings, area unit pi R^2 (default: spacing for laser data, robot for camera data)",
-    )
+    options.add_map_scale(g, None, "spacing for laser data, robot for camera data")
     g.add_argument(
         "--growth-radius", type=options.positive, metavar="M", help="growth radius in metres"
     )
@@ -131,12 +126,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         default=0.1,
         help="share of locations used as starts (0.1)",
     )
-    g.add_argument(
-        "--min-starts",
-        type=options.count_or_zero,
-        default=300,
-        help="fewest starts over all test runs; all locations when they hold fewer (300)",
-    )
+    options.add_min_starts(g, 300, "test runs")
     g = p.add_argument_group("splitting a single recording (carmen:NAME, a log, a bag, ...)")
     options.add_split_options(g)
     options.add_annulus_options(p)

@@ -4,17 +4,21 @@ from __future__ import annotations
 
 import argparse
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lostmetric.arrays import median_spacing
+from lostmetric.benchmark.config import SPACING_RADII, scaled_map
 from lostmetric.cli import options
 from lostmetric.cli.output import print_json, wrote
 from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
 from lostmetric.demo import demo_path, evaluate_demo
 from lostmetric.errors import GrowthRadiusWarning, InputError, InputWarning, counted
 from lostmetric.formats import (
+    ClassifiedPath,
     area_graph_from_json,
     read_path_csv,
     starmaze_graph,
@@ -23,16 +27,21 @@ from lostmetric.formats import (
 from lostmetric.inference_map import build_inference_map
 from lostmetric.jsonfile import read_json
 from lostmetric.localisation import MAX_BUDGET, MODES, QUESTIONS, exhausted_effect
-from lostmetric.metric import LostMetricResult, evaluate_graphs, evaluate_maps, start_count
+from lostmetric.metric import LostMetricResult, evaluate_graphs, evaluate_maps, start_counts
 from lostmetric.progress import progress_bar
 from lostmetric.report.paths import result_record
 
 
 def add_metric_options(
-    p: argparse.ArgumentParser, recorded: bool = True, refused: tuple[str, ...] = ()
+    p: argparse.ArgumentParser,
+    recorded: bool = True,
+    refused: tuple[str, ...] = (),
+    scaled: bool = False,
 ) -> None:
     """Options shared by the commands that score maps; those named in ``refused`` (``question``,
-    ``robot_area``) are left out of ``--help``, and the command refuses them saying why."""
+    ``robot_area``) are left out of ``--help``, and the command refuses them saying why.
+    ``scaled``: the command has ``--map-scale``, which sets the robot area when it is not given
+    (see `_add_robot_area`)."""
 
     text = "localisation question (paper section 4); default where-was-i"
     p.add_argument(
@@ -48,7 +57,7 @@ def add_metric_options(
             default="explore",
             help=options.MODE_HELP + ("" if recorded else " (an area graph has no recorded path)"),
         )
-    _add_robot_area(p, hidden="robot_area" in refused)
+    _add_robot_area(p, hidden="robot_area" in refused, scaled=scaled)
     options.add_criteria(p)
     p.add_argument(
         "--max-steps",
@@ -67,12 +76,15 @@ def add_metric_options(
     options.add_json(p)
 
 
-def _add_robot_area(p: argparse.ArgumentParser, hidden: bool = False) -> None:
+def _add_robot_area(p: argparse.ArgumentParser, hidden: bool = False, scaled: bool = False) -> None:
+    """``--robot-area``; with ``scaled`` its default is ``None``, the map scale's (`map_scale`)."""
     text = f"robot footprint in m² (one robot-area unit); default {PIONEER_AREA_M2:g}"
+    if scaled:
+        text += ", or pi R² with --map-scale spacing"
     p.add_argument(
         "--robot-area",
         type=options.positive,
-        default=PIONEER_AREA_M2,
+        default=None if scaled else PIONEER_AREA_M2,
         metavar="M2",
         help=argparse.SUPPRESS if hidden else text,
     )
@@ -84,8 +96,10 @@ def _map_options(p: argparse.ArgumentParser) -> None:
         type=options.positive,
         default=None,
         metavar="M",
-        help="largest growth of a location in metres (default: the robot radius)",
+        help="largest growth of a location in metres (default: the robot radius, or "
+        f"{SPACING_RADII:g} median location spacings with --map-scale spacing)",
     )
+    options.add_map_scale(p, "robot", "robot; lostmetric bench's for laser data is spacing")
     p.add_argument(
         "--cell-size",
         type=options.positive,
@@ -131,20 +145,36 @@ def warn_one_area(n_areas: int, source: str) -> None:
         )
 
 
-def _path_map(name: str, args: argparse.Namespace) -> Any:
-    """The inference map of path CSV ``name`` with the geometry options of ``args``; its errors
-    and warnings name the file."""
-    path = read_path_csv(name)
+def map_scale(
+    args: argparse.Namespace, paths: Sequence[ClassifiedPath]
+) -> tuple[float | None, float]:
+    """The growth radius (metres; ``None``: the robot radius) and area unit (m²) of the maps of
+    ``paths`` under ``--map-scale``, ``--growth-radius`` and ``--robot-area``, as `lostmetric
+    bench` resolves them (`scaled_map`), the location spacing pooled over all the paths as over
+    a dataset's test runs."""
+    spacing = median_spacing([p.xy for p in paths])
+    if args.map_scale == "spacing" and args.growth_radius is None and not np.isfinite(spacing):
+        source = paths[0].source if len(paths) == 1 else None
+        raise InputError(
+            "--map-scale spacing: no path moves 1 mm or more between locations, so there is no "
+            "location spacing to scale the map by (give --growth-radius)",
+            source,
+        )
+    return scaled_map(args.map_scale, spacing, args.growth_radius, args.robot_area)
+
+
+def _path_map(
+    path: ClassifiedPath, args: argparse.Namespace, scale: tuple[float | None, float]
+) -> Any:
+    """The inference map of a path read from a CSV with the growth radius and area unit
+    ``scale`` (`map_scale`) and the geometry options of ``args``; its errors and warnings name
+    the file."""
+    name = path.source
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", GrowthRadiusWarning)
         try:
             imap = build_inference_map(
-                path.xy,
-                path.labels,
-                args.growth_radius,
-                args.robot_area,
-                args.method,
-                args.cell_size,
+                path.xy, path.labels, scale[0], scale[1], args.method, args.cell_size
             )
         except InputError as exc:
             raise InputError(exc.what, name, exc.where) from None
@@ -218,15 +248,20 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     _refuse_cell_size(args)
     options.refuse_unsearched(args)
     criteria = _criteria(args)
-    maps = []
+    paths = []
     seen: set[Path] = set()
     for name in args.paths:
         if Path(name).resolve() in seen:
             raise InputError("is given twice: its paths would count twice", name)
         seen.add(Path(name).resolve())
-        maps.append(_path_map(name, args))
-        warn_one_area(maps[-1].n_areas, name)
-    total = sum(start_count(m.n_locations, args.start_fraction) for m in maps)
+        paths.append(read_path_csv(name))
+    scale = map_scale(args, paths)
+    maps = []
+    for path in paths:
+        maps.append(_path_map(path, args, scale))
+        warn_one_area(maps[-1].n_areas, path.source)
+    sizes = [m.n_locations for m in maps]
+    total = sum(start_counts(sizes, args.start_fraction, args.min_starts))
     with progress_bar("localising", total, options.show_progress(args), "starts") as advance:
         result = evaluate_maps(
             maps,
@@ -236,14 +271,26 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             args.start_fraction,
             args.start_seed,
             args.max_steps,
+            min_starts=args.min_starts,
             threads=args.threads,
             max_states=args.max_states,
             progress=advance,
         )
+    geometry = {
+        "map_scale": args.map_scale,
+        "growth_radius": maps[0].growth_radius,
+        "robot_area": maps[0].robot_area,
+        "min_starts": args.min_starts,
+    }
     if args.json:
-        print_json(result_record(result, list(args.paths), True))
+        print_json(result_record(result, list(args.paths), True) | geometry)
     else:
-        print_summary(result, f"Lost Metric of {counted(len(maps), 'map')}")
+        extra = {
+            "map scale": args.map_scale,
+            "growth radius, m": geometry["growth_radius"],
+            "area unit, m²": geometry["robot_area"],
+        }
+        print_summary(result, f"Lost Metric of {counted(len(maps), 'map')}", extra)
     return 0
 
 
@@ -333,7 +380,8 @@ def cmd_plot_map(args: argparse.Namespace) -> int:
     from lostmetric.report.figures import plot_inference_map, save_figure
 
     _refuse_cell_size(args)
-    ax = plot_inference_map(_path_map(args.path, args))
+    path = read_path_csv(args.path)
+    ax = plot_inference_map(_path_map(path, args, map_scale(args, [path])))
     save_figure(ax.figure, args.out)
     wrote(args, args.out)
     return 0
@@ -376,7 +424,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(CSV columns t,x,y,theta,class) and score them, pooled.",
     )
     p.add_argument("paths", nargs="+", type=options.not_a_criterion, metavar="PATH.csv")
-    add_metric_options(p)
+    add_metric_options(p, scaled=True)
     _map_options(p)
     p.add_argument(
         "--start-fraction",
@@ -384,6 +432,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=0.1,
         help="fraction of each map's locations used as starts (default 0.1)",
     )
+    options.add_min_starts(p, 0, "paths, shared out in proportion to their locations")
     options.add_seed(p, "start", "the start locations", ("--seed",))
     options.add_no_progress(p)
     p.set_defaults(func=cmd_evaluate)
@@ -421,7 +470,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot-map", help="draw the inference map of a classified path")
     p.add_argument("path", metavar="PATH.csv")
     _figure_options(p, "MAP.png|.svg|.pdf")
-    _add_robot_area(p)
+    _add_robot_area(p, scaled=True)
     _map_options(p)
     p.set_defaults(func=cmd_plot_map)
 

@@ -17,6 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from lostmetric.benchmark.config import MAP_SCALES, SPACING_RADII
 from lostmetric.criteria import LostCriteria
 from lostmetric.errors import InputError, plain_number_text
 from lostmetric.localisation import MAX_BUDGET, MAX_STATES
@@ -390,6 +391,31 @@ def add_max_states(p: Any) -> None:
         metavar="N",
         help=f"search budget: states one start's explore search may expand before the start "
         f"counts as lost and is reported as exhausted (default {MAX_STATES})",
+    )
+
+
+def add_map_scale(p: Any, default: str | None, default_text: str) -> None:
+    """``--map-scale robot|spacing``: which reading sets the maps' growth radius and area unit
+    (`lostmetric.benchmark.config.scaled_map`); ``default_text`` says what ``default`` is."""
+    p.add_argument(
+        "--map-scale",
+        choices=MAP_SCALES,
+        default=default,
+        help="robot: the Pioneer's area unit and radius; spacing: radius "
+        f"{SPACING_RADII:g} median location spacings, area unit pi R^2 (default: {default_text}); "
+        "--growth-radius and --robot-area override either",
+    )
+
+
+def add_min_starts(p: Any, default: int, what: str) -> None:
+    """``--min-starts N``: the fewest starts over all of ``what``, shared out in proportion to
+    their locations (`lostmetric.metric.start_counts`)."""
+    p.add_argument(
+        "--min-starts",
+        type=count_or_zero,
+        default=default,
+        metavar="N",
+        help=f"fewest starts over all {what}; all locations when they hold fewer ({default})",
     )
 
 
