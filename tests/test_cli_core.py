@@ -339,3 +339,10 @@ def test_demo_takes_its_robot_area(capsys):
         assert main(["demo", "--json", *extra]) == 0
         scores.append(json.loads(capsys.readouterr().out)["rmse"])
     assert scores[0] != pytest.approx(scores[1], abs=0.05)
+
+
+def test_version_prints_the_package_version(capsys):
+    from lostmetric import __version__
+
+    code, out, err = run(capsys, "--version")
+    assert (code, out, err) == (0, f"lostmetric {__version__}\n", "")

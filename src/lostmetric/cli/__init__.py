@@ -23,6 +23,7 @@ import traceback
 import warnings
 from typing import Any
 
+from lostmetric import __version__
 from lostmetric.errors import InputError
 
 EXIT_INPUT = 2
@@ -88,6 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="lostmetric",
         description="The Lost Metric benchmark for autonomous mobile robot maps.",
     )
+    parser.add_argument("--version", action="version", version=f"lostmetric {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
