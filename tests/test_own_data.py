@@ -143,6 +143,24 @@ def test_a_test_recording_equal_to_a_training_one_is_warned_about(workdir, capsy
     assert not any("same data" in w for w in apart), apart
 
 
+@pytest.mark.parametrize(
+    ("parts", "twice"),
+    [
+        (["--train", "a", "--test", "b", "./b"], "./b"),  # test-0 and test-1 were one run
+        (["--train", "a", "--test", "a"], "a"),
+        (["--train", "a", "a", "--test", "b"], "a"),
+    ],
+)
+def test_a_recording_given_twice_is_refused_naming_it(workdir, capsys, parts, twice):
+    write_folder(workdir / "a", 0)
+    write_folder(workdir / "b", 1)
+    assert main(["dataset", *parts, "--radii", "8,18", "-o", "twice"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("lostmetric dataset: error: ") and err.count("\n") == 1
+    assert f"error: {twice}: is given twice: each recording makes one run" in err
+    assert not (workdir / "twice").exists()
+
+
 def test_camera_recordings_are_cyclically_aligned_as_paper_section_5_says(workdir, capsys):
     """A training view seen again turned by 90 degrees gets the same aligned signature."""
     from lostmetric.signatures import align_signatures

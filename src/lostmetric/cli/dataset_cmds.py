@@ -29,6 +29,11 @@ def cmd_dataset(args: argparse.Namespace) -> int:
         options.refuse_unused(
             args, options.SPLIT_OPTIONS, "--train and --test recordings are used as they are"
         )
+    options.refuse_repeated(
+        [*train, *test],
+        "each recording makes one run (a test run given twice counts its paths twice, one in "
+        "--train and --test is tested on its own training data)",
+    )
     for source in [*train, *test]:
         kind = source_kind(source)
         if kind == "dataset":

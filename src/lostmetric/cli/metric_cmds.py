@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import warnings
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -248,13 +247,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     _refuse_cell_size(args)
     options.refuse_unsearched(args)
     criteria = _criteria(args)
-    paths = []
-    seen: set[Path] = set()
-    for name in args.paths:
-        if Path(name).resolve() in seen:
-            raise InputError("is given twice: its paths would count twice", name)
-        seen.add(Path(name).resolve())
-        paths.append(read_path_csv(name))
+    options.refuse_repeated(args.paths, "its paths would count twice")
+    paths = [read_path_csv(name) for name in args.paths]
     scale = map_scale(args, paths)
     maps = []
     for path in paths:
