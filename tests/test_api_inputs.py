@@ -353,6 +353,21 @@ def test_reprs_are_short_and_say_what_is_there(small_map):
         signatures={"red": np.zeros((6, 4), np.float32)},
     )
     assert repr(run) == "Run(name='r', kind='camera', 6 locations, signatures=['red'])"
+    # 300 locations: numpy printed every array of the map and its geometry (over 500 lines)
+    n_edges = len(small_map.graph.edges)
+    assert repr(small_map) == (
+        f"InferenceMap(300 locations, {small_map.n_areas} areas, 4 classes, {n_edges} edges, "
+        f"method='exact', growth_radius={small_map.growth_radius:.4g})"
+    )
+    area = small_map.areas[0]
+    assert repr(area) == (
+        f"PerceptionArea(index=0, label=0, size={area.size:.4g}, {len(area.locations)} locations)"
+    )
+    geometry = lm.inference_map.path_geometry(small_map.xy)
+    assert repr(geometry).startswith(
+        f"PathGeometry(300 locations, {len(geometry.touch):,} touching pairs, "
+    )
+    assert len(repr(geometry)) < 200
 
 
 def test_the_stages_and_the_papers_names_are_reachable_from_the_package():

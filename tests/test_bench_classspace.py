@@ -158,6 +158,13 @@ def test_configuration_equals_manual_pipeline(dataset):
     key = Configuration(method, 6, 0).key(dataset.fingerprint, settings)
     seed = Configuration(method, 6, 0).fit_seed(settings)
     assert res.key == key and res.random_state == seed
+    assert repr(res) == f"ConfigResult(key={key!r}, intensity/kmeans, n=6, seed=0, rmse=" + (
+        f"{res.rmse:.4f}, 300 paths)"
+    )
+    assert repr(run) == (
+        f"BenchmarkRun(dataset={dataset.name!r}, 1 method, 1 result (1 computed, 0 failed), "
+        f"best='intensity/kmeans' (N=6, rmse={res.rmse:.4f}))"
+    )
     ds = Dataset.load(dataset.path)
     module = make_module("kmeans", n_classes=6, random_state=seed)
     module.fit(np.concatenate([r.signatures["intensity"] for r in ds.train]))

@@ -157,6 +157,15 @@ class BenchmarkRun:
     refine: bool = True
     grid_keys: frozenset = frozenset()
 
+    def __repr__(self) -> str:
+        best = self.best
+        top = "None" if best is None else f"{best.label!r} (N={best.best_n}, rmse={best.rmse:.4f})"
+        return (
+            f"BenchmarkRun(dataset={self.dataset.name!r}, {counted(len(self.methods), 'method')}, "
+            f"{counted(len(self.results), 'result')} ({self.computed:,} computed, "
+            f"{self.failed:,} failed), best={top})"
+        )
+
     @property
     def ranked(self) -> list[MethodSummary]:
         """The methods with at least one successful configuration, best first."""

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, counted
 
 SCHEMA_VERSION = 1
 
@@ -139,6 +139,17 @@ class ConfigResult:
     fitted: dict = field(default_factory=dict)
     map_labels: np.ndarray | None = None
     exhausted: int | None = None
+
+    def __repr__(self) -> str:
+        outcome = (
+            f"rmse={self.rmse:.4f}, {counted(len(self.scores), 'path')}"
+            if self.ok
+            else f"error={self.error!r}"
+        )
+        return (
+            f"ConfigResult(key={self.key!r}, {self.signature}/{self.module}, n={self.n}, "
+            f"seed={self.seed}, {outcome})"
+        )
 
     @property
     def ok(self) -> bool:

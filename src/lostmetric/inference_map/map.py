@@ -20,7 +20,7 @@ from scipy.sparse.csgraph import connected_components
 
 from lostmetric.arrays import MAX_COORDINATE_M, median_spacing
 from lostmetric.criteria import PIONEER_AREA_M2
-from lostmetric.errors import GrowthRadiusWarning, InputError, is_finite_real, is_real
+from lostmetric.errors import GrowthRadiusWarning, InputError, counted, is_finite_real, is_real
 from lostmetric.inference_map.area_graph import AreaGraph, encode_classes
 from lostmetric.inference_map.exact import _regions_exact
 from lostmetric.inference_map.grid import _regions_grid
@@ -74,6 +74,12 @@ class PerceptionArea:
     size: float
     locations: np.ndarray
 
+    def __repr__(self) -> str:
+        return (
+            f"PerceptionArea(index={self.index}, label={self.label!r}, size={self.size:.4g}, "
+            f"{counted(len(self.locations), 'location')})"
+        )
+
 
 @dataclass
 class InferenceMap:
@@ -112,6 +118,15 @@ class InferenceMap:
     method: str = "exact"
     cell_size: float = 0.0
     _outlines: dict[float, list[list[np.ndarray]]] = field(default_factory=dict, repr=False)
+
+    def __repr__(self) -> str:
+        return (
+            f"InferenceMap({counted(self.n_locations, 'location')}, "
+            f"{counted(self.n_areas, 'area')}, "
+            f"{counted(len(self.class_values), 'class', 'classes')}, "
+            f"{counted(len(self.graph.edges), 'edge')}, method={self.method!r}, "
+            f"growth_radius={self.growth_radius:.4g})"
+        )
 
     @property
     def n_locations(self) -> int:
@@ -210,6 +225,14 @@ class PathGeometry:
     sizes_m2: np.ndarray
     touch: np.ndarray
     overlap: np.ndarray
+
+    def __repr__(self) -> str:
+        return (
+            f"PathGeometry({counted(len(self.xy), 'location')}, "
+            f"{counted(len(self.touch), 'touching pair')}, "
+            f"{counted(len(self.overlap), 'overlapping pair')}, method={self.method!r}, "
+            f"growth_radius={self.growth_radius:.4g})"
+        )
 
 
 def path_extent(xy: ArrayLike) -> float:
