@@ -346,3 +346,15 @@ def test_version_prints_the_package_version(capsys):
 
     code, out, err = run(capsys, "--version")
     assert (code, out, err) == (0, f"lostmetric {__version__}\n", "")
+
+
+def test_demo_says_the_file_it_wrote(capsys, tmp_path):
+    out = tmp_path / "demo.csv"
+    code, text, _ = run(capsys, "demo", "--locations", "300", "-o", str(out))
+    assert code == 0 and out.is_file()
+    assert text.splitlines()[-1] == f"wrote {out}"
+    code, text, _ = run(capsys, "demo", "--locations", "300", "-o", str(out), "--json")
+    assert code == 0 and json.loads(text)["wrote"] == [str(out)]
+    code, text, _ = run(capsys, "demo", "--locations", "300")
+    assert "wrote" not in text
+    assert "wrote" not in json.loads(run(capsys, "demo", "--locations", "300", "--json")[1])

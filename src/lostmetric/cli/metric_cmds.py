@@ -400,13 +400,15 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if args.out:
         write_path_csv(args.out, t, xy, theta, labels)
     if args.json:
-        print_json(result_record(result, ["demo"], True))
-    else:
-        print_summary(
-            result,
-            f"Demo: a {args.locations}-location wander in a 2 m × 2 m room "
-            f"(seed {args.dataset_seed})",
-        )
+        record = result_record(result, ["demo"], True)
+        print_json(record | {"wrote": [str(args.out)]} if args.out else record)
+        return 0
+    print_summary(
+        result,
+        f"Demo: a {args.locations}-location wander in a 2 m × 2 m room (seed {args.dataset_seed})",
+    )
+    if args.out:
+        wrote(args, args.out)
     return 0
 
 
