@@ -208,3 +208,26 @@ def test_compare_kendall_tau_closed_form(tmp_path, capsys):
     assert (out / "compare.png").read_bytes()[:4] == b"\x89PNG" and (out / "compare.csv").exists()
     assert main(["compare", str(a), str(tmp_path / "none")]) == 2
     assert "no table2.csv" in capsys.readouterr().err
+
+
+def test_compare_of_folders_with_no_method_in_common_says_so(tmp_path, capsys):
+    """It printed a row of empty cells and exited 0."""
+    a = _table(tmp_path / "a", [("red", "kmeans", 10, 0.1), ("blue", "kmeans", 12, 0.2)])
+    b = _table(tmp_path / "b", [("hue-circular", "fcm", 9, 0.3)])
+    c = _table(tmp_path / "c", [("red", "kmeans", 8, 0.3), ("hue", "fcm", 9, 0.2)])
+    assert main(["compare", str(a), str(b)]) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err == (
+        f"lostmetric compare: error: {a} and {b} have no method in common (--alias SIG=SIG "
+        f"renames a signature): {a} has blue/kmeans, red/kmeans, {b} has hue-circular/fcm: "
+        "nothing to compare\n"
+    )
+    assert main(["compare", str(a), str(b), str(c), "--alias", "hue-circular=hue"]) == 0
+    out, err = capsys.readouterr()
+    assert err == (
+        f"lostmetric compare: warning: {a} and {b} have no method in common (--alias SIG=SIG "
+        f"renames a signature): {a} has blue/kmeans, red/kmeans, {b} has hue/fcm: their row "
+        "is empty\n"
+    )
+    assert len(out.splitlines()) == 2 + 3  # header, rule, three pairs

@@ -1559,6 +1559,13 @@ def _(d):
     return ["compare", str(a), str(a), "--out", str(d / "file" / "x")], str(d / "file")
 
 
+@builder("compare-no-method-in-common")
+def _(d):
+    a = _table2(d, "a", _GOOD_TABLE)
+    b = _table2(d, "b", _HEAD + b"hue,fcm,5,0.3\n")
+    return ["compare", str(a), str(b), "--out", str(d / "o")], "have no method in common"
+
+
 case("compare-one-folder", ["compare", "{d}"], "at least two")
 case("dataset-missing-source", ["dataset", "{d}/nope.log", "--out", "{d}/o"], "nope.log")
 case("dataset-unknown-file", ["dataset", "{{base}}/graph.json", "--out", "{d}/o"], "graph.json")

@@ -10,10 +10,11 @@ from __future__ import annotations
 import csv
 import itertools
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, InputWarning
 
 
 @dataclass(frozen=True)
@@ -116,7 +117,11 @@ def compare_pair(a: Ranking, b: Ranking, top: int = 3) -> dict:
 
 
 def compare_runs(folders, aliases: dict[str, str] | None = None) -> tuple[list[Ranking], list]:
-    """Read every folder and compare every pair (in the order given)."""
+    """Read every folder and compare every pair (in the order given).
+
+    A pair that shares no method draws an `InputWarning` naming both folders and their
+    methods; when no pair shares one, that is an `InputError`.
+    """
     rankings = [read_ranking(f, aliases) for f in folders]
     names = [r.name for r in rankings]
     if len(set(names)) != len(names):
@@ -124,4 +129,26 @@ def compare_runs(folders, aliases: dict[str, str] | None = None) -> tuple[list[R
             Ranking(str(Path(f)), r.rmse, r.best_n) for f, r in zip(folders, rankings, strict=True)
         ]
     pairs = [compare_pair(a, b) for a, b in itertools.combinations(rankings, 2)]
+    named = list(zip(folders, rankings, strict=True))
+    apart = [
+        _nothing_shared(a, b, ra, rb)
+        for ((a, ra), (b, rb)), p in zip(itertools.combinations(named, 2), pairs, strict=True)
+        if p["methods"] == 0
+    ]
+    if pairs and len(apart) == len(pairs):
+        raise InputError(f"{'; '.join(apart)}: nothing to compare")
+    for text in apart:
+        warnings.warn(f"{text}: their row is empty", InputWarning, stacklevel=2)
     return rankings, pairs
+
+
+def _nothing_shared(a: str | Path, b: str | Path, ra: Ranking, rb: Ranking) -> str:
+    """Folders ``a`` and ``b``, which share no method, named with their methods."""
+
+    def methods(r: Ranking) -> str:
+        return ", ".join(sorted(r.rmse)) or "no method that succeeded"
+
+    hint = " (--alias SIG=SIG renames a signature)" if ra.rmse and rb.rmse else ""
+    return (
+        f"{a} and {b} have no method in common{hint}: {a} has {methods(ra)}, {b} has {methods(rb)}"
+    )
