@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from bench_helpers import make_dataset
+from bench_helpers import fake_result, make_dataset
 from lostmetric.benchmark.store import ResultStore
 from lostmetric.cli import main
 from lostmetric.errors import counted
@@ -136,6 +136,29 @@ def test_results_exports(data, tmp_path, capsys):
     rows = list(csv.DictReader(capsys.readouterr().out.splitlines()))
     assert sorted(json.loads(r["settings"])["pose"] for r in rows) == ["odometry", "truth"]
     assert rows[0]["fingerprint"] == rows[1]["fingerprint"] and len(rows[0]["fingerprint"]) == 16
+
+
+def test_results_that_match_no_row_say_so_and_list_what_is_stored(tmp_path, capsys):
+    """An unknown --dataset printed an empty table and nothing else."""
+    store = tmp_path / "r.sqlite"
+    with ResultStore(store) as s:
+        s.put(fake_result("a", dataset="lab"))
+        s.put(fake_result("b", dataset="tiny-lab", module="leader"))
+    assert main(["results", "--store", str(store), "--dataset", "lap", "--format", "csv"]) == 0
+    out, err = capsys.readouterr()
+    assert len(out.splitlines()) == 1  # the header: an empty export is still one
+    assert err == (
+        f"lostmetric results: warning: no result in {store} matches --dataset lap "
+        "(its datasets: lab, tiny-lab)\n"
+    )
+    argv = ["results", "--store", str(store), "--dataset", "lab", "--module", "fcm", "--json"]
+    assert main(argv) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out) == []
+    assert "matches --dataset lab --module fcm (its datasets: lab, tiny-lab; its modules: " in err
+    assert "kmeans, leader)" in err
+    assert main(["results", "--store", str(store), "--dataset", "lab"]) == 0
+    assert capsys.readouterr().err == ""
 
 
 def test_clear_one_line_errors(data, tmp_path, capsys):

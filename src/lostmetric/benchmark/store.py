@@ -424,6 +424,14 @@ class ResultStore:
         where = ("WHERE " + " AND ".join(clauses)) if clauses else ""
         return self._select(where + " ORDER BY dataset, signature, module, n, seed", values)
 
+    def names(self, column: str) -> list[str]:
+        """The distinct stored values of ``column`` (``dataset``, ``signature`` or ``module``),
+        sorted: what `query` can filter by."""
+        if column not in ("dataset", "signature", "module"):
+            raise InputError(f"column must be dataset, signature or module, got {column!r}")
+        cur = self._conn.execute(f"SELECT DISTINCT {column} FROM results ORDER BY {column}")
+        return [row[0] for row in cur.fetchall()]
+
     def _select(self, tail: str, values: Sequence) -> list[ConfigResult]:
         cur = self._conn.execute(f"SELECT * FROM results {tail}", list(values))
         names = [d[0] for d in cur.description]

@@ -37,7 +37,7 @@ from lostmetric.benchmark.store import ResultStore, check_store
 from lostmetric.cli import options
 from lostmetric.cli.output import finite, print_json
 from lostmetric.cli.source_cmds import read_options, signature_config
-from lostmetric.errors import InputError, counted
+from lostmetric.errors import InputError, InputWarning, counted
 from lostmetric.localisation import MODES
 from lostmetric.report.outputs import OUTPUT_MARKERS, is_output_entry, write_outputs
 from lostmetric.report.tables import export_row, export_rows, format_table
@@ -442,6 +442,18 @@ def _is_sqlite(path: Path) -> bool:
         return False
 
 
+def _nothing_matches(store: ResultStore, filters: dict[str, str | None]) -> None:
+    """Warn that no stored row matches ``filters``, naming the values the store holds."""
+    given = [k for k, v in filters.items() if v is not None]
+    asked = " ".join(f"--{k} {filters[k]}" for k in given)
+    held = (
+        "; ".join(f"its {k}s: {', '.join(store.names(k))}" for k in given)
+        if len(store)
+        else "it holds none"
+    )
+    warnings.warn(f"no result in {store.path} matches {asked} ({held})", InputWarning, stacklevel=2)
+
+
 def cmd_results(args: argparse.Namespace) -> int:
     """List stored results, or export them as CSV, Markdown or LaTeX."""
     path = args.store or _store_default()
@@ -453,8 +465,11 @@ def cmd_results(args: argparse.Namespace) -> int:
             "replace it",
             args.out,
         )
+    filters = {"dataset": args.dataset, "signature": args.signature, "module": args.module}
     with ResultStore(path, readonly=True) as store:
-        rows = store.query(dataset=args.dataset, signature=args.signature, module=args.module)
+        rows = store.query(**filters)
+        if not rows and any(v is not None for v in filters.values()):
+            _nothing_matches(store, filters)
     if args.json and not args.out:
         print_json(finite([export_row(r) for r in rows]))
         return 0
