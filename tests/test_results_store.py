@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import sqlite3
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -162,10 +163,12 @@ def test_query_filters_and_order(tmp_path):
 
 
 def test_exports(tmp_path):
-    rows = [_result("k1"), _result("k2", n=7)]
+    rows = [_result("k1"), replace(_result("k2", n=7), random_state=11)]
     text = export_rows(rows, "csv")
     parsed = list(csv.DictReader(io.StringIO(text)))
     assert [int(p["n"]) for p in parsed] == [5, 7]
+    assert list(parsed[0])[4:7] == ["n", "seed", "random_state"]  # the fit seed, to refit by hand
+    assert [int(p["random_state"]) for p in parsed] == [7, 11]
     assert parsed[0]["dataset"] == "lab <&>"
     md = export_rows(rows, "markdown").splitlines()
     assert md[0].startswith("| dataset |") and md[1].startswith("| ---")

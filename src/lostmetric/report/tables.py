@@ -18,6 +18,7 @@ EXPORT_COLUMNS = (
     "params",
     "n",
     "seed",
+    "random_state",
     "rmse",
     "localised_fraction",
     "mean_steps",
@@ -36,7 +37,8 @@ EXPORT_COLUMNS = (
 )
 """Columns of ``lostmetric results`` exports, in order. ``fingerprint`` names the dataset's
 contents (its first 16 hex digits) and ``settings`` is every setting as JSON, so that rows of
-two readings of one method (``--pose odometry``, say) can be told apart."""
+two readings of one method (``--pose odometry``, say) can be told apart; ``random_state`` is
+the module's fit seed (`Configuration.fit_seed`), which reproduces the fit by hand."""
 
 
 def export_row(result: ConfigResult) -> dict[str, Any]:
