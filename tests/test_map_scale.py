@@ -152,3 +152,26 @@ def test_spacing_scale_of_a_path_that_does_not_move(tmp_path, capsys, command):
     err = capsys.readouterr().err
     assert f"{path}: --map-scale spacing: no path moves 1 mm or more" in err
     assert "(give --growth-radius)" in err
+
+
+def test_a_dataset_whose_test_runs_do_not_move_is_named(tmp_path, capsys):
+    """The spacing reading's error named no dataset, from bench and from run_benchmark."""
+    from bench_helpers import make_run
+    from lostmetric.benchmark.classspace import run_benchmark
+    from lostmetric.cli import main
+    from lostmetric.sources.run import Dataset, Run
+
+    still = [
+        Run(f"test-{i}", r.t, np.zeros_like(r.odom), signatures=r.signatures)
+        for i, r in enumerate([make_run("x", 1), make_run("y", 2)])
+    ]
+    path = tmp_path / "still-ds"
+    Dataset("still", [make_run("train-0", 0, 480)], still, {}).save(path)
+    argv = ["bench", str(path), "--map-scale", "spacing", "--store", str(tmp_path / "s.db")]
+    assert main([*argv, "--methods", "hue/kmeans", "--n-grid", "4"]) == 2
+    assert capsys.readouterr().err == (
+        f"lostmetric bench: error: {path}: the test runs do not move: no location spacing to "
+        "scale the map by\n"
+    )
+    with pytest.raises(InputError, match=f"^{path}: the test runs do not move"):
+        run_benchmark(path, ["hue/kmeans"], settings=Settings(map_scale="spacing"), n_grid=[4])

@@ -497,7 +497,7 @@ def run_benchmark(
     settings = _check_settings(settings)
     start = time.perf_counter()
     dataset = _check_dataset(dataset)
-    settings = settings.resolve(dataset.kind, dataset.spacing)
+    settings = settings.resolve(dataset.kind, dataset.spacing, dataset.path)
     chosen = _check_methods(methods, dataset.signatures)
     _warn_radius_mismatch(dataset, settings)
     store = ResultStore(":memory:") if store is None else store

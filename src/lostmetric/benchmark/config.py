@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import inspect
 import json
+import os
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -206,13 +207,15 @@ class Settings:
             raise InputError(f"pose must be one of {', '.join(POSES)}, got {self.pose!r}")
         put("max_states", search_budget(self.max_states))  # a plain int
 
-    def resolve(self, kind: str, spacing: float) -> Settings:
+    def resolve(
+        self, kind: str, spacing: float, source: str | os.PathLike | None = None
+    ) -> Settings:
         """These settings with the map scale, growth radius and area unit of a dataset whose
         signatures are of ``kind`` (``"laser"`` or ``"camera"``) and whose test locations are
         ``spacing`` metres apart (median); values already set are kept, so resolving twice
-        changes nothing."""
+        changes nothing. ``source`` (the dataset folder) is named by an error."""
         scale = self.map_scale or ("spacing" if kind == "laser" else "robot")
-        radius, area = scaled_map(scale, spacing, self.growth_radius, self.robot_area)
+        radius, area = scaled_map(scale, spacing, self.growth_radius, self.robot_area, source)
         return replace(self, map_scale=scale, growth_radius=radius, robot_area=area)
 
     def to_dict(self) -> dict:
@@ -232,13 +235,15 @@ def scaled_map(
     spacing: float,
     growth_radius: float | None = None,
     robot_area: float | None = None,
+    source: str | os.PathLike | None = None,
 ) -> tuple[float | None, float]:
     """The growth radius (metres) and area unit (square metres) of a map-scale reading.
 
     ``robot``: the paper's: the Pioneer's 0.0418 m^2 and the core's default radius
     sqrt(area / pi). ``spacing``: for sparsely sampled logs, a radius of `SPACING_RADII` median
     location spacings (``spacing``, metres) and an area unit of pi R^2, so that a map holds as
-    many locations per robot area as the paper's. Values given explicitly win.
+    many locations per robot area as the paper's. Values given explicitly win. ``source`` (the
+    dataset) is named when its test runs do not move.
     """
     if scale not in MAP_SCALES:
         raise InputError(f"map scale must be one of {', '.join(MAP_SCALES)}, got {scale!r}")
@@ -249,7 +254,9 @@ def scaled_map(
         return growth_radius, PIONEER_AREA_M2 if robot_area is None else float(robot_area)
     if growth_radius is None:
         if not (np.isfinite(spacing) and spacing > 0):
-            raise InputError("the test runs do not move: no location spacing to scale the map by")
+            raise InputError(
+                "the test runs do not move: no location spacing to scale the map by", source
+            )
         growth_radius = round(SPACING_RADII * float(spacing), 6)
     if robot_area is None:
         robot_area = round(float(np.pi * growth_radius**2), 9)

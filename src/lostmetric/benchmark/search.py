@@ -148,7 +148,7 @@ def run_search(
     import optuna
     from optuna.trial import TrialState
 
-    settings = (settings or Settings()).resolve(dataset.kind, dataset.spacing)
+    settings = (settings or Settings()).resolve(dataset.kind, dataset.spacing, dataset.path)
     if objectives not in ("rmse", "rmse,classes"):
         raise InputError(f"unknown objectives {objectives!r} (rmse or rmse,classes)")
     low, high = n_range

@@ -178,7 +178,7 @@ def _settings(args: argparse.Namespace, dataset: Any) -> Settings:
         map_scale=args.map_scale,
         pose=args.pose,
         max_states=args.max_states,
-    ).resolve(dataset.kind, dataset.spacing)
+    ).resolve(dataset.kind, dataset.spacing, dataset.path)
 
 
 RECORDING_OPTIONS = (
