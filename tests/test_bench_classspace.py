@@ -572,6 +572,13 @@ def test_integer_classes_given_as_floats_score_as_the_integers(dataset):
     assert np.array_equal(a.scores, b.scores)
 
 
+def test_a_plug_in_without_random_state_is_fitted_once_per_n(dataset):
+    """AgglomerativeClustering takes no seed, so three seeds would fit it three times alike."""
+    method = "intensity/sklearn.cluster:AgglomerativeClustering"
+    run = run_benchmark(dataset, [method], n_grid=[4, 6], seeds=3, n_jobs=1, refine=False)
+    assert sorted((r.n, r.seed) for r in run.results) == [(4, 0), (6, 0)]
+
+
 def test_a_notebook_plug_in_that_workers_cannot_import_says_so():
     from lostmetric.perception.plugins import resolve_module
 

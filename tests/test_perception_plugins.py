@@ -160,6 +160,13 @@ def test_plugin_hooks_default_and_override():
     assert min_classes(spec) == 1 and not is_deterministic(spec)
     assert suggest_params(spec, _FixedTrial()) == {} and scaled_params(spec) == ()
     assert not is_deterministic("no-such-plugin")
+    # no random_state to take a seed: one seed, however many are asked for
+    assert is_deterministic("sklearn.cluster:AgglomerativeClustering")
+
+    class SaysStochastic(MiniBatchKMeans):
+        deterministic = False
+
+    assert not is_deterministic(SaysStochastic)
 
     class Custom(MiniBatchKMeans):
         min_classes = 4

@@ -5,8 +5,9 @@ say with these optional attributes (the built-in modules define all of them; a p
 defines none gets the defaults):
 
 - ``min_classes`` : int, default 1. Smallest N the module accepts.
-- ``deterministic`` : bool, default False. The result does not depend on ``random_state``, so
-  the benchmark runs one seed.
+- ``deterministic`` : bool, default False for a class with a ``random_state`` parameter and
+  True for one without (it is given no seed). The result does not depend on ``random_state``,
+  so the benchmark runs one seed.
 - ``suggest_params(trial) -> dict`` : static or class method, default none (only N is
   searched). The parameters besides N that an Optuna ``trial`` suggests.
 - ``scaled_params`` : tuple of str, default ``()``. Parameters that ``suggest_params`` gives in
@@ -133,12 +134,16 @@ def min_classes(spec: str | type) -> int:
 
 
 def is_deterministic(spec: str | type) -> bool:
-    """Whether the module ``spec`` ignores its seed: its class's ``deterministic``.
+    """Whether the module ``spec`` ignores its seed: its class's ``deterministic``, or, when the
+    class does not say, whether it has no ``random_state`` parameter to take a seed.
 
-    ``False`` when the class does not say, or cannot be resolved.
+    ``False`` when the class cannot be resolved.
     """
     try:
-        return bool(getattr(resolve_module(spec), "deterministic", False))
+        cls = resolve_module(spec)
+        if hasattr(cls, "deterministic"):
+            return bool(cls.deterministic)
+        return "random_state" not in _param_names(cls)
     except Exception:
         return False
 
