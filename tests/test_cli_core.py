@@ -4,6 +4,7 @@ import json
 import math
 import re
 
+import numpy as np
 import pytest
 
 from lostmetric.cli import main
@@ -49,6 +50,53 @@ def test_evaluate_json(capsys, demo_csv, tmp_path):
     for p in doc["paths"]:
         if p["steps"] is None:
             assert p["area"] is None and p["score"] == 0
+
+
+def test_evaluate_gives_an_interval_and_a_paired_comparison(capsys, demo_csv, tmp_path):
+    """The RMSE's bootstrap interval, and with --against the other classification's RMSE and
+    the paired difference of the same start locations, as benchmark.stats computes them."""
+    from lostmetric.benchmark.stats import bootstrap_rmse, paired_comparison
+
+    t, xy, theta, labels = demo_path(400, seed=1)
+    coarse = tmp_path / "coarse.csv"
+    write_path_csv(coarse, t, xy, theta, [c // 3 for c in labels])
+    code, out, _ = run(capsys, "evaluate", str(demo_csv), "--json", "--no-progress")
+    alone = json.loads(out)
+    scores = [p["score"] for p in alone["paths"]]
+    assert alone["rmse_ci"] == list(bootstrap_rmse(np.asarray(scores)))
+    assert alone["rmse_ci"][0] < alone["rmse"] < alone["rmse_ci"][1]
+    argv = ["evaluate", str(demo_csv), "--against", str(coarse), "--json", "--no-progress"]
+    code, out, _ = run(capsys, *argv)
+    doc = json.loads(out)
+    _, other, _ = run(capsys, "evaluate", str(coarse), "--json", "--no-progress")
+    other = json.loads(other)
+    pair = paired_comparison(np.asarray(scores), np.asarray([p["score"] for p in other["paths"]]))
+    assert code == 0 and doc["rmse"] == alone["rmse"]
+    assert doc["against"]["rmse"] == other["rmse"]
+    assert doc["against"]["difference"] == pytest.approx(other["rmse"] - alone["rmse"])
+    assert doc["against"]["difference_ci"] == [pair.ci_low, pair.ci_high]
+    assert doc["against"]["p_value"] == pair.p_value and doc["against"]["n_paths"] == 40
+    code, out, _ = run(capsys, "evaluate", str(demo_csv), "--against", str(coarse))
+    assert code == 0 and f"against {coarse}: RMSE {other['rmse']:.4f}" in out
+
+
+@pytest.mark.parametrize(
+    "against, match",
+    [
+        ("self", "demo.csv: is given twice: it would be compared with itself"),
+        ("shorter", "short.csv: is not the path of .*demo.csv \\(399 locations against 400"),
+        ("two", "--against gives 2 paths for 1: a paired comparison scores the same paths"),
+    ],
+)
+def test_evaluate_against_refuses_what_is_not_paired(capsys, demo_csv, tmp_path, against, match):
+    t, xy, theta, labels = demo_path(400, seed=1)
+    short = tmp_path / "short.csv"
+    write_path_csv(short, t[:-1], xy[:-1], theta[:-1], labels[:-1])
+    other = tmp_path / "other.csv"
+    write_path_csv(other, t, xy, theta, labels)
+    files = {"self": [demo_csv], "shorter": [short], "two": [other, short]}[against]
+    code, _, err = run(capsys, "evaluate", str(demo_csv), "--against", *map(str, files))
+    assert code == 2 and re.search(match, err)
 
 
 def test_evaluate_options_change_the_result(capsys, demo_csv):

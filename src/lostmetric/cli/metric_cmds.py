@@ -11,6 +11,7 @@ import numpy as np
 
 from lostmetric.arrays import median_spacing
 from lostmetric.benchmark.config import SPACING_RADII, scaled_map
+from lostmetric.benchmark.stats import bootstrap_rmse, paired_comparison
 from lostmetric.cli import options
 from lostmetric.cli.output import print_json, wrote
 from lostmetric.criteria import PIONEER_AREA_M2, LostCriteria
@@ -243,12 +244,10 @@ def _refuse_cell_size(args: argparse.Namespace) -> None:
         options.refuse_unused(args, ["cell_size"], "the grid's cell is used by --method grid only")
 
 
-def cmd_evaluate(args: argparse.Namespace) -> int:
-    _refuse_cell_size(args)
-    options.refuse_unsearched(args)
-    criteria = _criteria(args)
-    options.refuse_repeated(args.paths, "its paths would count twice")
-    paths = [read_path_csv(name) for name in args.paths]
+def _evaluate_paths(
+    paths: list[ClassifiedPath], args: argparse.Namespace, criteria: LostCriteria
+) -> tuple[LostMetricResult, list]:
+    """The pooled Lost Metric of classified ``paths`` under ``args``' options, and their maps."""
     scale = map_scale(args, paths)
     maps = []
     for path in paths:
@@ -270,21 +269,78 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             max_states=args.max_states,
             progress=advance,
         )
+    return result, maps
+
+
+def _same_places(given: list[ClassifiedPath], against: list[ClassifiedPath]) -> None:
+    """``InputError`` unless ``against`` are the ``given`` paths, location for location."""
+    if len(given) != len(against):
+        raise InputError(
+            f"--against gives {counted(len(against), 'path')} for {len(given)}: a paired "
+            "comparison scores the same paths classified two ways, one file for each"
+        )
+    for a, b in zip(given, against, strict=True):
+        if a.xy.shape != b.xy.shape or not np.array_equal(a.xy, b.xy):
+            raise InputError(
+                f"is not the path of {a.source} ({len(b.xy):,} locations against "
+                f"{len(a.xy):,}, or other x, y): a paired comparison scores the same path "
+                "classified two ways",
+                b.source,
+            )
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    _refuse_cell_size(args)
+    options.refuse_unsearched(args)
+    criteria = _criteria(args)
+    options.refuse_repeated(args.paths, "its paths would count twice")
+    if args.against:
+        options.refuse_repeated(args.against, "its paths would count twice")
+        options.refuse_repeated([*args.paths, *args.against], "it would be compared with itself")
+    paths = [read_path_csv(name) for name in args.paths]
+    other_paths = [read_path_csv(name) for name in args.against or ()]
+    if args.against:
+        _same_places(paths, other_paths)
+    result, maps = _evaluate_paths(paths, args, criteria)
+    low, high = bootstrap_rmse(np.asarray(result.scores))
     geometry = {
         "map_scale": args.map_scale,
         "growth_radius": maps[0].growth_radius,
         "robot_area": maps[0].robot_area,
         "min_starts": args.min_starts,
+        "rmse_ci": [low, high],
     }
-    if args.json:
-        print_json(result_record(result, list(args.paths), True) | geometry)
-    else:
-        extra = {
-            "map scale": args.map_scale,
-            "growth radius, m": geometry["growth_radius"],
-            "area unit, m²": geometry["robot_area"],
+    against: dict[str, Any] | None = None
+    if args.against:
+        other, _ = _evaluate_paths(other_paths, args, criteria)
+        pair = paired_comparison(np.asarray(result.scores), np.asarray(other.scores))
+        against = {
+            "paths": list(args.against),
+            "rmse": other.rmse,
+            "rmse_ci": list(bootstrap_rmse(np.asarray(other.scores))),
+            "difference": pair.difference,
+            "difference_ci": [pair.ci_low, pair.ci_high],
+            "p_value": pair.p_value,
+            "n_paths": pair.n_paths,
         }
-        print_summary(result, f"Lost Metric of {counted(len(maps), 'map')}", extra)
+    if args.json:
+        record = result_record(result, list(args.paths), True) | geometry
+        print_json(record if against is None else record | {"against": against})
+        return 0
+    extra = {
+        "RMSE 95% interval (bootstrap)": f"[{low:.4f}, {high:.4f}]",
+        "map scale": args.map_scale,
+        "growth radius, m": geometry["growth_radius"],
+        "area unit, m²": geometry["robot_area"],
+    }
+    print_summary(result, f"Lost Metric of {counted(len(maps), 'map')}", extra)
+    if args.against:
+        lo, hi = pair.ci_low, pair.ci_high
+        print(
+            f"against {', '.join(args.against)}: RMSE {other.rmse:.4f}; its RMSE minus this "
+            f"one's {pair.difference:+.4f} [{lo:+.4f}, {hi:+.4f}] (95%, paired bootstrap over "
+            f"the {pair.n_paths:,} paths), p = {pair.p_value:.3g}"
+        )
     return 0
 
 
@@ -430,6 +486,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     options.add_min_starts(p, 0, "paths, shared out in proportion to their locations")
     options.add_seed(p, "start", "the start locations", ("--seed",))
+    p.add_argument(
+        "--against",
+        nargs="+",
+        type=options.not_a_criterion,
+        metavar="OTHER.csv",
+        help="the same paths classified another way, one file each, in the same order: print "
+        "their RMSE and the paired difference with its 95%% interval and p-value",
+    )
     options.add_no_progress(p)
     p.set_defaults(func=cmd_evaluate)
 
