@@ -175,3 +175,18 @@ def test_a_dataset_whose_test_runs_do_not_move_is_named(tmp_path, capsys):
     )
     with pytest.raises(InputError, match=f"^{path}: the test runs do not move"):
         run_benchmark(path, ["hue/kmeans"], settings=Settings(map_scale="spacing"), n_grid=[4])
+
+
+@pytest.mark.parametrize("command", ["evaluate", "plot-map", "bench", "search"])
+def test_a_map_scale_that_sets_nothing_is_refused(command, tmp_path, capsys):
+    """With both --growth-radius and --robot-area given, --map-scale would do nothing."""
+    argv = [command, str(tmp_path / "none.csv"), "--map-scale", "spacing"]
+    argv += ["--growth-radius", "0.2", "--robot-area", "0.1"]
+    argv += {"plot-map": ["-o", str(tmp_path / "m.png")], "search": ["--method", "hue/kmeans"]}.get(
+        command, []
+    )
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert (
+        f"lostmetric {command}: error: --map-scale has no effect here: --growth-radius and" in err
+    )

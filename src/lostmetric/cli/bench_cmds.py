@@ -256,6 +256,7 @@ def _store_outside(store: str | Path, out: str | Path) -> None:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """Run the class-space benchmark and write Table 2, curves and the report."""
+    options.refuse_idle_scale(args)
     check_store(args.store or _store_default())
     if args.out:
         check_dir_target(args.out, OUTPUT_MARKERS, is_output_entry)
@@ -371,6 +372,7 @@ def _bench_record(run: BenchmarkRun, wrote: list[str]) -> dict[str, Any]:
 
 def cmd_search(args: argparse.Namespace) -> int:
     """Optuna search over all of a module's parameters and N."""
+    options.refuse_idle_scale(args)
     check_store(args.store or _store_default())
     dataset = _dataset(args)
     settings = _settings(args, dataset)

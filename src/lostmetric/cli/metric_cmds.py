@@ -292,6 +292,7 @@ def _same_places(given: list[ClassifiedPath], against: list[ClassifiedPath]) -> 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     _refuse_cell_size(args)
     options.refuse_unsearched(args)
+    options.refuse_idle_scale(args)
     criteria = _criteria(args)
     options.refuse_repeated(args.paths, "its paths would count twice")
     if args.against:
@@ -430,6 +431,7 @@ def cmd_plot_map(args: argparse.Namespace) -> int:
     from lostmetric.report.figures import plot_inference_map, save_figure
 
     _refuse_cell_size(args)
+    options.refuse_idle_scale(args)
     path = read_path_csv(args.path)
     ax = plot_inference_map(_path_map(path, args, map_scale(args, [path])))
     save_figure(ax.figure, args.out)

@@ -645,6 +645,14 @@ def refuse_repeated(paths: Any, why: str) -> None:
         seen.add(key)
 
 
+def refuse_idle_scale(args: argparse.Namespace) -> None:
+    """Refuse ``--map-scale`` given with both ``--growth-radius`` and ``--robot-area``, which
+    set all that it would."""
+    given: frozenset[str] = getattr(args, "given", frozenset())
+    if {"growth_radius", "robot_area"} <= given:
+        refuse_unused(args, ["map_scale"], "--growth-radius and --robot-area set all it would")
+
+
 def refuse_unsearched(args: argparse.Namespace) -> None:
     """Refuse the explore search's options (``--max-states``, ``--threads``) under ``--mode
     recorded``, which follows the robot's own path and searches nothing."""
