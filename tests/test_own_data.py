@@ -128,6 +128,32 @@ def test_tutorial_on_a_carmen_log(workdir, capsys):
     assert len(rows) == 1 + 4 and {r.split(",")[0] for r in rows[1:]} == {"range", "range-sorted"}
 
 
+def test_tutorial_on_features_of_your_own(workdir, capsys):
+    """The Python block writes a run of 64-dimensional features; dataset and bench take it,
+    and the features come through unshifted."""
+    import csv
+
+    import numpy as np
+
+    t, poses, _ = loop_recording()
+    rows = "\n".join(f"{a},{p[0]},{p[1]},{p[2]}" for a, p in zip(t, poses, strict=True))
+    (workdir / "poses.csv").write_text("t,x,y,theta\n" + rows + "\n")
+    rng = np.random.default_rng(0)
+    features = np.sin(poses[:, :1] * rng.uniform(1, 9, 64)) + rng.normal(0, 0.01, (len(t), 64))
+    np.save(workdir / "features.npy", features.astype(np.float32))
+    (code,) = re.findall(r"```python\n(.*?)```", DOC.read_text(), flags=re.S)
+    exec(compile(code, str(DOC), "exec"), {})
+    run_doc("features", capsys)
+    from lostmetric.sources.run import Dataset
+
+    ds = Dataset.load(workdir / "my-features-ds")
+    kept = np.concatenate([r.signatures["mynet"] for r in ds.runs])
+    assert np.array_equal(kept, features.astype(np.float32)[: len(kept)])
+    with open(workdir / "my-features-bench" / "table2.csv") as f:
+        table = list(csv.DictReader(f))
+    assert [r["signature"] for r in table] == ["mynet"] * 4 and all(r["rmse"] for r in table)
+
+
 def test_a_test_recording_equal_to_a_training_one_is_warned_about(workdir, capsys):
     import shutil as _shutil
 
