@@ -192,6 +192,10 @@ def test_evaluate_maps_explore_best_scores_each_path_at_least_as_well():
 def test_explore_best_needs_criteria_and_an_area_graph_takes_it():
     with pytest.raises(InputError, match="explore-best needs LostCriteria"):
         explore_best_paths(tie_graph(), [0], None)
+    with pytest.raises(InputError, match="start area 10 is not in the map"):
+        explore_best_path(tie_graph(), 10, C)
+    with pytest.raises(InputError, match="search budget must be an integer"):
+        explore_best_path(tie_graph(), 0, C, max_states=0)
     res = evaluate_graphs([tie_graph()], C, mode="explore-best", threads=1)
     assert res.mode == "explore-best"
     with pytest.raises(InputError, match="area graphs support 'explore' and 'explore-best'"):

@@ -565,6 +565,12 @@ def explore_best_path(
         above it.
     """
     check_question(question)
+    if not isinstance(criteria, LostCriteria):
+        raise InputError(f"explore-best needs LostCriteria, got {type(criteria).__name__}")
+    if not is_integer(start) or not 0 <= int(start) < graph.n_areas:
+        raise InputError(f"start area {start!r} is not in the map")
+    start = int(start)
+    max_states = search_budget(max_states)
     sizes = graph.sizes.tolist()
     codes = graph.codes.tolist()
     band = criteria.band()
@@ -705,6 +711,34 @@ def explore_best_paths(
     ]
 
 
+def searched_paths(
+    graph: AreaGraph,
+    starts: Iterable[int],
+    mode: str,
+    question: str = "where-was-i",
+    max_steps: int = 75,
+    band: AreaBand | None = None,
+    criteria: LostCriteria | None = None,
+    max_states: int = MAX_STATES,
+    threads: int | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> list[LocalisationPath]:
+    """The paths of a searching ``mode`` from ``starts``: ``explore`` (``explore_paths``, the
+    area ``band`` breaking ties) or ``explore-best`` (``explore_best_paths``, by ``criteria``)."""
+    if mode == "explore-best":
+        if criteria is None:
+            raise InputError("mode 'explore-best' needs the criteria its walks are scored by")
+        return explore_best_paths(
+            graph, starts, criteria, question, max_steps, max_states, threads, progress
+        )
+    if mode != "explore":
+        check_question(question, mode)
+        raise InputError(f"mode {mode!r} does not search")
+    return explore_paths(
+        graph, starts, question, max_steps, band, max_states, threads=threads, progress=progress
+    )
+
+
 def recorded_path(
     graph: AreaGraph,
     onward: Sequence[int],
@@ -783,29 +817,18 @@ def localisation_paths(
     if starts.size and (starts.min() < 0 or starts.max() >= imap.n_locations):
         raise InputError("a start location index is outside the path")
     areas = imap.location_area
-    if mode == "explore-best":
-        if criteria is None:
-            raise InputError("mode 'explore-best' needs the criteria its walks are scored by")
-        paths = explore_best_paths(
+    if mode != "recorded":
+        paths = searched_paths(
             imap.graph,
             areas[starts].tolist(),
-            criteria,
-            question,
-            max_steps,
-            max_states,
-            threads=threads,
-            progress=progress,
-        )
-    elif mode == "explore":
-        paths = explore_paths(
-            imap.graph,
-            areas[starts].tolist(),
+            mode,
             question,
             max_steps,
             band,
-            max_states=max_states,
-            threads=threads,
-            progress=progress,
+            criteria,
+            max_states,
+            threads,
+            progress,
         )
     else:
         seq, where = _collapsed(areas)

@@ -21,10 +21,9 @@ from lostmetric.localisation import (
     MAX_STATES,
     LocalisationPath,
     check_question,
-    explore_best_paths,
-    explore_paths,
     localisation_paths,
     search_budget,
+    searched_paths,
 )
 
 __all__ = [
@@ -271,21 +270,18 @@ def evaluate_graphs(
     paths: list[LocalisationPath] = []
     for g, graph in enumerate(graphs):
         start_areas = range(graph.n_areas) if starts is None else starts[g]
-        if mode == "explore-best":
-            found = explore_best_paths(
-                graph, start_areas, criteria, question, limit, budget, threads, progress
-            )
-        else:
-            found = explore_paths(
-                graph,
-                start_areas,
-                question=question,
-                max_steps=limit,
-                band=criteria.band(),
-                max_states=budget,
-                threads=threads,
-                progress=progress,
-            )
+        found = searched_paths(
+            graph,
+            start_areas,
+            mode,
+            question,
+            limit,
+            criteria.band(),
+            criteria,
+            budget,
+            threads,
+            progress,
+        )
         for p in found:
             p.map = g
         paths.extend(found)
