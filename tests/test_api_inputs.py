@@ -359,6 +359,9 @@ def test_reprs_are_short_and_say_what_is_there(small_map):
         f"InferenceMap(300 locations, {small_map.n_areas} areas, 4 classes, {n_edges} edges, "
         f"method='exact', growth_radius={small_map.growth_radius:.4g})"
     )
+    assert repr(small_map.graph) == (
+        f"AreaGraph({small_map.n_areas} areas, 4 classes, {n_edges} edges)"
+    )
     area = small_map.areas[0]
     assert repr(area) == (
         f"PerceptionArea(index=0, label=0, size={area.size:.4g}, {len(area.locations)} locations)"

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from lostmetric.arrays import unique_ints
-from lostmetric.errors import InputError
+from lostmetric.errors import InputError, counted
 
 
 def encode_classes(labels: Sequence[Any] | np.ndarray) -> tuple[np.ndarray, list[Any]]:
@@ -128,6 +128,13 @@ class AreaGraph:
         both = unique_ints(np.concatenate([key, (key % n) * n + key // n]))
         self._indptr = np.searchsorted(both // n, np.arange(n + 1))
         self._indices = both % n
+
+    def __repr__(self) -> str:
+        return (
+            f"AreaGraph({counted(self.n_areas, 'area')}, "
+            f"{counted(len(self.class_values), 'class', 'classes')}, "
+            f"{counted(len(self.edges), 'edge')})"
+        )
 
     @property
     def n_areas(self) -> int:
