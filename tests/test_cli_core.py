@@ -44,7 +44,16 @@ def test_evaluate_json(capsys, demo_csv, tmp_path):
     ):
         assert key in doc
     assert doc["n_paths"] == 80  # 10% of 400, twice, pooled
-    assert set(doc["paths"][0]) == {"map", "start_index", "start_area", "steps", "area", "score"}
+    assert set(doc["paths"][0]) == {
+        "map",
+        "start_index",
+        "start_area",
+        "steps",
+        "area",
+        "score",
+        "walk",
+        "exhausted",
+    }
     scores = [p["score"] for p in doc["paths"]]
     assert doc["rmse"] == pytest.approx(math.sqrt(sum((1 - s) ** 2 for s in scores) / 80))
     for p in doc["paths"]:
@@ -162,7 +171,10 @@ def test_evaluate_map_json(capsys, tmp_path):
         "steps": 1,
         "area": pytest.approx(1.0),
         "score": 1.0,
+        "walk": ["c"],
+        "exhausted": False,
     }
+    assert [p["walk"] for p in res["paths"][1:]] == [None, None]
 
 
 def test_starmaze(capsys):

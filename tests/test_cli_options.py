@@ -195,10 +195,16 @@ def test_path_record():
     result = evaluate_demo(xy, labels)
     p = result.paths[0]
     row = path_record(p, 0.5, "m")
-    assert list(row) == ["map", "start_index", "start_area", "steps", "area", "score"]
+    fields = ["start_area", "steps", "area", "score", "walk", "exhausted"]
+    assert list(row) == ["map", "start_index", *fields]
     assert row["map"] == "m" and row["score"] == (0.5 if p.localised else 0.0)
-    assert list(path_record(p, 0.5, with_map=False)) == ["start_area", "steps", "area", "score"]
+    assert list(path_record(p, 0.5, with_map=False)) == fields
     assert path_record(p, 0.5, start_area="A")["start_area"] == "A"
+    walked = next(q for q in result.paths if q.localised and q.steps > 1)
+    ids = [f"a{i}" for i in range(max(walked.walk) + 1)]
+    assert path_record(walked, 1.0)["walk"] == list(walked.walk)
+    assert path_record(walked, 1.0, ids=ids)["walk"] == [f"a{i}" for i in walked.walk]
+    assert path_record(walked, 1.0)["exhausted"] is False
     doc = result_record(result)
     assert doc["paths"][0]["map"] == 0 and doc["exhausted"] >= 0
 

@@ -15,6 +15,7 @@ def path_record(
     map_name: Any = None,
     start_area: Any = None,
     with_map: bool = True,
+    ids: Sequence[Any] | None = None,
 ) -> dict[str, Any]:
     """One localisation path as a dict, as ``--json`` prints it.
 
@@ -30,12 +31,15 @@ def path_record(
         What ``"start_area"`` says (e.g. the area's id in a graph file); default its index.
     with_map : bool
         Include ``"map"`` and ``"start_index"`` (the start location's row in its map).
+    ids : sequence, optional
+        The map's area ids by area index, for ``"walk"``; default the indices.
 
     Returns
     -------
     dict
         ``map``, ``start_index`` (with ``with_map``), ``start_area``, ``steps`` (areas in the
-        walk), ``area`` (robot-area units) and ``score``.
+        walk), ``area`` (robot-area units), ``score``, ``walk`` (the areas visited, start first;
+        ``None`` when not localised) and ``exhausted`` (the search ran out of budget).
     """
     row: dict[str, Any] = {}
     if with_map:
@@ -45,6 +49,9 @@ def path_record(
     row["steps"] = path.steps
     row["area"] = path.area
     row["score"] = score if path.localised else 0.0
+    walk = path.walk
+    row["walk"] = None if walk is None else [a if ids is None else ids[a] for a in walk]
+    row["exhausted"] = path.exhausted
     return row
 
 
@@ -82,6 +89,7 @@ def result_record(
             names[p.map] if names else None,
             graph_ids[p.map][p.start_area] if graph_ids is not None else None,
             with_map,
+            graph_ids[p.map] if graph_ids is not None else None,
         )
         for p, score in zip(result.paths, result.scores.tolist(), strict=True)
     ]
