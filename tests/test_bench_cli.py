@@ -161,6 +161,25 @@ def test_results_that_match_no_row_say_so_and_list_what_is_stored(tmp_path, caps
     assert capsys.readouterr().err == ""
 
 
+def test_results_columns_choose_and_order_the_export(tmp_path, capsys):
+    store = tmp_path / "r.sqlite"
+    with ResultStore(store) as s:
+        s.put(fake_result("a", dataset="lab", n=5))
+        s.put(fake_result("b", dataset="lab", module="leader", n=9))
+    argv = ["results", "--store", str(store), "--columns", "module, n,rmse", "--format", "csv"]
+    assert main(argv) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "module,n,rmse" and len(lines) == 3
+    assert main([*argv[:4], "module,n", "--json"]) == 0
+    assert {tuple(r) for r in json.loads(capsys.readouterr().out)} == {("module", "n")}
+    for spec, why in (
+        ("module,nope", "no column 'nope'; the columns are dataset, "),
+        ("n,n", "'n' is given twice"),
+    ):
+        assert main([*argv[:4], spec]) == 2
+        assert f"lostmetric results: error: --columns: {why}" in capsys.readouterr().err
+
+
 def test_clear_one_line_errors(data, tmp_path, capsys):
     store = str(tmp_path / "r.sqlite")
     err = _one_line_error(capsys, ["bench", str(tmp_path / "nowhere"), "--store", store])

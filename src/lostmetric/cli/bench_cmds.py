@@ -40,7 +40,13 @@ from lostmetric.cli.source_cmds import read_options, signature_config
 from lostmetric.errors import InputError, InputWarning, counted
 from lostmetric.localisation import MODES
 from lostmetric.report.outputs import OUTPUT_MARKERS, is_output_entry, write_outputs
-from lostmetric.report.tables import export_row, export_rows, format_table
+from lostmetric.report.tables import (
+    EXPORT_COLUMNS,
+    export_columns,
+    export_row,
+    export_rows,
+    format_table,
+)
 
 
 def _store_default() -> Path:
@@ -467,19 +473,20 @@ def cmd_results(args: argparse.Namespace) -> int:
             "replace it",
             args.out,
         )
+    columns = export_columns(args.columns)
     filters = {"dataset": args.dataset, "signature": args.signature, "module": args.module}
     with ResultStore(path, readonly=True) as store:
         rows = store.query(**filters)
         if not rows and any(v is not None for v in filters.values()):
             _nothing_matches(store, filters)
     if args.json and not args.out:
-        print_json(finite([export_row(r) for r in rows]))
+        print_json(finite([export_row(r, columns) for r in rows]))
         return 0
     fmt = args.format or (RESULT_SUFFIXES.get(Path(args.out).suffix.lower()) if args.out else None)
     if fmt == "json":
-        text = json.dumps(finite([export_row(r) for r in rows]), indent=2) + "\n"
+        text = json.dumps(finite([export_row(r, columns) for r in rows]), indent=2) + "\n"
     else:
-        text = export_rows(rows, fmt or "markdown")
+        text = export_rows(rows, fmt or "markdown", columns)
     if args.out:
         write_text(args.out, text)
         if args.json:
@@ -648,4 +655,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     r.add_argument("--dataset", help="only this dataset name")
     r.add_argument("--signature", help="only this signature type")
     r.add_argument("--module", help="only this module")
+    r.add_argument(
+        "--columns",
+        metavar="COL,COL,...",
+        help="only these columns, in this order, e.g. signature,module,n,seed,rmse (default all: "
+        + ",".join(EXPORT_COLUMNS)
+        + ")",
+    )
     r.set_defaults(func=cmd_results)

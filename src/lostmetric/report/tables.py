@@ -41,20 +41,39 @@ two readings of one method (``--pose odometry``, say) can be told apart; ``rando
 the module's fit seed (`Configuration.fit_seed`), which reproduces the fit by hand."""
 
 
-def export_row(result: ConfigResult) -> dict[str, Any]:
-    """Flat dictionary of a result's `EXPORT_COLUMNS` (JSON text for params and fitted)."""
+def export_columns(spec: str | None) -> list[str]:
+    """The export columns a comma-separated ``spec`` names, in its order (all of
+    `EXPORT_COLUMNS` when ``None``); ``InputError`` naming an unknown or repeated one."""
+    if spec is None:
+        return list(EXPORT_COLUMNS)
+    names = [c.strip() for c in spec.split(",")]
+    for c in names:
+        if c not in EXPORT_COLUMNS:
+            raise InputError(
+                f"--columns: no column {c!r}; the columns are {', '.join(EXPORT_COLUMNS)}"
+            )
+        if names.count(c) > 1:
+            raise InputError(f"--columns: {c!r} is given twice")
+    return names
+
+
+def export_row(result: ConfigResult, columns: Sequence[str] = EXPORT_COLUMNS) -> dict[str, Any]:
+    """Flat dictionary of a result's ``columns`` of `EXPORT_COLUMNS` (JSON text for params,
+    fitted and settings)."""
     out = {c: getattr(result, c) for c in EXPORT_COLUMNS}
     out["params"] = json.dumps(result.params, sort_keys=True)
     out["warnings"] = "; ".join(result.warnings)
     out["fitted"] = json.dumps(result.fitted, sort_keys=True)
     out["fingerprint"] = result.fingerprint[:16]
     out["settings"] = json.dumps(result.settings, sort_keys=True)
-    return out
+    return {c: out[c] for c in columns}
 
 
-def export_rows(results: Sequence[ConfigResult], fmt: str) -> str:
+def export_rows(
+    results: Sequence[ConfigResult], fmt: str, columns: Sequence[str] = EXPORT_COLUMNS
+) -> str:
     """Render results as ``csv``, ``markdown`` or ``latex`` text (one row per configuration)."""
-    return format_table([export_row(r) for r in results], list(EXPORT_COLUMNS), fmt)
+    return format_table([export_row(r, columns) for r in results], list(columns), fmt)
 
 
 def _cell(value: object) -> str:
