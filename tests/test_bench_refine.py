@@ -229,5 +229,9 @@ def test_compare_of_folders_with_no_method_in_common_says_so(tmp_path, capsys):
         f"lostmetric compare: warning: {a} and {b} have no method in common (--alias SIG=SIG "
         f"renames a signature): {a} has blue/kmeans, red/kmeans, {b} has hue/fcm: their row "
         "is empty\n"
+        f"lostmetric compare: warning: {a} and {c} share one method only (red/kmeans): Kendall's "
+        "tau needs two, so their row has none\n"
+        f"lostmetric compare: warning: {b} and {c} share one method only (hue/fcm): Kendall's "
+        "tau needs two, so their row has none\n"
     )
     assert len(out.splitlines()) == 2 + 3  # header, rule, three pairs

@@ -120,7 +120,8 @@ def compare_runs(folders, aliases: dict[str, str] | None = None) -> tuple[list[R
     """Read every folder and compare every pair (in the order given).
 
     A pair that shares no method draws an `InputWarning` naming both folders and their
-    methods; when no pair shares one, that is an `InputError`.
+    methods, and so does one that shares a single method (no tau); when no pair shares one,
+    that is an `InputError`.
     """
     rankings = [read_ranking(f, aliases) for f in folders]
     names = [r.name for r in rankings]
@@ -139,6 +140,15 @@ def compare_runs(folders, aliases: dict[str, str] | None = None) -> tuple[list[R
         raise InputError(f"{'; '.join(apart)}: nothing to compare")
     for text in apart:
         warnings.warn(f"{text}: their row is empty", InputWarning, stacklevel=2)
+    for ((a, ra), (b, rb)), p in zip(itertools.combinations(named, 2), pairs, strict=True):
+        if p["methods"] == 1:
+            (only,) = set(ra.rmse) & set(rb.rmse)
+            warnings.warn(
+                f"{a} and {b} share one method only ({only}): Kendall's tau needs two, so their "
+                "row has none",
+                InputWarning,
+                stacklevel=2,
+            )
     return rankings, pairs
 
 
