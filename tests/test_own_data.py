@@ -187,6 +187,17 @@ def test_a_recording_given_twice_is_refused_naming_it(workdir, capsys, parts, tw
     assert not (workdir / "twice").exists()
 
 
+def test_build_dataset_refuses_a_recording_given_twice_too(workdir):
+    from lostmetric.benchmark.datasets import build_dataset
+    from lostmetric.errors import InputError
+
+    write_folder(workdir / "a", 0)
+    write_folder(workdir / "b", 1)
+    with pytest.raises(InputError, match=r"^\./b: is given twice: each recording makes one run"):
+        build_dataset(["a"], ["b", "./b"], out=workdir / "twice")
+    assert not (workdir / "twice").exists()
+
+
 def test_camera_recordings_are_cyclically_aligned_as_paper_section_5_says(workdir, capsys):
     """A training view seen again turned by 90 degrees gets the same aligned signature."""
     from lostmetric.signatures import align_signatures

@@ -27,6 +27,7 @@ from lostmetric.errors import InputError
 from lostmetric.inference_map import path_extent
 from lostmetric.signatures import SignatureConfig, sign_run
 from lostmetric.sources import registry, sim
+from lostmetric.sources.common import refuse_repeated
 from lostmetric.sources.detect import (
     holds_only_signatures,
     open_run,
@@ -388,6 +389,11 @@ def build_dataset(
     train, test = list(train), list(test or [])
     if not train:
         raise InputError("no recording given")
+    refuse_repeated(
+        [*train, *test],
+        "each recording makes one run (a test run given twice counts its paths twice, one in "
+        "train and test is tested on its own training data)",
+    )
     runs = [
         signed_recording(s, split.read_options, split.config, split.max_range) for s in train + test
     ]

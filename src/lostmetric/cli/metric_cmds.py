@@ -30,6 +30,7 @@ from lostmetric.localisation import MAX_BUDGET, MODES, QUESTIONS, exhausted_effe
 from lostmetric.metric import LostMetricResult, evaluate_graphs, evaluate_maps, start_counts
 from lostmetric.progress import progress_bar
 from lostmetric.report.paths import result_record
+from lostmetric.sources.common import refuse_repeated
 
 
 def add_metric_options(
@@ -294,10 +295,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     options.refuse_unsearched(args)
     options.refuse_idle_scale(args)
     criteria = _criteria(args)
-    options.refuse_repeated(args.paths, "its paths would count twice")
+    refuse_repeated(args.paths, "its paths would count twice")
     if args.against:
-        options.refuse_repeated(args.against, "its paths would count twice")
-        options.refuse_repeated([*args.paths, *args.against], "it would be compared with itself")
+        refuse_repeated(args.against, "its paths would count twice")
+        refuse_repeated([*args.paths, *args.against], "it would be compared with itself")
     paths = [read_path_csv(name) for name in args.paths]
     other_paths = [read_path_csv(name) for name in args.against or ()]
     if args.against:

@@ -634,17 +634,6 @@ def refuse_unused(args: argparse.Namespace, dests: Any, why: str) -> None:
         raise InputError(f"{', '.join(hit)} {verb} no effect here: {why}")
 
 
-def refuse_repeated(paths: Any, why: str) -> None:
-    """Refuse a file or folder given twice among ``paths`` (compared resolved, so ``p.csv`` and
-    ``./p.csv`` are one); ``why`` says what it would do. Copies are distinct files."""
-    seen: set[Path] = set()
-    for name in paths:
-        key = Path(name).expanduser().resolve()
-        if key in seen:
-            raise InputError(f"is given twice: {why}", name)
-        seen.add(key)
-
-
 def refuse_idle_scale(args: argparse.Namespace) -> None:
     """Refuse ``--map-scale`` given with both ``--growth-radius`` and ``--robot-area``, which
     set all that it would."""

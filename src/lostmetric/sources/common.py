@@ -7,7 +7,7 @@ and the timestamp checks and nearest-time matching that pair frames with poses.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 import cv2
@@ -152,3 +152,14 @@ def match_nearest(
         near = np.where(np.abs(pose_t[j - 1] - frame_t) <= np.abs(pose_t[j] - frame_t), j - 1, j)
     ok = np.abs(pose_t[near] - frame_t) <= tolerance
     return np.flatnonzero(ok), near[ok]
+
+
+def refuse_repeated(paths: Iterable[str | os.PathLike], why: str) -> None:
+    """Refuse a file or folder given twice among ``paths`` (compared resolved, so ``p.csv`` and
+    ``./p.csv`` are one); ``why`` says what it would do. Copies are distinct files."""
+    seen: set[Path] = set()
+    for name in paths:
+        key = Path(name).expanduser().resolve()
+        if key in seen:
+            raise InputError(f"is given twice: {why}", name)
+        seen.add(key)
