@@ -405,6 +405,7 @@ FREE_TEXT = {
     "--dataset",
     "--signature",
     "--module",
+    "--columns",
 }
 
 
