@@ -143,7 +143,8 @@ class FragileKMeans(ClusterMixin, BaseEstimator):
 class FaultyLabels(ClusterMixin, BaseEstimator):
     """k-means whose ``predict`` breaks the module contract as ``fault`` says: ``"nan"`` (a NaN
     label), ``"half"`` (a label of 0.5), ``"text"`` (string labels), ``"many"`` (one class a
-    row), ``"floats"`` (integer classes as floats, which the contract allows) or ``"none"``;
+    row), ``"floats"`` or ``"objects"`` (integer classes as floats or as Python ints in an
+    object array, which the contract allows) or ``"none"``;
     always seeded 0, so that only ``fault`` tells two of them apart."""
 
     def __init__(self, n_classes: int = 8, fault: str = "nan"):
@@ -163,6 +164,8 @@ class FaultyLabels(ClusterMixin, BaseEstimator):
             return labels.astype(str)
         if self.fault == "none":
             return labels
+        if self.fault == "objects":
+            return np.array(labels.tolist(), dtype=object)
         out = labels.astype(float)
         if self.fault == "nan":
             out[3] = np.nan

@@ -519,6 +519,9 @@ def test_run_benchmark_refuses_a_dataset_object_with_a_hint(dataset):
 
 def test_method_params_may_be_a_dict():
     assert Method("intensity", KMeans).module == f"{KMeans.__module__}:KMeans"
+    from lostmetric.perception.kmeans import KMeansModule
+
+    assert Method("intensity", KMeansModule) == Method("intensity", "kmeans")  # the same keys
 
     class Local(KMeans):
         pass
@@ -562,8 +565,9 @@ def test_labels_that_break_the_module_contract_fail_only_their_configuration(dat
     assert run.failed == 1 and run.best is not None and run.best.module == "kmeans"
 
 
-def test_integer_classes_given_as_floats_score_as_the_integers(dataset):
-    floats = Method("intensity", "bench_helpers:FaultyLabels", (("fault", "floats"),))
+@pytest.mark.parametrize("form", ["floats", "objects"])
+def test_integer_classes_given_as_floats_score_as_the_integers(dataset, form):
+    floats = Method("intensity", "bench_helpers:FaultyLabels", (("fault", form),))
     ints = Method("intensity", "bench_helpers:FaultyLabels", (("fault", "none"),))
     run = run_benchmark(dataset, [floats, ints], n_grid=[4], seeds=1, n_jobs=1, refine=False)
     a, b = run.results
@@ -600,6 +604,24 @@ def test_a_script_s_own_module_class_runs_in_one_process(dataset, monkeypatch):
         dataset, [Method("intensity", ScriptKMeans)], n_grid=[4], seeds=1, n_jobs=1, refine=False
     )
     assert run.failed == 0 and run.best.module == "__main__:ScriptKMeans"
+
+
+def test_a_plug_in_without_a_source_file_is_keyed_by_its_source_text_or_nothing(monkeypatch):
+    """A class of ``python -c`` or a notebook has no file: inspect raises OSError, which used to
+    escape config_key and end the run."""
+    import inspect
+
+    from lostmetric.benchmark.config import module_source
+
+    spec = "bench_helpers:SlowKMeans"
+    with_file = module_source(spec)
+    assert len(with_file) == 64
+    monkeypatch.setattr(inspect, "getsourcefile", lambda obj: None)
+    monkeypatch.setattr(inspect, "getfile", lambda obj: (_ for _ in ()).throw(OSError("no file")))
+    text = module_source(spec)
+    assert len(text) == 64 and text != with_file
+    monkeypatch.setattr(inspect, "getsource", lambda obj: (_ for _ in ()).throw(OSError("none")))
+    assert module_source(spec) == ""
 
 
 def test_a_method_with_no_possible_n_is_a_warning_not_a_silent_gap(dataset):

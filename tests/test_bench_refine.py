@@ -219,16 +219,20 @@ def test_compare_of_folders_with_no_method_in_common_says_so(tmp_path, capsys):
     out, err = capsys.readouterr()
     assert out == ""
     assert err == (
-        f"lostmetric compare: error: {a} and {b} have no method in common (--alias SIG=SIG "
-        f"renames a signature): {a} has blue/kmeans, red/kmeans, {b} has hue-circular/fcm: "
-        "nothing to compare\n"
+        f"lostmetric compare: error: {a} and {b} have no method in common: {a} has blue/kmeans, "
+        f"red/kmeans, {b} has hue-circular/fcm: nothing to compare\n"
+    )
+    # the hint only where renaming a signature could make methods match: a module in common
+    d = _table(tmp_path / "d", [("hue-circular", "kmeans", 9, 0.3)])
+    assert main(["compare", str(a), str(d)]) == 2
+    assert "have no method in common (--alias SIG=SIG renames a signature): " in (
+        capsys.readouterr().err
     )
     assert main(["compare", str(a), str(b), str(c), "--alias", "hue-circular=hue"]) == 0
     out, err = capsys.readouterr()
     assert err == (
-        f"lostmetric compare: warning: {a} and {b} have no method in common (--alias SIG=SIG "
-        f"renames a signature): {a} has blue/kmeans, red/kmeans, {b} has hue/fcm: their row "
-        "is empty\n"
+        f"lostmetric compare: warning: {a} and {b} have no method in common: {a} has "
+        f"blue/kmeans, red/kmeans, {b} has hue/fcm: their row is empty\n"
         f"lostmetric compare: warning: {a} and {c} share one method only (red/kmeans): Kendall's "
         "tau needs two, so their row has none\n"
         f"lostmetric compare: warning: {b} and {c} share one method only (hue/fcm): Kendall's "

@@ -89,6 +89,31 @@ def test_evaluate_gives_an_interval_and_a_paired_comparison(capsys, demo_csv, tm
     assert code == 0 and f"against {coarse}: RMSE {other['rmse']:.4f}" in out
 
 
+def test_exhausted_paths_are_reported_for_both_sets_and_split_under_explore_best(
+    capsys, demo_csv, tmp_path
+):
+    t, xy, theta, labels = demo_path(400, seed=1)
+    coarse = tmp_path / "coarse.csv"
+    write_path_csv(coarse, t, xy, theta, [c // 3 for c in labels])
+    common = ["--max-states", "3", "--no-progress"]
+    _, out, _ = run(capsys, "evaluate", str(coarse), "--json", *common)
+    alone = json.loads(out)["exhausted"]
+    code, out, _ = run(capsys, "evaluate", str(demo_csv), "--against", str(coarse), *common)
+    assert code == 0 and alone > 0
+    assert f"; {alone:,} of its paths exhausted the search budget" in out
+    _, out, _ = run(capsys, "evaluate", str(demo_csv), "--against", str(coarse), "--json", *common)
+    assert json.loads(out)["against"]["exhausted"] == alone
+    _, out, _ = run(capsys, "evaluate", str(demo_csv), "--mode", "explore-best", "--json", *common)
+    paths = json.loads(out)["paths"]
+    kept = sum(p["exhausted"] and p["walk"] is not None for p in paths)
+    lost = sum(p["exhausted"] and p["walk"] is None for p in paths)
+    assert kept > 0 and lost > 0
+    _, out, _ = run(capsys, "evaluate", str(demo_csv), "--mode", "explore-best", *common)
+    assert f"search budget: {lost:,} count as lost, {kept:,} keep the best walk found" in " ".join(
+        out.split()
+    )
+
+
 @pytest.mark.parametrize(
     "against, match",
     [

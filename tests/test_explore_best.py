@@ -91,10 +91,14 @@ def test_the_best_walk_is_the_best_of_all_walks(seed, n, k, question, t_theta):
     c = LostCriteria(theta=0.8, t_theta=float(t_theta))
     limit = 7
     fewest = explore_paths(g, range(n), question, limit, c.band(), threads=1)
+    batch = explore_best_paths(g, range(n), c, question, limit, threads=1)
     for s in range(n):
         want = brute_best(g, s, question, limit, c)
-        for incumbent in (None, fewest[s]):
-            got = explore_best_path(g, s, c, question, limit, incumbent=incumbent)
+        for incumbent in (None, fewest[s], "batch"):
+            if incumbent == "batch":
+                got = batch[s]
+            else:
+                got = explore_best_path(g, s, c, question, limit, incumbent=incumbent)
             assert (got.walk is None) == (want is None) == (fewest[s].walk is None)
             if want is None:
                 continue
@@ -162,6 +166,18 @@ def test_equal_scores_and_steps_take_the_smaller_area():
     g = AreaGraph(["A", "B", "C", "A"], [0.1, 1.1, 0.5, 0.1], np.array([(0, 1), (0, 2)]))
     best = explore_best_path(g, 0, C)
     assert (best.walk, best.area) == ((0, 2), pytest.approx(0.6))
+
+
+def test_a_fewest_steps_walk_that_scores_1_can_still_lose_on_area():
+    """a, b, a, e and a, c, a, e both score 1 in four steps (where-am-i); the second has 0.5
+    robot areas, not 0.9. The batch search used to keep the first for scoring 1."""
+    g = AreaGraph(
+        [2, 0, 0, 2, 2], [0.1, 0.7, 0.3, 0.3, 0.1], np.array([(0, 1), (0, 2), (0, 4), (2, 3)])
+    )
+    (fewest,) = explore_paths(g, [0], "where-am-i", band=C.band(), threads=1)
+    assert score(fewest.steps, fewest.area) == 1.0
+    (best,) = explore_best_paths(g, [0], C, "where-am-i", threads=1)
+    assert (best.steps, best.area) == (fewest.steps, pytest.approx(0.5)) and fewest.area > 0.5
 
 
 def test_an_exhausted_search_keeps_the_walk_it_has():

@@ -102,7 +102,9 @@ class LocalisationPath:
     map : int
         Index of the map among those evaluated together.
     exhausted : bool
-        The search budget ran out before it found a localising walk (scored as lost).
+        The search budget ran out: before a localising walk was found (the path is lost, ``walk``
+        is ``None``), or, in ``explore-best``, before the best walk was proved best (``walk`` is
+        the best found).
     """
 
     start_area: int
@@ -672,11 +674,12 @@ def explore_best_paths(
     ``f_lost`` of each (``explore_best_path``), each distinct start searched once.
 
     The fewest-steps walks of ``explore_paths`` (compiled, in ``threads``) come first; a start
-    whose fewest-steps walk scores below 1 is then searched for a walk that ranks above it
-    (plain Python, one thread). A start that localises in no walk, or whose first search
-    exhausts the budget, is lost as in ``explore_paths``; one whose second search exhausts it
-    keeps the best walk found, flagged ``exhausted``. ``progress`` is called with the number of
-    ``starts`` (repeats counted) whose paths are done.
+    whose fewest-steps walk has more than one area is then searched for a walk that ranks above
+    it (plain Python, one thread): a higher score, or as high with fewer steps or less area. A
+    start that localises in no walk, or whose first search exhausts the budget, is lost as in
+    ``explore_paths``; one whose second search exhausts it keeps the best walk found, flagged
+    ``exhausted``. ``progress`` is called with the number of ``starts`` (repeats counted) whose
+    paths are done.
     """
     check_question(question)
     if not isinstance(criteria, LostCriteria):
@@ -685,17 +688,11 @@ def explore_best_paths(
     fewest = explore_paths(
         graph, starts, question, max_steps, criteria.band(), max_states, threads=threads
     )
-    f_one = f_steps(np.arange(int(max_steps) + 2, dtype=float), criteria).tolist()
-    band = criteria.band()
     best: dict[int, LocalisationPath] = {}
     for i, path in enumerate(fewest):
         s = path.start_area
         if s not in best:
-            if (
-                path.steps is None
-                or path.area is None
-                or f_one[path.steps] * band.score(path.area) >= 1.0
-            ):
+            if path.steps is None or path.area is None or path.steps == 1:
                 best[s] = path
             else:
                 best[s] = explore_best_path(

@@ -158,7 +158,11 @@ def _nothing_shared(a: str | Path, b: str | Path, ra: Ranking, rb: Ranking) -> s
     def methods(r: Ranking) -> str:
         return ", ".join(sorted(r.rmse)) or "no method that succeeded"
 
-    hint = " (--alias SIG=SIG renames a signature)" if ra.rmse and rb.rmse else ""
+    def modules(r: Ranking) -> set[str]:
+        return {m.split("/", 1)[1] for m in r.rmse}
+
+    renamable = modules(ra) & modules(rb)  # renaming a signature could make these match
+    hint = " (--alias SIG=SIG renames a signature)" if renamable else ""
     return (
         f"{a} and {b} have no method in common{hint}: {a} has {methods(ra)}, {b} has {methods(rb)}"
     )

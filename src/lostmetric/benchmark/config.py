@@ -268,7 +268,8 @@ class Method:
     """A benchmark method: a signature type and a perception module spec with its parameters.
 
     ``module`` may be given as a class that is importable by its path; it is kept as that path
-    (``"package.module:Class"``), the form worker processes import and results stores record.
+    (``"package.module:Class"``), the form worker processes import and results stores record,
+    or as its name for a built-in module's class (``KMeansModule`` is ``"kmeans"``).
     """
 
     signature: str
@@ -277,7 +278,8 @@ class Method:
 
     def __post_init__(self) -> None:
         if isinstance(self.module, type) and "<locals>" not in self.module.__qualname__:
-            spec = f"{self.module.__module__}:{self.module.__qualname__}"
+            named = [name for name, cls in MODULES.items() if cls is self.module]
+            spec = named[0] if named else f"{self.module.__module__}:{self.module.__qualname__}"
             object.__setattr__(self, "module", spec)
         for name in ("signature", "module"):
             value = getattr(self, name)
@@ -371,16 +373,22 @@ def config_key(fingerprint: str, settings: Settings, method: Method, n: int, see
 
 
 def module_source(spec: str) -> str:
-    """The SHA-256 of the file that defines a plug-in module's class, as it is now ("" when the
-    class has no source file): part of its configurations' keys. Edits to other files that the
-    class uses are not seen (docs/perception.md)."""
+    """The SHA-256 of the file that defines a plug-in module's class, as it is now: its source,
+    or its compiled file when it ships without one; for a class with no file (a notebook's, a
+    ``python -c`` script's), of its source text where Python has it, else "". Part of its
+    configurations' keys. Edits to other files that the class uses are not seen
+    (docs/perception.md)."""
+    cls = resolve_module(spec)
     try:
-        path = inspect.getsourcefile(resolve_module(spec))
-    except TypeError:  # a class without a file
+        path = inspect.getsourcefile(cls) or inspect.getfile(cls)
+    except (OSError, TypeError):  # a class without a file
         path = None
-    if not path or not Path(path).is_file():
+    if path and Path(path).is_file():
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    try:
+        return hashlib.sha256(inspect.getsource(cls).encode()).hexdigest()
+    except (OSError, TypeError):
         return ""
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def derive_seed(key: str) -> int:

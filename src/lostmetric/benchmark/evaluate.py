@@ -95,6 +95,13 @@ def checked_labels(labels: np.ndarray, n: int, who: str, run: str) -> np.ndarray
         raise InputError(
             f"{who} gave labels of shape {labels.shape} for the {n} signatures of test run {run}"
         )
+    if labels.dtype.kind == "O":  # Python objects: numbers, if they all are
+        try:
+            plain = np.asarray(labels.tolist())
+        except (TypeError, ValueError):
+            plain = labels
+        if plain.dtype.kind in "iubf" and plain.shape == labels.shape:
+            labels = plain
     if labels.dtype.kind in "iub":
         return labels.astype(np.int64, copy=False)
     if labels.dtype.kind != "f":
@@ -105,9 +112,13 @@ def checked_labels(labels: np.ndarray, n: int, who: str, run: str) -> np.ndarray
     bad = ~np.isfinite(labels) | (labels != np.round(labels)) | (np.abs(labels) > 2.0**53)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
+        why = (
+            "beyond 2**53, a float cannot tell integer classes apart; give integers"
+            if np.isfinite(labels[i]) and labels[i] == np.round(labels[i])
+            else "it must give one integer class a row"
+        )
         raise InputError(
-            f"{who} gave the label {float(labels[i])!r} for signature {i} of test run {run}; "
-            "it must give one integer class a row"
+            f"{who} gave the label {float(labels[i])!r} for signature {i} of test run {run}; " + why
         )
     return labels.astype(np.int64)
 

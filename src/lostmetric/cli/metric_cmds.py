@@ -233,10 +233,15 @@ def print_summary(
     console = Console()
     console.print(table)
     if result.exhausted:
+        kept = sum(p.exhausted and p.localised for p in result.paths)
+        effect = (
+            f": {result.exhausted - kept:,} count as lost, {kept:,} keep the best walk found so far"
+            if kept
+            else f" and {exhausted_effect(result.mode)}"
+        )
         console.print(
-            f"{counted(result.exhausted, 'localisation path')} exhausted the search budget and "
-            f"{exhausted_effect(result.mode)}; a larger --max-states can lower the RMSE, never "
-            "raise it"
+            f"{counted(result.exhausted, 'localisation path')} exhausted the search budget"
+            f"{effect}; a larger --max-states can lower the RMSE, never raise it"
         )
 
 
@@ -319,6 +324,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         against = {
             "paths": list(args.against),
             "rmse": other.rmse,
+            "exhausted": other.exhausted,
             "rmse_ci": list(bootstrap_rmse(np.asarray(other.scores))),
             "difference": pair.difference,
             "difference_ci": [pair.ci_low, pair.ci_high],
@@ -342,6 +348,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             f"against {', '.join(args.against)}: RMSE {other.rmse:.4f}; its RMSE minus this "
             f"one's {pair.difference:+.4f} [{lo:+.4f}, {hi:+.4f}] (95%, paired bootstrap over "
             f"the {pair.n_paths:,} paths), p = {pair.p_value:.3g}"
+            + (
+                f"; {other.exhausted:,} of its paths exhausted the search budget"
+                if other.exhausted
+                else ""
+            )
         )
     return 0
 
