@@ -37,7 +37,7 @@ def test_readme_python_blocks_run(tmp_path, monkeypatch, capsys):
     assert all(m.ok and 0.0 <= m.ci_low <= m.rmse <= m.ci_high <= 1.0 for m in run.table)
     assert run.comparison is not None and run.computed > 0
     out = capsys.readouterr().out
-    assert "RMSE" in out and "best minus runner-up" in out
+    assert "RMSE" in out and "runner-up minus best" in out
 
 
 def test_public_names_are_lazy_and_listed():
