@@ -591,7 +591,8 @@ def explore_best_path(
     best: tuple[float, int, float] | None = None
     best_walk: tuple[int, ...] | None = incumbent.walk if incumbent is not None else None
     if incumbent is not None and incumbent.walk is not None:
-        assert incumbent.steps is not None and incumbent.area is not None
+        if incumbent.steps is None or incumbent.area is None or incumbent.walk[0] != start:
+            raise InputError(f"the incumbent is not a localised path from start area {start}")
         best = (
             steps_score[incumbent.steps] * band.score(incumbent.area),
             incumbent.steps,
