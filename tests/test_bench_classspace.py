@@ -606,22 +606,21 @@ def test_a_script_s_own_module_class_runs_in_one_process(dataset, monkeypatch):
     assert run.failed == 0 and run.best.module == "__main__:ScriptKMeans"
 
 
-def test_a_plug_in_without_a_source_file_is_keyed_by_its_source_text_or_nothing(monkeypatch):
-    """A class of ``python -c`` or a notebook has no file: inspect raises OSError, which used to
-    escape config_key and end the run."""
-    import inspect
+def test_a_plug_in_without_a_source_file_is_keyed_without_one(monkeypatch):
+    """A class of ``python -c`` or a notebook has no file: inspect raises, which used to escape
+    config_key and end the run; such a class is keyed by no source."""
+    import sys
+    import types
 
     from lostmetric.benchmark.config import module_source
 
-    spec = "bench_helpers:SlowKMeans"
-    with_file = module_source(spec)
-    assert len(with_file) == 64
-    monkeypatch.setattr(inspect, "getsourcefile", lambda obj: None)
-    monkeypatch.setattr(inspect, "getfile", lambda obj: (_ for _ in ()).throw(OSError("no file")))
-    text = module_source(spec)
-    assert len(text) == 64 and text != with_file
-    monkeypatch.setattr(inspect, "getsource", lambda obj: (_ for _ in ()).throw(OSError("none")))
-    assert module_source(spec) == ""
+    assert len(module_source("bench_helpers:SlowKMeans")) == 64
+    fileless = types.ModuleType("__main__")  # __main__ under python -c: no __file__
+    exec("from sklearn.cluster import KMeans\n\nclass Mine(KMeans):\n    pass\n", fileless.__dict__)
+    monkeypatch.setitem(sys.modules, "__main__", fileless)
+    assert module_source("__main__:Mine") == ""  # Python 3.11 raises OSError for it
+    key = Configuration(Method("hue", "__main__:Mine"), 4, 0).key("f", Settings())
+    assert len(key) == 64
 
 
 def test_a_method_with_no_possible_n_is_a_warning_not_a_silent_gap(dataset):
