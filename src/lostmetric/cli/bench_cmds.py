@@ -38,7 +38,7 @@ from lostmetric.cli import options
 from lostmetric.cli.output import finite, print_json
 from lostmetric.cli.source_cmds import read_options, signature_config
 from lostmetric.errors import InputError, InputWarning, counted
-from lostmetric.localisation import MODES
+from lostmetric.localisation import MODES, QUESTIONS
 from lostmetric.report.outputs import OUTPUT_MARKERS, is_output_entry, write_outputs
 from lostmetric.report.tables import (
     EXPORT_COLUMNS,
@@ -96,7 +96,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         "default); one or more, e.g. --criteria omega=3 lambda=1; the dataset goes before "
         "--criteria or after --",
     )
-    p.add_argument("--question", default="where-was-i", choices=["where-was-i", "where-am-i"])
+    p.add_argument("--question", default="where-was-i", choices=QUESTIONS)
     p.add_argument("--mode", default="explore", choices=MODES, help=options.MODE_HELP)
     options.add_seed(p, "start", "the start locations", ("--eval-seed",))
     options.add_seed(p, "dataset", "a simulated dataset", ("--sim-seed",))
