@@ -391,8 +391,8 @@ def build_dataset(
         raise InputError("no recording given")
     refuse_repeated(
         [*train, *test],
-        "each recording makes one run (a test run given twice counts its paths twice, one in "
-        "train and test is tested on its own training data)",
+        "each recording makes one run (a test run given twice counts its paths twice, one "
+        "among both the training and the test recordings is tested on its own training data)",
     )
     runs = [
         signed_recording(s, split.read_options, split.config, split.max_range) for s in train + test

@@ -12,7 +12,6 @@ from lostmetric.cli.bench_cmds import split_options
 from lostmetric.cli.output import print_json
 from lostmetric.cli.source_cmds import SOURCE_HELP
 from lostmetric.errors import InputError
-from lostmetric.sources.common import refuse_repeated
 from lostmetric.sources.detect import source_kind
 
 
@@ -30,11 +29,6 @@ def cmd_dataset(args: argparse.Namespace) -> int:
         options.refuse_unused(
             args, options.SPLIT_OPTIONS, "--train and --test recordings are used as they are"
         )
-    refuse_repeated(
-        [*train, *test],
-        "each recording makes one run (a test run given twice counts its paths twice, one in "
-        "--train and --test is tested on its own training data)",
-    )
     for source in [*train, *test]:
         kind = source_kind(source)
         if kind == "dataset":
